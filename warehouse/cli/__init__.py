@@ -1,0 +1,55 @@
+"""`warehouse` command line: a thin shell over library functions.
+
+Each subcommand lives in its own module with ``add_parser(subparsers)`` and
+``run(args) -> int``. Exit codes: 0 ok, 1 bad input (printed as
+``file::/pointer: message`` lines), 2 usage error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from warehouse.errors import WarehouseError
+
+# Subcommand modules, in the order `--help` lists them.
+COMMANDS = (
+    "validate", "compile", "render", "run", "train", "eval", "sweep", "report", "bench",
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="warehouse",
+        description="Warehouse order-picking: compile layouts, simulate, compare heuristics, train MARL.",
+    )
+    parser.add_argument("--verbose", "-v", action="store_true", help="print every problem, not only the best match")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name in COMMANDS:
+        try:
+            module = importlib.import_module(f"warehouse.cli.{name}_cmd")
+        except ModuleNotFoundError as exc:
+            if exc.name != f"warehouse.cli.{name}_cmd":
+                raise
+            continue  # command not built yet in this checkout
+        module.add_parser(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.handler(args) or 0)
+    except WarehouseError as err:
+        problems = err.problems if getattr(args, "verbose", False) else err.problems[:1]
+        for problem in problems:
+            print(str(problem), file=sys.stderr)
+        hidden = len(err.problems) - len(problems)
+        if hidden > 0:
+            print(f"({hidden} more problem(s); run with --verbose to see all)", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130

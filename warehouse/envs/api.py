@@ -1,0 +1,63 @@
+"""The array interface every environment implements (GTP and PTG alike).
+
+Learners, heuristics, the vector env and the PettingZoo face all talk to an env
+through this protocol only. Agents are grouped by kind ("agv", "picker"); every
+per-agent array is indexed [agent_of_that_kind]. Actions: 0 = no-op (always
+legal), action a >= 1 targets location a - 1 of the CompiledLayout (delivery
+locations first, then items). Pickers act over the same index space; their
+masks simply never allow delivery locations.
+
+Decision points: an agent "decides" when it is not busy. Actions given to busy
+agents are ignored (a no-op), so a learner stores a transition only where
+``deciding`` was True when it acted, with the reward accumulated in between.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+KINDS: tuple[str, ...] = ("agv", "picker")
+
+
+@dataclass
+class StepBatch:
+    """What reset() and step() return. Arrays are owned by the caller (copies)."""
+
+    obs: dict[str, np.ndarray]        # kind -> float32 [n_kind, obs_dim_kind]
+    mask: dict[str, np.ndarray]       # kind -> int8 [n_kind, n_actions_kind]; column 0 always 1
+    reward: dict[str, np.ndarray]     # kind -> float32 [n_kind]; reward since the previous step
+    deciding: dict[str, np.ndarray]   # kind -> bool [n_kind]; True = will take a new target now
+    done: bool                        # episode over (terminated or truncated)
+    elapsed_s: float = 0.0            # simulated seconds covered by this step
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+class ArrayEnv(Protocol):
+    kinds: tuple[str, ...]
+    n_agents: dict[str, int]
+    obs_dim: dict[str, int]
+    n_actions: dict[str, int]
+    n_zones: int                          # item zones; delivery locations get zone id n_zones
+    action_zone: dict[str, np.ndarray]    # kind -> int32 [n_actions]; -1 for the no-op
+    manager_obs_dim: int
+
+    def reset(self, seed: int | None = None) -> StepBatch: ...
+
+    def step(self, actions: dict[str, np.ndarray]) -> StepBatch: ...
+
+    def manager_obs(self) -> np.ndarray: ...   # float32 [manager_obs_dim]
+
+    def state(self) -> np.ndarray: ...         # float32 global state vector
+
+    def pick_rate(self) -> float: ...          # order-lines per simulated hour so far
+
+
+class Policy(Protocol):
+    """Heuristics and trained checkpoints act alike."""
+
+    def reset(self, env: ArrayEnv, seed: int | None = None) -> None: ...
+
+    def act(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray]) -> dict[str, np.ndarray]: ...
