@@ -58,6 +58,8 @@ class CompiledLayout:
     location_node: np.ndarray       # int32 [n_locations], node where a worker stands to serve it
     location_zone: np.ndarray       # int32 [n_locations], zone id; item zones 0..n_zones-1, delivery = n_zones
     location_level: np.ndarray      # int8 [n_locations], storage level (0 for GTP / delivery)
+    location_aisle: np.ndarray      # int32 [n_locations], global PTG aisle index, -1 for GTP / delivery
+    location_section: np.ndarray    # int32 [n_locations], PTG section index, 0 for GTP
     zone_names: tuple[str, ...]     # [n_zones] names of the item zones (partitions)
     # GTP only (empty arrays for PTG): cells that pickers and loaded AGVs may use.
     highway: np.ndarray             # bool [rows, cols]
