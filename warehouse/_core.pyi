@@ -1,0 +1,56 @@
+"""Type stubs for the C++ extension ``warehouse._core`` (routing core).
+
+All array arguments must be C-contiguous numpy arrays of exactly the stated dtype; a wrong
+dtype, shape or an out-of-range id raises ``ValueError`` naming the argument. The searches
+release the GIL.
+"""
+
+import numpy as np
+import numpy.typing as npt
+
+def distance_matrix(
+    indptr: npt.NDArray[np.int32],
+    indices: npt.NDArray[np.int32],
+    lengths: npt.NDArray[np.float64],
+    sources: npt.NDArray[np.int32],
+    targets: npt.NDArray[np.int32],
+    threads: int = 0,
+) -> npt.NDArray[np.float64]:
+    """float64[k, t]: shortest distance sources[i] -> targets[j] on the directed CSR graph.
+
+    ``+inf`` where unreachable. BFS when all edge lengths are equal, Dijkstra otherwise.
+    ``threads=0`` uses every hardware thread, but only when the work is big enough (> ~5 ms).
+    """
+
+def shortest_paths(
+    indptr: npt.NDArray[np.int32],
+    indices: npt.NDArray[np.int32],
+    lengths: npt.NDArray[np.float64],
+    starts: npt.NDArray[np.int32],
+    goals: npt.NDArray[np.int32],
+    allowed: npt.NDArray[np.uint8] | npt.NDArray[np.bool_] | None = None,
+    threads: int = 0,
+) -> tuple[npt.NDArray[np.int32], npt.NDArray[np.int64]]:
+    """(nodes int32[total], offsets int64[N+1]); path i = nodes[offsets[i]:offsets[i+1]].
+
+    Optimal paths, start and goal included, empty when unreachable. Nodes with
+    ``allowed == 0`` are never entered except the goal; the start is always allowed.
+    Deterministic ties: from each node the path takes the first out-edge in CSR order whose
+    head may be entered and lies on a shortest path to the goal.
+    """
+
+def grid_paths(
+    passable: npt.NDArray[np.uint8] | npt.NDArray[np.bool_],
+    starts: npt.NDArray[np.int32],
+    goals: npt.NDArray[np.int32],
+    turn_penalty: bool = True,
+    first_reached: bool = True,
+) -> tuple[npt.NDArray[np.int32], npt.NDArray[np.int64]]:
+    """4-connected A* on a [R, C] grid; (cells int32[total] as row*C+col, offsets int64[N+1]).
+
+    starts/goals are int32[N, 2] (row, col); start and goal count as passable.
+    turn_penalty: each change of direction costs 1 extra (first move free).
+    first_reached: a cell keeps the first route that reaches it (fast, not optimal).
+    turn_penalty=False, first_reached=False: optimal A* that reproduces TA-RWARE's
+    pyastar2d search exactly, tie-breaking included. Unreachable -> empty path.
+    """
