@@ -1,0 +1,308 @@
+"""Runners: a run spec -> a function that fills a run folder.
+
+A runner is any callable ``runner(spec: RunSpec, run_dir: Path) -> dict`` that
+writes the run-folder contract (docs/CONTRACTS.md): ``config.json``,
+``progress.csv`` (one row per finished episode), and, last and atomically,
+``final.json`` with ``status: done``. It must resume: when called on a folder
+that holds partial results (no ``final.json``) it continues from them instead of
+starting over. The sweep engine (``sweep.py``) only calls runners; it never knows
+what is inside.
+
+Built in:
+- ``heuristic``: cta | fm | pdm | random, evaluated over ``spec.episodes`` seeded
+  episodes; episode ``e`` uses ``episode_seed(spec.seed, e)``. Resumes from the
+  episodes already in progress.csv.
+- ``learner``: iac | snac | seac | hiac | hsnac | hseac through
+  ``warehouse.learn.trainer.train(config, run_dir, resume=True)``.
+- ``synthetic``: a deterministic pure-Python stand-in (no env, no torch) with a
+  learning-curve shape, for tests and dry runs of the sweep machinery.
+
+A spec can name any other runner as ``"package.module:function"``.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import importlib
+import json
+import math
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+HEURISTICS: tuple[str, ...] = ("fm", "pdm", "cta", "random")
+LEARNERS: tuple[str, ...] = ("iac", "snac", "seac", "hiac", "hsnac", "hseac")
+ALGOS: tuple[str, ...] = HEURISTICS + LEARNERS
+PARADIGMS: tuple[str, ...] = ("ptg", "gtp")
+FINAL_WINDOW = 50  # final.json's pick_rate_final = mean of the last 50 episodes (contract)
+
+Runner = Callable[["RunSpec", Path], dict]
+
+
+# ---------------------------------------------------------------------------
+# run specs
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One cell of a sweep grid: what to run, not where."""
+
+    algo: str
+    layout: str                 # a layout name ("ptg/small", "ptg_small") or a path to a layout file
+    seed: int
+    episodes: int
+    options: dict[str, Any] = field(default_factory=dict)   # runner-specific, JSON-able
+    runner: str | None = None   # None: chosen from the algo; else a name or "module:function"
+
+    @property
+    def layout_key(self) -> str:
+        return layout_key(self.layout)
+
+    @property
+    def key(self) -> str:
+        """Relative run folder: ``<layout>/<algo>/seed_<s>``."""
+        return f"{self.layout_key}/{self.algo}/seed_{self.seed}"
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> "RunSpec":
+        names = {f.name for f in dataclasses.fields(cls)}
+        return cls(**{k: v for k, v in data.items() if k in names})
+
+
+def layout_key(layout: str) -> str:
+    """Folder-safe layout id: ``layouts/ptg/small.json``, ``ptg/small`` and ``ptg_small`` -> ``ptg_small``."""
+    p = Path(layout)
+    stem = p.stem if p.suffix == ".json" else p.name
+    parent = p.parent.name
+    if parent in PARADIGMS:
+        return f"{parent}_{stem}"
+    return stem.replace("/", "_")
+
+
+def paradigm_of(key: str) -> str | None:
+    """``ptg_small`` -> ``ptg``; None when the key does not say."""
+    head = key.split("_", 1)[0].lower()
+    return head if head in PARADIGMS else None
+
+
+def resolve_layout_path(layout: str) -> Path:
+    """A layout argument -> an existing file: a path, or a name looked up in the repo's ``layouts/``."""
+    p = Path(layout)
+    if p.is_file():
+        return p
+    key = layout_key(layout)
+    root = Path(__file__).resolve().parents[2] / "layouts"
+    para = paradigm_of(key)
+    candidates = []
+    if para:
+        candidates.append(root / para / f"{key.split('_', 1)[1]}.json")
+    candidates += [root / f"{key}.json", root / "examples" / f"{key}.json"]
+    for c in candidates:
+        if c.is_file():
+            return c
+    raise FileNotFoundError(f"layout {layout!r}: no such file, and not found as {', '.join(map(str, candidates))}")
+
+
+def episode_seed(run_seed: int, episode: int) -> int:
+    """Seed of evaluation episode ``episode`` (0-based) of a run seeded ``run_seed``.
+
+    Derived through SeedSequence so runs with neighbouring seeds share no episodes
+    (``run_seed + episode`` would make seed 0 and seed 1 evaluate 99 of the same 100).
+    """
+    return int(np.random.SeedSequence([int(run_seed), int(episode)]).generate_state(1, np.uint32)[0])
+
+
+# ---------------------------------------------------------------------------
+# run-folder I/O
+
+def write_json_atomic(path: Path, data: Any) -> None:
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    with open(tmp, "w") as fh:
+        json.dump(data, fh, indent=2, sort_keys=True, default=_json_default)
+        fh.write("\n")
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def _json_default(obj: Any) -> Any:
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, (np.floating,)):
+        return float(obj)
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, Path):
+        return str(obj)
+    if dataclasses.is_dataclass(obj):
+        return dataclasses.asdict(obj)
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+
+
+def read_json(path: Path) -> dict | None:
+    try:
+        with open(path) as fh:
+            return json.load(fh)
+    except (FileNotFoundError, json.JSONDecodeError):
+        return None
+
+
+def is_finished(run_dir: Path) -> bool:
+    final = read_json(Path(run_dir) / "final.json")
+    return bool(final) and final.get("status") == "done"
+
+
+def read_progress(path: Path) -> list[dict[str, str]]:
+    """Rows of a progress.csv, dropping a torn last line (a run killed mid-write)."""
+    path = Path(path)
+    if not path.is_file():
+        return []
+    with open(path, newline="") as fh:
+        text = fh.read()
+    if not text:
+        return []
+    lines = text.splitlines(keepends=True)
+    if not lines[-1].endswith("\n"):
+        lines = lines[:-1]
+    rows = list(csv.DictReader(lines))
+    n_fields = len(next(csv.reader(lines[:1]), []))
+    return [r for r in rows if None not in r and len(r) == n_fields and all(v != "" for v in r.values())]
+
+
+class ProgressLog:
+    """Append-only progress.csv that survives being killed: each row is flushed as written.
+
+    Opening it repairs the file (drops a torn last line) and returns the rows kept,
+    so a resuming runner knows where to continue.
+    """
+
+    def __init__(self, path: Path, fields: list[str]):
+        self.path = Path(path)
+        self.fields = list(fields)
+        self.rows = read_progress(self.path)
+        if self.rows and list(self.rows[0].keys()) != self.fields:
+            raise ValueError(f"{self.path}: columns {list(self.rows[0])} differ from {self.fields}")
+        tmp = self.path.with_name(f".{self.path.name}.tmp{os.getpid()}")
+        with open(tmp, "w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=self.fields, lineterminator="\n")
+            w.writeheader()
+            w.writerows(self.rows)
+        os.replace(tmp, self.path)
+        self._fh = open(self.path, "a", newline="")
+        self._writer = csv.DictWriter(self._fh, fieldnames=self.fields, lineterminator="\n")
+
+    def append(self, row: dict[str, Any]) -> None:
+        self._writer.writerow({k: _fmt(row[k]) for k in self.fields})
+        self._fh.flush()
+        self.rows.append({k: str(_fmt(row[k])) for k in self.fields})
+
+    def close(self) -> None:
+        self._fh.close()
+
+    def __enter__(self) -> "ProgressLog":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def _fmt(value: Any) -> Any:
+    if isinstance(value, (float, np.floating)):
+        return repr(float(value))  # round-trips exactly
+    return value
+
+
+def final_summary(pick_rates: list[float], **extra: Any) -> dict[str, Any]:
+    """The contract's final.json body from the per-episode pick rates."""
+    rates = np.asarray(pick_rates, dtype=np.float64)
+    last = rates[-FINAL_WINDOW:]
+    return {
+        "status": "done",
+        "episodes": int(rates.size),
+        "pick_rate_final": float(last.mean()) if last.size else math.nan,
+        "pick_rate_final_window": int(last.size),
+        "pick_rate_mean": float(rates.mean()) if rates.size else math.nan,
+        **extra,
+    }
+
+
+# ---------------------------------------------------------------------------
+# the synthetic runner (tests, dry runs)
+
+_SYNTHETIC_LEVEL = {"fm": 0.85, "pdm": 0.80, "cta": 0.80, "random": 0.30, "iac": 1.00, "snac": 0.95,
+                    "seac": 1.00, "hiac": 1.05, "hsnac": 1.05, "hseac": 1.06}
+
+
+def synthetic_runner(spec: RunSpec, run_dir: Path) -> dict:
+    """Deterministic fake run: pick rate = level * (1 - exp(-e / tau)) + noise, from (seed, episode) only.
+
+    Options: ``sleep_s`` (per episode, to make it killable mid-way), ``fail_seeds``
+    (list of seeds that raise after half their episodes), ``scale`` (pick-rate scale,
+    default 1000 for PTG layouts and 60 otherwise).
+    """
+    run_dir = Path(run_dir)
+    opts = spec.options
+    scale = float(opts.get("scale", 1000.0 if paradigm_of(spec.layout_key) == "ptg" else 60.0))
+    level = _SYNTHETIC_LEVEL.get(spec.algo, 0.5) * scale
+    learns = spec.algo not in HEURISTICS
+    tau = max(1.0, spec.episodes / 4)
+    write_json_atomic(run_dir / "config.json", {"runner": "synthetic", **spec.to_dict(), "layout_key": spec.layout_key})
+    rates: list[float] = []
+    with ProgressLog(run_dir / "progress.csv", ["episode", "env_steps", "pick_rate", "seed"]) as log:
+        rates = [float(r["pick_rate"]) for r in log.rows]
+        for e in range(len(log.rows), spec.episodes):
+            if spec.seed in opts.get("fail_seeds", ()) and e >= spec.episodes // 2:
+                raise RuntimeError(f"synthetic failure of seed {spec.seed} at episode {e}")
+            rng = np.random.default_rng(episode_seed(spec.seed, e))
+            trend = 1.0 - math.exp(-(e + 1) / tau) if learns else 1.0
+            rate = level * (0.4 + 0.6 * trend) + rng.normal(0.0, 0.02 * scale)
+            if opts.get("sleep_s"):
+                time.sleep(float(opts["sleep_s"]))
+            log.append({"episode": e + 1, "env_steps": (e + 1) * 500, "pick_rate": rate, "seed": spec.seed})
+            rates.append(rate)
+    final = final_summary(rates, algo=spec.algo, layout=spec.layout_key, seed=spec.seed)
+    write_json_atomic(run_dir / "final.json", final)
+    return final
+
+
+# ---------------------------------------------------------------------------
+# registry
+
+def heuristic_runner(spec: RunSpec, run_dir: Path) -> dict:
+    raise NotImplementedError("heuristic runner: waiting for warehouse.experiments.evaluate")
+
+
+def learner_runner(spec: RunSpec, run_dir: Path) -> dict:
+    raise NotImplementedError("learner runner: waiting for warehouse.learn.trainer")
+
+
+RUNNERS: dict[str, Runner] = {
+    "synthetic": synthetic_runner,
+    "heuristic": heuristic_runner,
+    "learner": learner_runner,
+}
+
+
+def resolve_runner(spec: RunSpec) -> Runner:
+    """The runner a spec names, or the default for its algo."""
+    name = spec.runner
+    if name is None:
+        if spec.algo in HEURISTICS:
+            return heuristic_runner
+        if spec.algo in LEARNERS:
+            return learner_runner
+        raise ValueError(f"unknown algo {spec.algo!r}; expected one of {', '.join(ALGOS)} (or name a runner)")
+    if name in RUNNERS:
+        return RUNNERS[name]
+    if ":" in name:
+        module, _, attr = name.partition(":")
+        return getattr(importlib.import_module(module), attr)
+    raise ValueError(f"unknown runner {name!r}; expected one of {', '.join(RUNNERS)} or 'module:function'")

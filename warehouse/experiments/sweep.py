@@ -1,0 +1,363 @@
+"""Sweeps: algorithms x layouts x seeds, one run folder each, locally or on Ray.
+
+``run_sweep(grid, out_dir)`` expands the grid into ``RunSpec``s and executes each
+with its runner (``runners.py``) in ``out_dir/<layout>/<algo>/seed_<s>/``:
+
+- finished runs (``final.json`` with ``status: done``) are skipped;
+- unfinished ones are called again and resume (runners continue from their
+  checkpoint / partial progress.csv);
+- a run that raises leaves ``error.txt`` (the traceback) in its folder and is
+  reported at the end; the other runs go on;
+- ``out_dir/sweep.json`` (the manifest) records the grid, the command and every
+  invocation's outcome.
+
+Backends: a local ``ProcessPoolExecutor`` (spawned workers; ``workers=1`` runs in
+this process), or Ray (``backend="ray"``; an optional dependency, imported only
+then). Ray tasks write their folders directly, so on a multi-node cluster
+``out_dir`` must be on a filesystem every node mounts.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import contextlib
+import datetime as _dt
+import fcntl
+import multiprocessing
+import os
+import platform
+import re
+import socket
+import subprocess
+import sys
+import time
+import traceback
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterable, Iterator
+
+from warehouse.errors import WarehouseError
+from warehouse.experiments.runners import (
+    ALGOS, RunSpec, is_finished, read_json, resolve_runner, write_json_atomic,
+)
+
+MANIFEST = "sweep.json"
+STATUSES = ("done", "skipped", "failed")
+# Thread pools inside a run (BLAS, OpenMP, torch) default to one thread when several
+# runs share the cores; a variable already set wins.
+_THREAD_VARS = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
+
+
+# ---------------------------------------------------------------------------
+# the grid
+
+@dataclass(frozen=True)
+class Grid:
+    algos: tuple[str, ...]
+    layouts: tuple[str, ...]
+    seeds: tuple[int, ...]
+    episodes: int
+    options: dict[str, Any] = field(default_factory=dict)
+    runner: str | None = None
+
+    def __post_init__(self) -> None:
+        if not self.algos or not self.layouts or not self.seeds:
+            raise WarehouseError("a sweep needs at least one algo, one layout and one seed")
+        if self.episodes < 1:
+            raise WarehouseError(f"episodes must be >= 1, got {self.episodes}")
+        if self.runner is None:
+            unknown = [a for a in self.algos if a not in ALGOS]
+            if unknown:
+                raise WarehouseError(f"unknown algo(s) {', '.join(unknown)}; expected {', '.join(ALGOS)}")
+
+    def specs(self) -> list[RunSpec]:
+        """Runs in a stable order: layout, then algo, then seed."""
+        return [RunSpec(algo=a, layout=lay, seed=s, episodes=self.episodes, options=dict(self.options),
+                        runner=self.runner)
+                for lay in self.layouts for a in self.algos for s in self.seeds]
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d.update(algos=list(self.algos), layouts=list(self.layouts), seeds=list(self.seeds))
+        return d
+
+
+def parse_seeds(text: str) -> tuple[int, ...]:
+    """``"0-4"`` -> (0, 1, 2, 3, 4); ``"0,3,7-8"`` -> (0, 3, 7, 8)."""
+    seeds: list[int] = []
+    for part in text.replace(" ", "").split(","):
+        m = re.fullmatch(r"(\d+)(?:-(\d+))?", part)
+        if not m or (m.group(2) is not None and int(m.group(2)) < int(m.group(1))):
+            raise WarehouseError(f"bad seed list {text!r}; expected e.g. 0-4 or 0,2,5-7")
+        lo = int(m.group(1))
+        seeds.extend(range(lo, int(m.group(2) or lo) + 1))
+    return tuple(dict.fromkeys(seeds))
+
+
+# ---------------------------------------------------------------------------
+# one run (executed in a worker: must be a picklable top-level function)
+
+@dataclass
+class Outcome:
+    key: str
+    status: str                     # done | skipped | failed
+    wall_s: float = 0.0
+    pick_rate_final: float | None = None
+    error: str | None = None        # last line of the traceback
+    error_file: str | None = None
+
+    def line(self) -> str:
+        if self.status == "failed":
+            return f"FAILED  {self.key}: {self.error}  (see {self.error_file})"
+        rate = "" if self.pick_rate_final is None else f"  pick_rate_final={self.pick_rate_final:.2f}"
+        return f"{self.status:7s} {self.key}{rate}  ({self.wall_s:.1f} s)"
+
+
+def execute_run(spec_dict: dict[str, Any], run_dir: str) -> dict[str, Any]:
+    """Run (or skip, or resume) one spec in ``run_dir``; never raises for a failing run."""
+    spec = RunSpec.from_dict(spec_dict)
+    folder = Path(run_dir)
+    t0 = time.perf_counter()
+    if is_finished(folder):
+        final = read_json(folder / "final.json") or {}
+        return asdict(Outcome(spec.key, "skipped", 0.0, final.get("pick_rate_final")))
+    folder.mkdir(parents=True, exist_ok=True)
+    error_file = folder / "error.txt"
+    if error_file.exists():
+        error_file.replace(folder / "error.previous.txt")
+    write_json_atomic(folder / "spec.json", spec.to_dict())
+    try:
+        with _redirect_output(folder / "log.txt"):
+            runner = resolve_runner(spec)
+            result = runner(spec, folder)
+        if not is_finished(folder):
+            if not isinstance(result, dict):
+                raise RuntimeError(f"runner for {spec.key} wrote no final.json and returned {type(result).__name__}")
+            write_json_atomic(folder / "final.json", {"status": "done", **result})
+    except Exception as exc:  # noqa: BLE001 -- a failed run must not stop the sweep
+        error_file.write_text(traceback.format_exc())
+        msg = f"{type(exc).__name__}: {exc}".splitlines()[0][:300]
+        return asdict(Outcome(spec.key, "failed", time.perf_counter() - t0, error=msg, error_file=str(error_file)))
+    final = read_json(folder / "final.json") or {}
+    return asdict(Outcome(spec.key, "done", time.perf_counter() - t0, final.get("pick_rate_final")))
+
+
+@contextlib.contextmanager
+def _redirect_output(path: Path) -> Iterator[None]:
+    """Send this process's stdout/stderr (Python and native) to ``path`` for the duration."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = os.dup(1), os.dup(2)
+    py_saved = sys.stdout, sys.stderr
+    with open(path, "a", buffering=1) as log:
+        log.write(f"--- {_now()} pid {os.getpid()} on {socket.gethostname()}\n")
+        log.flush()
+        os.dup2(log.fileno(), 1)
+        os.dup2(log.fileno(), 2)
+        sys.stdout = sys.stderr = log
+        try:
+            yield
+        finally:
+            log.flush()
+            sys.stdout, sys.stderr = py_saved
+            os.dup2(saved[0], 1)
+            os.dup2(saved[1], 2)
+            os.close(saved[0])
+            os.close(saved[1])
+
+
+def _worker_init() -> None:
+    for var in _THREAD_VARS:
+        os.environ.setdefault(var, "1")
+
+
+# ---------------------------------------------------------------------------
+# backends: each yields outcome dicts as runs finish
+
+Job = tuple[RunSpec, Path]
+
+
+def _run_serial(jobs: list[Job]) -> Iterator[dict]:
+    for spec, folder in jobs:
+        yield execute_run(spec.to_dict(), str(folder))
+
+
+def _run_pool(jobs: list[Job], workers: int) -> Iterator[dict]:
+    """Process pool; if a worker dies (segfault, OOM kill) the pool breaks: the runs it
+    took down are retried once in a fresh pool, then reported failed."""
+    attempts = {spec.key: 0 for spec, _ in jobs}
+    pending = list(jobs)
+    ctx = multiprocessing.get_context("spawn")
+    while pending:
+        broken: list[Job] = []
+        with cf.ProcessPoolExecutor(max_workers=min(workers, len(pending)), mp_context=ctx,
+                                    initializer=_worker_init) as pool:
+            futures = {pool.submit(execute_run, spec.to_dict(), str(folder)): (spec, folder)
+                       for spec, folder in pending}
+            try:
+                for fut in cf.as_completed(futures):
+                    spec, folder = futures[fut]
+                    try:
+                        yield fut.result()
+                    except cf.process.BrokenProcessPool:
+                        attempts[spec.key] += 1
+                        if attempts[spec.key] >= 2:
+                            yield _lost(spec, folder, "the worker process died (twice)")
+                        else:
+                            broken.append((spec, folder))
+            except BaseException:
+                pool.shutdown(wait=False, cancel_futures=True)
+                raise
+        pending = broken
+
+
+def _run_ray(jobs: list[Job], address: str | None) -> Iterator[dict]:
+    try:
+        import ray
+    except ImportError:
+        raise WarehouseError("the Ray backend needs ray: pip install 'warehouse-picking[distributed]'") from None
+    started_here = False
+    if not ray.is_initialized():
+        ray.init(address=address, include_dashboard=False, log_to_driver=False)
+        started_here = True
+    try:
+        # Workers started from a source checkout must find the package too.
+        src = str(Path(__file__).resolve().parents[2])
+        pythonpath = os.pathsep.join(p for p in (src, os.environ.get("PYTHONPATH", "")) if p)
+        env = {"PYTHONPATH": pythonpath, **{v: os.environ.get(v, "1") for v in _THREAD_VARS}}
+        remote = ray.remote(num_cpus=1, max_retries=0, runtime_env={"env_vars": env})(execute_run)
+        refs = {remote.remote(spec.to_dict(), str(folder)): (spec, folder) for spec, folder in jobs}
+        waiting = list(refs)
+        while waiting:
+            ready, waiting = ray.wait(waiting, num_returns=1)
+            spec, folder = refs[ready[0]]
+            try:
+                yield ray.get(ready[0])
+            except Exception as exc:  # noqa: BLE001 -- worker crash, node loss
+                yield _lost(spec, folder, f"ray task failed: {type(exc).__name__}: {exc}")
+    finally:
+        if started_here:
+            ray.shutdown()
+
+
+def _lost(spec: RunSpec, folder: Path, why: str) -> dict:
+    folder.mkdir(parents=True, exist_ok=True)
+    error_file = folder / "error.txt"
+    error_file.write_text(why + "\n")
+    return asdict(Outcome(spec.key, "failed", error=why.splitlines()[0][:300], error_file=str(error_file)))
+
+
+# ---------------------------------------------------------------------------
+# the sweep
+
+@dataclass
+class SweepResult:
+    out_dir: Path
+    outcomes: list[Outcome]
+
+    def count(self, status: str) -> int:
+        return sum(o.status == status for o in self.outcomes)
+
+    @property
+    def failed(self) -> list[Outcome]:
+        return [o for o in self.outcomes if o.status == "failed"]
+
+    @property
+    def ok(self) -> bool:
+        return not self.failed
+
+    def summary(self) -> dict[str, int]:
+        return {s: self.count(s) for s in STATUSES}
+
+    def summary_text(self) -> str:
+        s = self.summary()
+        lines = [f"sweep {self.out_dir}: {len(self.outcomes)} runs: {s['done']} done, "
+                 f"{s['skipped']} skipped (already finished), {s['failed']} failed"]
+        lines += ["  " + o.line() for o in self.failed]
+        return "\n".join(lines)
+
+
+def run_sweep(grid: Grid, out_dir: str | os.PathLike, *, backend: str = "local", workers: int | None = None,
+              ray_address: str | None = None, command: list[str] | None = None,
+              echo: Callable[[str], None] | None = print) -> SweepResult:
+    """Execute every run of ``grid`` under ``out_dir``; see the module docstring."""
+    if backend not in ("local", "ray"):
+        raise WarehouseError(f"unknown backend {backend!r}; expected local or ray")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    specs = grid.specs()
+    jobs = [(spec, out / spec.key) for spec in specs]
+    workers = workers or max(1, min(len(jobs), os.cpu_count() or 1))
+    with _sweep_lock(out):
+        invocation = {
+            "command": command if command is not None else list(sys.argv),
+            "cwd": os.getcwd(), "host": socket.gethostname(), "started": _now(), "backend": backend,
+            "workers": workers if backend == "local" else None, "ray_address": ray_address,
+            "grid": grid.to_dict(),
+        }
+        manifest = _update_manifest(out, grid, invocation)
+        n_done = sum(is_finished(folder) for _, folder in jobs)
+        if echo:
+            echo(f"sweep {out}: {len(jobs)} runs ({n_done} already finished), backend {backend}"
+                 + (f", {workers} worker(s)" if backend == "local" else ""))
+        if backend == "ray":
+            stream: Iterable[dict] = _run_ray(jobs, ray_address)
+        elif workers <= 1:
+            stream = _run_serial(jobs)
+        else:
+            stream = _run_pool(jobs, workers)
+        by_key: dict[str, Outcome] = {}
+        for i, raw in enumerate(stream, 1):
+            outcome = Outcome(**raw)
+            by_key[outcome.key] = outcome
+            if echo:
+                echo(f"[{i}/{len(jobs)}] {outcome.line()}")
+        outcomes = [by_key[spec.key] for spec in specs]
+        result = SweepResult(out, outcomes)
+        invocation.update(finished=_now(), summary=result.summary(),
+                          failed={o.key: o.error for o in result.failed})
+        manifest["invocations"][-1] = invocation
+        write_json_atomic(out / MANIFEST, manifest)
+    if echo:
+        echo(result.summary_text())
+    return result
+
+
+def _update_manifest(out: Path, grid: Grid, invocation: dict) -> dict:
+    manifest = read_json(out / MANIFEST) or {
+        "format": 1, "created": _now(), "invocations": [],
+        "python": platform.python_version(), "git_commit": _git_commit(),
+    }
+    runs = dict.fromkeys(manifest.get("runs", []))
+    runs.update(dict.fromkeys(spec.key for spec in grid.specs()))
+    manifest.update(grid=grid.to_dict(), command=invocation["command"], runs=list(runs))
+    manifest["invocations"].append(invocation)
+    write_json_atomic(out / MANIFEST, manifest)
+    return manifest
+
+
+@contextlib.contextmanager
+def _sweep_lock(out: Path) -> Iterator[None]:
+    """One sweep per folder at a time (the lock dies with its process, so a killed sweep frees it)."""
+    with open(out / ".sweep.lock", "w") as fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise WarehouseError(f"{out}: another sweep is running on this folder") from None
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+def _git_commit() -> str | None:
+    try:
+        root = Path(__file__).resolve().parents[2]
+        return subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True,
+                              timeout=5).stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def _now() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
