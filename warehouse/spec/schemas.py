@@ -1,0 +1,45 @@
+"""The JSON Schemas, loaded once into an in-memory registry (nothing is fetched).
+
+Installed wheels carry the schemas in ``warehouse/schemas``; an editable install
+falls back to the source tree's ``schemas/`` folder.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from jsonschema import Draft202012Validator
+from referencing import Registry, Resource
+
+LAYOUT_SCHEMA = "layout.schema.json"
+ORDERS_SCHEMA = "orders.schema.json"
+SCHEMA_FILES = (LAYOUT_SCHEMA, ORDERS_SCHEMA)
+
+
+def _schema_text(name: str) -> str:
+    packaged = resources.files("warehouse") / "schemas" / name
+    if packaged.is_file():
+        return packaged.read_text(encoding="utf-8")
+    source_tree = Path(__file__).resolve().parents[2] / "schemas" / name
+    return source_tree.read_text(encoding="utf-8")
+
+
+@functools.lru_cache(maxsize=None)
+def load_schema(name: str) -> dict[str, Any]:
+    """The parsed schema ``name`` (e.g. ``"layout.schema.json"``). Treat as read-only."""
+    return json.loads(_schema_text(name))
+
+
+@functools.lru_cache(maxsize=None)
+def registry() -> Registry:
+    resources_ = [(load_schema(n)["$id"], Resource.from_contents(load_schema(n))) for n in SCHEMA_FILES]
+    return Registry().with_resources(resources_)
+
+
+@functools.lru_cache(maxsize=None)
+def validator(name: str) -> Draft202012Validator:
+    return Draft202012Validator(load_schema(name), registry=registry())

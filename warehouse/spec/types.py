@@ -1,0 +1,248 @@
+"""Typed, frozen views of a validated layout (all defaults filled in)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Union
+
+KW = dict(frozen=True, kw_only=True)
+
+
+# ---- orders -------------------------------------------------------------------------------
+
+@dataclass(**KW)
+class CountDistribution:
+    distribution: str                 # fixed | shifted_poisson | negative_binomial | geometric | empirical
+    value: int | None = None
+    mean: float | None = None
+    shift: int = 1
+    dispersion: float | None = None
+    values: tuple[int, ...] = ()
+    weights: tuple[float, ...] = ()
+    max: int | None = None
+
+
+@dataclass(**KW)
+class AbcClass:
+    name: str
+    share_of_items: float
+    share_of_picks: float
+
+
+@dataclass(**KW)
+class Popularity:
+    model: str                        # uniform | zipf | abc
+    alpha: float | None = None
+    classes: tuple[AbcClass, ...] = ()
+    assignment: str = "random"        # random | nearest_depot
+
+
+@dataclass(**KW)
+class Release:
+    mode: str                         # static | queue | poisson
+    orders: int | None = None
+    size: int | None = None
+    rate_per_hour: float | None = None
+    initial: int = 0
+
+
+@dataclass(**KW)
+class Replenishment:
+    probability_per_pick: float
+    duration_s: float
+
+
+@dataclass(**KW)
+class OrderProfile:
+    name: str
+    lines_per_order: CountDistribution
+    units_per_line: CountDistribution
+    popularity: Popularity
+    release: Release
+    replenishment: Replenishment | None = None
+
+
+# ---- geometry -----------------------------------------------------------------------------
+
+@dataclass(**KW)
+class GtpGeometry:
+    rack_rows: int
+    rack_columns: int
+    column_length: int
+    column_width: int
+    highway_width: int = 2
+    delivery_rows: int = 3
+    cell_size_m: float = 1.0
+
+
+@dataclass(**KW)
+class CrossAisles:
+    front: bool = True
+    back: bool = True
+    middle_after_bays: tuple[int, ...] = ()
+
+
+@dataclass(**KW)
+class Section:
+    name: str
+    aisles: int
+    locations_per_side: int
+    levels: int = 2
+    location_pitch_m: float = 1.0
+    aisle_spacing_m: float = 2.5
+    aisle_width_m: float = 1.25
+    cross_aisle_width_m: float = 2.0
+    cross_aisles: CrossAisles = field(default_factory=CrossAisles)
+    one_way: str = "none"
+    offset_m: float | None = None
+
+    @property
+    def bays(self) -> int:
+        """Bays per aisle side (the last may hold fewer than ``levels`` locations)."""
+        return -(-self.locations_per_side // self.levels)
+
+    @property
+    def n_items(self) -> int:
+        return self.aisles * 2 * self.locations_per_side
+
+    def row_profile(self) -> list[tuple[str, int, float]]:
+        """The section's rows front to back: (kind, index, height_m); kind is "front",
+        "back", "middle" (index = which middle cross aisle) or "bay" (index = bay)."""
+        rows: list[tuple[str, int, float]] = []
+        if self.cross_aisles.front:
+            rows.append(("front", 0, self.cross_aisle_width_m))
+        middles = set(self.cross_aisles.middle_after_bays)
+        m = 0
+        for bay in range(self.bays):
+            if bay in middles:
+                rows.append(("middle", m, self.cross_aisle_width_m))
+                m += 1
+            rows.append(("bay", bay, self.location_pitch_m))
+        if self.cross_aisles.back:
+            rows.append(("back", 0, self.cross_aisle_width_m))
+        return rows
+
+    def cross_aisle_span(self, which: str) -> tuple[float, float] | None:
+        """(top, bottom) in metres from the section's top edge of its front/back cross aisle."""
+        y = 0.0
+        for kind, _, h in self.row_profile():
+            if kind == which:
+                return (y, y + h)
+            y += h
+        return None
+
+    @property
+    def depth_m(self) -> float:
+        return sum(h for _, _, h in self.row_profile())
+
+    @property
+    def width_m(self) -> float:
+        return self.aisles * self.aisle_spacing_m
+
+
+@dataclass(**KW)
+class Connector:
+    between: tuple[str, str]
+    at: str = "front"
+    length_m: float = 1.0
+
+
+@dataclass(**KW)
+class Depot:
+    name: str
+    section: str
+    side: str = "front"
+    aisle: int = 0
+
+
+@dataclass(**KW)
+class PtgGeometry:
+    sections: tuple[Section, ...]
+    connectors: tuple[Connector, ...] = ()
+    depots: tuple[Depot, ...] = ()
+    wall_m: float = 0.5
+    depot_depth_m: float = 1.0
+
+
+Geometry = Union[GtpGeometry, PtgGeometry]
+
+
+# ---- partitions, workers, time --------------------------------------------------------------
+
+@dataclass(**KW)
+class ExplicitZone:
+    name: str
+    items: tuple[tuple[int, int], ...] = ()    # half-open ranges; a single index i is (i, i + 1)
+    aisles: tuple[int, ...] = ()
+    blocks: tuple[tuple[int, int], ...] = ()
+
+
+@dataclass(**KW)
+class Partitions:
+    by: str                                     # rack_block | aisle | section | explicit
+    segments: int = 1
+    aisles_per_zone: int = 1
+    zones: tuple[ExplicitZone, ...] = ()
+
+
+@dataclass(**KW)
+class Noise:
+    distribution: str = "none"
+    cv: float = 0.0
+
+
+@dataclass(**KW)
+class WorkerKind:
+    count: int
+    speed_m_s: float | None = None
+    pick_time_s: float | None = None
+    pick_time_per_unit_s: float = 0.0
+    pick_time_noise: Noise = field(default_factory=Noise)
+    depot_time_s: float | None = None
+    start: str | None = None
+
+
+@dataclass(**KW)
+class StepTimeModel:
+    kind: str = "steps"
+    step_s: float = 5.0
+    episode_steps: int = 500
+
+
+@dataclass(**KW)
+class EventTimeModel:
+    kind: str = "event"
+    episode_orders: int = 80
+    max_time_s: float | None = None
+
+
+TimeModel = Union[StepTimeModel, EventTimeModel]
+
+
+@dataclass(**KW)
+class LayoutSpec:
+    """A validated layout. ``source_hash`` = sha256 of the canonical JSON of ``resolved()``."""
+
+    name: str
+    description: str
+    paradigm: str                               # gtp | ptg
+    geometry: Geometry
+    partitions: Partitions
+    workers: dict[str, WorkerKind]              # "agv", "picker"
+    time_model: TimeModel
+    orders: OrderProfile
+    source_hash: str = ""
+    path: str = ""                              # the file it came from ("" if built in memory)
+    orders_path: str = ""                       # the order file, "" when embedded
+
+    @property
+    def n_items(self) -> int:
+        g = self.geometry
+        if isinstance(g, GtpGeometry):
+            return g.rack_rows * g.rack_columns * g.column_length * g.column_width
+        return sum(s.n_items for s in g.sections)
+
+    def resolved(self) -> dict[str, Any]:
+        """Plain-JSON form of the spec with every default filled in (what the hash covers)."""
+        from warehouse.spec.build import spec_to_dict
+        return spec_to_dict(self)
