@@ -1,0 +1,314 @@
+"""GTP array env: TA-RWARE's goods-to-person warehouse on any compiled GTP layout.
+
+AGVs fetch shelves (racks) to delivery cells and back; picker robots must stand
+on a rack cell for an AGV to load or unload there. Agents choose target
+locations (macro actions); a built-in controller turns (a 90-degree turn costs
+a step), moves and toggles loads. Dynamics: see ``dynamics.py``; observations:
+``observations.py``; masks: ``masks.py``.
+
+| | AGV | picker |
+|---|---|---|
+| actions | 0 no-op, 1..n_delivery delivery cells, then rack locations | same index space |
+| mask | goals while carrying; empty racks when carrying, racks holding requested shelves when not; racks another AGV targets are off | racks some AGV targets and no other picker does |
+| reward | -0.001 per step, +1 per delivered requested shelf | -0.001 per step, +0.1 per load/unload it serves |
+| obs (partial) | 7 own + 4 per other agent + 2 per rack (Small 371) | 7 per AGV + 4 per picker (Small 72) |
+
+One step is ``step_seconds`` (5) simulated seconds; an episode lasts
+``max_steps`` (500) steps. Pick rate = deliveries * 3600 / (step_seconds * steps).
+
+Seed contract
+-------------
+Each env owns one ``np.random.Generator``. ``reset(seed)`` with an int seed
+replaces it by ``np.random.default_rng(seed)``; ``reset()`` / ``reset(None)``
+keeps drawing from the current generator (a fresh OS-seeded one on the very
+first reset). The generator is used, in this order, for: the agents' start cells
+(distinct highway or delivery cells, uniformly), their headings (uniform), the
+initial request queue (distinct shelves, uniformly), and then, during the
+episode, one draw per delivery for the replacement request. Nothing else is
+random, so the same seed and the same actions give the same trajectory, and a
+sequence of ``reset()`` calls after one seeded reset is reproducible.
+
+Invalid input
+-------------
+Actions outside ``[0, n_actions)`` or arrays of the wrong shape raise
+``ValueError`` naming the agent and the valid range. With ``enforce_mask=True``
+(default) an action that the last published mask forbids, given to an idle
+agent, is executed as a no-op and counted in ``info["invalid_actions"]``; with
+``enforce_mask=False`` it is executed as TA-RWARE would (the dynamics tolerate
+any target). Actions given to busy agents are ignored.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from warehouse.compile.compiled import CellType, CompiledLayout
+from warehouse.envs.api import KINDS, StepBatch
+from warehouse.envs.gtp.dynamics import GtpCore
+from warehouse.envs.gtp.masks import build_masks
+from warehouse.envs.gtp.observations import ObsLayout
+from warehouse.envs.gtp.planner import Planner
+from warehouse.envs.gtp.types import AGV, MODE_AGV_FREE, MODE_AGV_LOADED, MODE_PICKER, TOGGLE, gtp_params
+
+_COUNTERS = ("agv_dist", "picker_dist", "agv_moves", "picker_moves", "loads", "unloads")
+
+
+class GtpEnv:
+    """Deterministic array core of the GTP env (implements ``warehouse.envs.api.ArrayEnv``)."""
+
+    kinds = KINDS
+    paradigm = "gtp"
+
+    def __init__(
+        self,
+        layout: CompiledLayout,
+        *,
+        observation: str = "partial",
+        enforce_mask: bool = True,
+        loaded_agv_on_highway: bool = True,
+        max_steps: int | None = None,
+        render_mode: str | None = None,
+        **param_overrides: Any,
+    ):
+        if not isinstance(layout, CompiledLayout):
+            raise ValueError(f"GtpEnv needs a CompiledLayout, got {type(layout).__name__}")
+        if max_steps is not None:
+            param_overrides["max_steps"] = max_steps
+        self.layout = layout
+        self.params = p = gtp_params(layout, **param_overrides)
+        self.enforce_mask = bool(enforce_mask)
+        self.render_mode = render_mode
+        R, C = layout.grid_shape
+        self.grid_shape = (R, C)
+        self.n_agents = {"agv": p.n_agvs, "picker": p.n_pickers}
+        self.n_delivery = layout.n_delivery
+        self.n_items = layout.n_items
+        n_act = layout.n_locations + 1
+        self.n_actions = {"agv": n_act, "picker": n_act}
+        self.n_zones = layout.n_zones
+        zone = np.concatenate([[-1], layout.location_zone]).astype(np.int32)
+        self.action_zone = {"agv": zone, "picker": zone.copy()}
+
+        loc_rc = np.asarray(layout.location_cell, dtype=np.int64)
+        loc_cell = (loc_rc[:, 0] * C + loc_rc[:, 1]).tolist()
+        ct = layout.cell_type.ravel()
+        if np.any(ct[loc_cell[self.n_delivery:]] != CellType.RACK):
+            raise ValueError(f"layout {layout.name!r}: GTP item locations must be rack cells")
+        self.planner = Planner(layout, loaded_agv_on_highway=loaded_agv_on_highway)
+        traversable = ct != CellType.BLOCKED
+        spawn = (np.asarray(layout.highway).ravel() | (ct == CellType.DELIVERY)) & traversable
+        self._spawn_cells = np.flatnonzero(spawn)
+        if self._spawn_cells.size < p.n_agvs + p.n_pickers:
+            raise ValueError(f"layout {layout.name!r}: fewer highway cells than agents")
+        self._core = GtpCore(
+            params=p, planner=self.planner, cols=C, loc_cell=loc_cell, n_delivery=self.n_delivery,
+            delivery_cells=frozenset(loc_cell[:self.n_delivery]),
+            item_of_cell={c: i for i, c in enumerate(loc_cell[self.n_delivery:])},
+            highway_flat=self.planner.highway_flat, n_cells=R * C,
+        )
+        self._loc_cell = loc_cell
+        # Observation layout: racks in zone order (TA-RWARE's rack sections), ties by index.
+        rack_order = np.argsort(layout.location_zone[self.n_delivery:], kind="stable")
+        self._obs = ObsLayout(p.n_agvs, p.n_pickers, self.n_items, rack_order, observation)
+        self.observation = observation
+        self.obs_dim = dict(self._obs.dim)
+        self.manager_obs_dim = int(self._obs.manager_idx.size)
+        self.state_dim = int(self._obs.state_idx.size)
+        cell_rc = np.stack(np.divmod(np.arange(R * C), C), axis=1).astype(np.float32)
+        self._cell_rc = cell_rc
+        self._target_rc = np.concatenate([[[0.0, 0.0]], loc_rc]).astype(np.float32)  # row 0: no target
+        self._rng: np.random.Generator | None = None
+        self._source: np.ndarray | None = None
+        self._mask: dict[str, np.ndarray] | None = None
+        self._steps = 0
+        self._totals: dict[str, float] = {}
+
+    # -- ArrayEnv -------------------------------------------------------------------------------
+    def reset(self, seed: int | None = None) -> StepBatch:
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        elif self._rng is None:
+            self._rng = np.random.default_rng()
+        rng, p = self._rng, self.params
+        n = p.n_agvs + p.n_pickers
+        cells = rng.choice(self._spawn_cells, size=n, replace=False)
+        headings = rng.integers(0, 4, size=n)
+        requests = rng.choice(self.n_items, size=p.request_queue, replace=False)
+        self._core.reset([int(c) for c in cells], [int(h) for h in headings],
+                         [int(s) for s in requests], self.n_items)
+        self._steps = 0
+        self._totals = {k: 0 for k in ("deliveries", "clashes", "stucks", "invalid_actions",
+                                       "agv_idle", "picker_idle", *_COUNTERS)}
+        zero = {k: np.zeros(v, dtype=np.float32) for k, v in self.n_agents.items()}
+        return self._batch(zero, done=False, info={}, elapsed=0.0)
+
+    def step(self, actions: dict[str, np.ndarray]) -> StepBatch:
+        if self._rng is None:
+            raise RuntimeError("call reset() before step()")
+        if self._steps >= self.params.max_steps:
+            raise RuntimeError("episode is over; call reset()")
+        flat, invalid = self._check_actions(actions)
+        core, p = self._core, self.params
+        counters = dict.fromkeys(_COUNTERS, 0)
+        reward = np.full(core.n, -0.001, dtype=np.float64)
+        core.assign(flat, counters)
+        clashes = core.resolve_moves()
+        stucks = core.resolve_stuck()
+        core.execute(reward, counters)
+        deliveries = core.deliver(reward, self._rng)
+        core.end_step()
+        self._steps += 1
+        req = core.req
+        agv_idle = sum(1 for i in core.agvs if req[i] == 0 or req[i] == TOGGLE)
+        picker_idle = sum(1 for i in core.pickers if req[i] == 0 or req[i] == TOGGLE)
+        info = {"deliveries": deliveries, "clashes": clashes, "stucks": stucks,
+                "invalid_actions": invalid, "agv_idle": agv_idle, "picker_idle": picker_idle, **counters}
+        for k, v in info.items():
+            self._totals[k] += v
+        done = self._steps >= p.max_steps
+        if done:
+            info["episode"] = self.episode_stats()
+        na = p.n_agvs
+        rew = {"agv": reward[:na].astype(np.float32), "picker": reward[na:].astype(np.float32)}
+        return self._batch(rew, done=done, info=info, elapsed=p.step_seconds)
+
+    def manager_obs(self) -> np.ndarray:
+        return self._source[self._obs.manager_idx]
+
+    def state(self) -> np.ndarray:
+        return self._source[self._obs.state_idx]
+
+    def pick_rate(self) -> float:
+        if self._steps == 0:
+            return 0.0
+        return self._totals["deliveries"] * 3600.0 / (self.params.step_seconds * self._steps)
+
+    # -- helpers for heuristics and tools -----------------------------------------------------
+    @property
+    def steps(self) -> int:
+        return self._steps
+
+    @property
+    def core(self) -> GtpCore:
+        """Read-only view of the dynamics state (positions, targets, shelves, requests)."""
+        return self._core
+
+    def location_cell(self, loc: int) -> int:
+        return self._loc_cell[loc]
+
+    def path_length(self, agent: int, loc: int) -> int:
+        """Length of the path agent ``agent`` (global index, AGVs first) would plan to ``loc``."""
+        core = self._core
+        return len(self.planner.plan(core.mode(agent), core.pos[agent], self._loc_cell[loc]))
+
+    def plan_length_from(self, mode: int, cell: int, loc: int) -> int:
+        return len(self.planner.plan(mode, cell, self._loc_cell[loc]))
+
+    def empty_racks(self) -> np.ndarray:
+        """bool [n_items]: rack locations an AGV may return a shelf to (TA-RWARE's rule)."""
+        return self._empty
+
+    def episode_stats(self) -> dict[str, float]:
+        t = dict(self._totals)
+        t["steps"] = self._steps
+        t["pick_rate"] = self.pick_rate()
+        return t
+
+    def render(self, mode: str | None = None):
+        from warehouse.envs.gtp.render import render_ansi, render_rgb
+        mode = mode or self.render_mode or "rgb_array"
+        if mode == "rgb_array":
+            return render_rgb(self)
+        if mode == "ansi":
+            return render_ansi(self)
+        raise ValueError(f"render mode must be 'rgb_array' or 'ansi', got {mode!r}")
+
+    # -- internals ------------------------------------------------------------------------------
+    def _check_actions(self, actions: dict[str, np.ndarray]) -> tuple[list[int], int]:
+        if not isinstance(actions, dict):
+            raise ValueError(f"actions must be a dict kind -> int array, got {type(actions).__name__}")
+        out: list[int] = []
+        invalid = 0
+        for kind in self.kinds:
+            n = self.n_agents[kind]
+            a = actions.get(kind)
+            if a is None:
+                if n:
+                    raise ValueError(f"actions lack kind {kind!r} ({n} agents)")
+                continue
+            a = np.asarray(a)
+            if a.shape != (n,):
+                raise ValueError(f"actions[{kind!r}] must have shape ({n},), got {a.shape}")
+            if a.size and not np.issubdtype(a.dtype, np.integer):
+                if not np.all(np.mod(a, 1) == 0):
+                    raise ValueError(f"actions[{kind!r}] must be integers, got dtype {a.dtype}")
+            a = a.astype(np.int64)
+            hi = self.n_actions[kind]
+            bad = np.flatnonzero((a < 0) | (a >= hi))
+            if bad.size:
+                j = int(bad[0])
+                raise ValueError(f"{kind}_{j}: action {int(a[j])} out of range; valid actions are 0..{hi - 1}")
+            if self.enforce_mask and self._mask is not None:
+                offset = 0 if kind == "agv" else self.params.n_agvs
+                idle = ~np.array(self._core.busy[offset:offset + n], dtype=bool)
+                allowed = self._mask[kind][np.arange(n), a].astype(bool)
+                reject = idle & ~allowed
+                if reject.any():
+                    invalid += int(reject.sum())
+                    a = np.where(reject, 0, a)
+            out.extend(a.tolist())
+        return out, invalid
+
+    def _batch(self, reward: dict[str, np.ndarray], *, done: bool, info: dict, elapsed: float) -> StepBatch:
+        core, o = self._core, self._obs
+        na = self.params.n_agvs
+        S = np.zeros(o.size, dtype=np.float32)
+        pos = np.array(core.pos, dtype=np.int64)
+        S[o.pos_idx] = self._cell_rc[pos]
+        target = np.array(core.target, dtype=np.int64)
+        S[o.target_idx] = self._target_rc[target + 1]
+        carry = np.array(core.carrying[:na], dtype=np.int64)
+        carrying = carry >= 0
+        req = np.array(core.req, dtype=np.int64)
+        stationary = (req == 0) | (req == TOGGLE)
+        S[o.status_idx[:, 0]] = carrying
+        S[o.status_idx[:, 1]] = carrying & core.requested[np.maximum(carry, 0)]
+        S[o.status_idx[:, 2]] = req[:na] == TOGGLE
+        occ_shelf = core.shelf_loc >= 0
+        occupied = np.zeros(self.n_items, dtype=bool)
+        occupied[core.shelf_loc[occ_shelf]] = True
+        requested = np.zeros(self.n_items, dtype=bool)
+        requested[core.shelf_loc[occ_shelf & core.requested]] = True
+        racks = S[o.n_agents_len:].reshape(-1, 2)
+        racks[:, 0] = occupied[o.rack_order]
+        racks[:, 1] = requested[o.rack_order]
+        self._source = S
+        # A rack cell is free for a returning shelf unless a loaded AGV stands on it (TA-RWARE).
+        empty = ~occupied
+        blockers = carrying & stationary[:na]
+        if blockers.any():
+            cells = pos[:na][blockers]
+            item = np.array([core.item_of_cell.get(int(c), -1) for c in cells], dtype=np.int64)
+            empty[item[item >= 0]] = False
+        self._empty = empty
+        mask = build_masks(
+            n_delivery=self.n_delivery, n_actions=self.n_actions["agv"], carrying=carrying,
+            requested=requested, empty=empty, agv_targets=target[:na], picker_targets=target[na:],
+        )
+        self._mask = mask
+        busy = np.array(core.busy, dtype=bool)
+        obs = {"agv": S[o.gather["agv"]], "picker": S[o.gather["picker"]]}
+        return StepBatch(
+            obs=obs,
+            mask={k: v.copy() for k, v in mask.items()},
+            reward=reward,
+            deciding={"agv": ~busy[:na], "picker": ~busy[na:]},
+            done=done,
+            elapsed_s=elapsed,
+            info=info,
+        )
+
+
+__all__ = ["GtpEnv", "MODE_AGV_FREE", "MODE_AGV_LOADED", "MODE_PICKER", "AGV"]

@@ -1,0 +1,130 @@
+"""Hand-built GTP layouts for tests and benchmarks (no schema or compiler needed).
+
+``layout_from_ascii`` turns a small character map into a CompiledLayout:
+
+    ``.`` highway   ``x`` rack (shelf cell)   ``g`` delivery (goal)   ``#`` blocked
+
+Locations follow the contract: delivery first, then items, each in TA-RWARE's
+column-major order (column outer, row inner). Zones are the 4-connected groups
+of rack cells, numbered in the order their first cell appears.
+``tarware_ascii`` draws TA-RWARE's parametric warehouse.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+from warehouse.compile.compiled import CellType, CompiledLayout
+
+_CHAR_TYPE = {".": CellType.HIGHWAY, "x": CellType.RACK, "g": CellType.DELIVERY, "#": CellType.BLOCKED}
+
+
+def tarware_ascii(shelf_rows: int, shelf_columns: int, column_height: int = 8) -> list[str]:
+    """TA-RWARE's grid: 2-lane highways around 2-wide rack columns, goals on the bottom row."""
+    lanes, width, bottom = 2, 2, 2
+    rows = lanes + (column_height + lanes) * shelf_rows + bottom + 1
+    cols = lanes + (width + lanes) * shelf_columns
+    hy = {i + j for i in range(0, rows, column_height + lanes) for j in range(lanes)}
+    hx = {i + j for i in range(0, cols, width + lanes) for j in range(lanes)}
+    out = []
+    for r in range(rows):
+        line = []
+        for c in range(cols):
+            if r == rows - 1 and c not in hx:
+                line.append("g")
+            elif c in hx or r in hy or r >= rows - 1 - bottom:
+                line.append(".")
+            else:
+                line.append("x")
+        out.append("".join(line))
+    return out
+
+
+def layout_from_ascii(
+    rows: list[str],
+    *,
+    n_agvs: int,
+    n_pickers: int,
+    request_queue: int,
+    max_steps: int = 500,
+    column_length: int = 8,
+    name: str = "ascii",
+) -> CompiledLayout:
+    grid = np.array([[int(_CHAR_TYPE[ch]) for ch in line] for line in rows], dtype=np.int8)
+    R, C = grid.shape
+    traversable = grid != CellType.BLOCKED
+    cell_node = np.full(R * C, -1, dtype=np.int32)
+    node_cell = np.flatnonzero(traversable.ravel()).astype(np.int32)
+    cell_node[node_cell] = np.arange(node_cell.size, dtype=np.int32)
+    indptr, indices = [0], []
+    for cell in node_cell:
+        r, c = divmod(int(cell), C)
+        for dr, dc in ((-1, 0), (0, 1), (1, 0), (0, -1)):
+            rr, cc = r + dr, c + dc
+            if 0 <= rr < R and 0 <= cc < C and traversable[rr, cc]:
+                indices.append(cell_node[rr * C + cc])
+        indptr.append(len(indices))
+    deliveries = [(r, c) for c in range(C) for r in range(R) if grid[r, c] == CellType.DELIVERY]
+    items = [(r, c) for c in range(C) for r in range(R) if grid[r, c] == CellType.RACK]
+    loc = np.array(deliveries + items, dtype=np.int32).reshape(-1, 2)
+    # Zones: 4-connected groups of rack cells.
+    zone_of = {}
+    n_zones = 0
+    for rc in items:
+        if rc in zone_of:
+            continue
+        queue = deque([rc])
+        zone_of[rc] = n_zones
+        while queue:
+            r, c = queue.popleft()
+            for dr, dc in ((-1, 0), (0, 1), (1, 0), (0, -1)):
+                nb = (r + dr, c + dc)
+                if 0 <= nb[0] < R and 0 <= nb[1] < C and grid[nb] == CellType.RACK and nb not in zone_of:
+                    zone_of[nb] = n_zones
+                    queue.append(nb)
+        n_zones += 1
+    zone = np.array([n_zones] * len(deliveries) + [zone_of[rc] for rc in items], dtype=np.int32)
+    loc_node = cell_node[loc[:, 0] * C + loc[:, 1]]
+    # BFS distances between location nodes (1 m cells).
+    indptr_a = np.array(indptr, dtype=np.int32)
+    indices_a = np.array(indices, dtype=np.int32)
+    uniq, inv = np.unique(loc_node, return_inverse=True)
+    dist = np.full((uniq.size, uniq.size), np.inf, dtype=np.float32)
+    for i, src in enumerate(uniq):
+        d = np.full(node_cell.size, -1, dtype=np.int64)
+        d[src] = 0
+        q = deque([int(src)])
+        while q:
+            u = q.popleft()
+            for v in indices_a[indptr_a[u]:indptr_a[u + 1]]:
+                if d[v] < 0:
+                    d[v] = d[u] + 1
+                    q.append(int(v))
+        reach = d[uniq] >= 0
+        dist[i, reach] = d[uniq][reach]
+    highway = grid == CellType.HIGHWAY
+    return CompiledLayout(
+        name=name, paradigm="gtp", source_hash="ascii", grid_shape=(R, C), cell_type=grid,
+        row_pitch_m=np.ones(R), col_pitch_m=np.ones(C), node_cell=node_cell, cell_node=cell_node,
+        csr_indptr=indptr_a, csr_indices=indices_a, csr_length_m=np.ones(indices_a.size),
+        n_delivery=len(deliveries), location_cell=loc, location_node=loc_node.astype(np.int32),
+        location_zone=zone, location_level=np.zeros(loc.shape[0], dtype=np.int8),
+        location_aisle=np.full(loc.shape[0], -1, dtype=np.int32),
+        location_section=np.zeros(loc.shape[0], dtype=np.int32),
+        zone_names=tuple(f"zone{i}" for i in range(n_zones)), highway=highway,
+        location_dist_index=inv.astype(np.int32), dist_m=dist,
+        workers={"agv": {"count": n_agvs}, "picker": {"count": n_pickers}},
+        time_model={"step_seconds": 5.0},
+        episode={"steps": max_steps, "request_queue": request_queue},
+        meta={"column_length": column_length},
+    )
+
+
+def tarware_layout(size: str = "small", **kw) -> CompiledLayout:
+    """TA-RWARE's Small (2x5, 8 AGVs, 4 pickers, 20 requests) or Large (4x7, 14, 7, 60)."""
+    shape, agvs, pickers, queue = {"small": ((2, 5), 8, 4, 20), "large": ((4, 7), 14, 7, 60)}[size]
+    args = dict(n_agvs=agvs, n_pickers=pickers, request_queue=queue, name=f"tarware-{size}")
+    args.update(kw)
+    return layout_from_ascii(tarware_ascii(*shape), **args)

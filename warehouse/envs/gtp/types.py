@@ -1,0 +1,99 @@
+"""Constants and parameters of the GTP (TA-RWARE) dynamics.
+
+Everything tunable lives in :class:`GtpParams`, read from a CompiledLayout by
+:func:`gtp_params`; the step code never holds magic numbers.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from warehouse.compile.compiled import CompiledLayout
+
+# Micro actions an agent executes in one step.
+NOOP, LEFT, RIGHT, FORWARD, TOGGLE = 0, 1, 2, 3, 4
+
+# Headings, clockwise: index + 1 is a right turn, index - 1 a left turn.
+UP, RIGHT_DIR, DOWN, LEFT_DIR = 0, 1, 2, 3
+HEADING_DELTA = ((-1, 0), (0, 1), (1, 0), (0, -1))  # (drow, dcol) per heading
+
+# Planner modes: which cells an agent may route through.
+MODE_AGV_FREE = 0     # empty-handed AGV: every traversable cell (it drives under shelves)
+MODE_AGV_LOADED = 1   # AGV carrying a shelf: highways and delivery cells
+MODE_PICKER = 2       # picker robot: highways only (never delivery cells)
+
+AGV, PICKER = 0, 1    # agent kind codes in the per-agent arrays
+
+
+@dataclass(frozen=True)
+class GtpParams:
+    """Counts and thresholds of one GTP scenario."""
+
+    n_agvs: int
+    n_pickers: int
+    request_queue: int          # concurrently requested shelves
+    max_steps: int = 500        # episode length in steps
+    step_seconds: float = 5.0   # simulated seconds per step (pick rate = deliveries*3600/(5*steps))
+    column_length: int = 8      # rack column length: sets the stuck release threshold
+    stuck_threshold: int = 5    # steps without moving before a re-plan
+    fixing_clash_steps: int = 4  # cool-down after a clash during which no new clash is counted
+
+    @property
+    def stuck_release(self) -> int:
+        """An agent still stuck after more than this many steps is freed and counted stuck."""
+        return self.stuck_threshold + self.column_length + 2
+
+
+def _first(d: dict[str, Any], *keys: str) -> Any:
+    for key in keys:
+        cur: Any = d
+        ok = True
+        for part in key.split("."):
+            if isinstance(cur, dict) and part in cur:
+                cur = cur[part]
+            else:
+                ok = False
+                break
+        if ok and cur is not None:
+            return cur
+    return None
+
+
+def gtp_params(layout: CompiledLayout, **overrides: Any) -> GtpParams:
+    """Read the GTP scenario parameters from a compiled layout.
+
+    Looks in ``layout.workers`` (AGV / picker counts), ``layout.episode`` (steps,
+    requested shelves), ``layout.time_model`` (seconds per step) and
+    ``layout.meta`` (rack column length). ``overrides`` win over the layout.
+    """
+    if layout.paradigm != "gtp":
+        raise ValueError(
+            f"layout {layout.name!r} has paradigm {layout.paradigm!r}; the GTP env needs a 'gtp' layout"
+        )
+    w, e, t, m = layout.workers or {}, layout.episode or {}, layout.time_model or {}, layout.meta or {}
+    values = dict(
+        n_agvs=_first(w, "agv.count", "agvs.count", "n_agvs", "agvs", "agv"),
+        n_pickers=_first(w, "picker.count", "pickers.count", "n_pickers", "pickers", "picker"),
+        request_queue=_first(e, "request_queue", "requested", "concurrent_requests", "request_queue_size",
+                             "orders.concurrent") or _first(layout.orders or {}, "concurrent", "request_queue",
+                                                            "requested", "concurrent_requests"),
+        max_steps=_first(e, "steps", "max_steps", "episode_steps"),
+        step_seconds=_first(t, "step_seconds", "seconds_per_step", "step_s", "tick_s"),
+        column_length=_first(m, "column_length", "geometry.column_length", "column_height",
+                             "geometry.column_height"),
+    )
+    values = {k: v for k, v in values.items() if v is not None and not isinstance(v, dict)}
+    values.update(overrides)
+    missing = [k for k in ("n_agvs", "n_pickers", "request_queue") if k not in values]
+    if missing:
+        raise ValueError(f"layout {layout.name!r} lacks GTP parameters {missing}")
+    ints = {"n_agvs", "n_pickers", "request_queue", "max_steps", "column_length",
+            "stuck_threshold", "fixing_clash_steps"}
+    values = {k: (int(v) if k in ints else float(v)) for k, v in values.items()}
+    p = GtpParams(**values)
+    if p.n_agvs < 1 or p.n_pickers < 0 or p.request_queue < 1 or p.max_steps < 1:
+        raise ValueError(f"layout {layout.name!r}: bad GTP parameters {p}")
+    if p.request_queue > layout.n_items:
+        raise ValueError(f"layout {layout.name!r}: request_queue {p.request_queue} > {layout.n_items} shelves")
+    return p
