@@ -29,6 +29,15 @@ std::string shape_str(const py::array& a) {
 
 // Checks dtype T (or, with bool_ok, numpy bool for uint8 masks), C-contiguity and
 // number of dimensions; returns the data pointer.
+// Lists and other non-arrays are refused (not converted): a silent conversion
+// would pick int64/float64 and fail the dtype check with a less clear message.
+py::array as_array(const char* fn, const char* name, const py::object& obj) {
+    if (!py::isinstance<py::array>(obj))
+        throw py::value_error(std::string(fn) + ": " + name + " must be a numpy array, got " +
+                              py::str(py::type::of(obj).attr("__name__")).cast<std::string>());
+    return obj.cast<py::array>();
+}
+
 template <class T>
 const T* checked(const char* fn, const char* name, const py::array& a, py::ssize_t ndim, bool bool_ok = false) {
     const bool dtype_ok = a.dtype().is(py::dtype::of<T>()) || (bool_ok && a.dtype().is(py::dtype::of<bool>()));
@@ -83,9 +92,13 @@ auto with_name(const char* fn, F&& f) -> decltype(f()) {
     }
 }
 
-warehouse::RowMatrixXd py_distance_matrix(const py::array& indptr, const py::array& indices, const py::array& lengths,
-                                          const py::array& sources, const py::array& targets, int threads) {
+warehouse::RowMatrixXd py_distance_matrix(const py::object& indptr_obj, const py::object& indices_obj,
+                                          const py::object& lengths_obj, const py::object& sources_obj,
+                                          const py::object& targets_obj, int threads) {
     const char* fn = "distance_matrix";
+    const py::array indptr = as_array(fn, "indptr", indptr_obj), indices = as_array(fn, "indices", indices_obj),
+                    lengths = as_array(fn, "lengths", lengths_obj), sources = as_array(fn, "sources", sources_obj),
+                    targets = as_array(fn, "targets", targets_obj);
     const CsrGraph g = graph_of(fn, indptr, indices, lengths);
     const auto* src = checked<std::int32_t>(fn, "sources", sources, 1);
     const auto* tgt = checked<std::int32_t>(fn, "targets", targets, 1);
@@ -97,9 +110,13 @@ warehouse::RowMatrixXd py_distance_matrix(const py::array& indptr, const py::arr
     });
 }
 
-py::tuple py_shortest_paths(const py::array& indptr, const py::array& indices, const py::array& lengths,
-                            const py::array& starts, const py::array& goals, const py::object& allowed, int threads) {
+py::tuple py_shortest_paths(const py::object& indptr_obj, const py::object& indices_obj, const py::object& lengths_obj,
+                            const py::object& starts_obj, const py::object& goals_obj, const py::object& allowed,
+                            int threads) {
     const char* fn = "shortest_paths";
+    const py::array indptr = as_array(fn, "indptr", indptr_obj), indices = as_array(fn, "indices", indices_obj),
+                    lengths = as_array(fn, "lengths", lengths_obj), starts = as_array(fn, "starts", starts_obj),
+                    goals = as_array(fn, "goals", goals_obj);
     const CsrGraph g = graph_of(fn, indptr, indices, lengths);
     const auto* s = checked<std::int32_t>(fn, "starts", starts, 1);
     const auto* t = checked<std::int32_t>(fn, "goals", goals, 1);
@@ -110,9 +127,7 @@ py::tuple py_shortest_paths(const py::array& indptr, const py::array& indices, c
     const std::uint8_t* mask = nullptr;
     py::array allowed_arr;
     if (!allowed.is_none()) {
-        if (!py::isinstance<py::array>(allowed))
-            throw py::value_error(std::string(fn) + ": allowed must be a uint8 numpy array of shape (n,) or None");
-        allowed_arr = allowed.cast<py::array>();
+        allowed_arr = as_array(fn, "allowed", allowed);
         mask = checked<std::uint8_t>(fn, "allowed", allowed_arr, 1, /*bool_ok=*/true);
         if (allowed_arr.shape(0) != g.n)
             throw py::value_error(std::string(fn) + ": allowed must have one entry per node (" + std::to_string(g.n) +
@@ -126,9 +141,11 @@ py::tuple py_shortest_paths(const py::array& indptr, const py::array& indices, c
     return to_python(std::move(batch));
 }
 
-py::tuple py_grid_paths(const py::array& passable, const py::array& starts, const py::array& goals, bool turn_penalty,
-                        bool first_reached) {
+py::tuple py_grid_paths(const py::object& passable_obj, const py::object& starts_obj, const py::object& goals_obj,
+                        bool turn_penalty, bool first_reached) {
     const char* fn = "grid_paths";
+    const py::array passable = as_array(fn, "passable", passable_obj), starts = as_array(fn, "starts", starts_obj),
+                    goals = as_array(fn, "goals", goals_obj);
     const auto* grid = checked<std::uint8_t>(fn, "passable", passable, 2, /*bool_ok=*/true);
     const auto* s = checked<std::int32_t>(fn, "starts", starts, 2);
     const auto* t = checked<std::int32_t>(fn, "goals", goals, 2);
