@@ -29,6 +29,7 @@ import json
 import math
 import os
 import time
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
@@ -261,7 +262,7 @@ def synthetic_runner(spec: RunSpec, run_dir: Path) -> dict:
         for e in range(len(log.rows), spec.episodes):
             if spec.seed in opts.get("fail_seeds", ()) and e >= spec.episodes // 2:
                 raise RuntimeError(f"synthetic failure of seed {spec.seed} at episode {e}")
-            rng = np.random.default_rng(episode_seed(spec.seed, e))
+            rng = np.random.default_rng([episode_seed(spec.seed, e), zlib.crc32(spec.key.encode())])
             trend = 1.0 - math.exp(-(e + 1) / tau) if learns else 1.0
             rate = level * (0.4 + 0.6 * trend) + rng.normal(0.0, 0.02 * scale)
             if opts.get("sleep_s"):

@@ -1,0 +1,157 @@
+"""The report on a tiny synthetic results folder: cells, parse-back, figures, CLI."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from warehouse.cli import main
+from warehouse.experiments import curves, report, table
+
+TINY = Path(__file__).parent / "data" / "results" / "tiny"
+REPS = 1000
+
+
+def _finals(layout: str, algo: str) -> list[float]:
+    return [json.loads((d / "final.json").read_text())["pick_rate_final"]
+            for d in sorted((TINY / layout / algo).glob("seed_*")) if (d / "final.json").exists()]
+
+
+@pytest.fixture(scope="module")
+def written(tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    rep = report.write_report([TINY], out, reps=REPS)
+    return rep, out
+
+
+def test_records_found_with_their_status():
+    recs = report.load_results([TINY])
+    assert len(recs) == 22
+    by_status = {s: sum(r.status == s for r in recs) for s in ("done", "partial", "failed")}
+    assert by_status == {"done": 21, "partial": 0, "failed": 1}
+    failed = next(r for r in recs if r.status == "failed")
+    assert (failed.layout, failed.algo, failed.seed, failed.score) == ("gtp_small", "snac", 0, None)
+    assert "synthetic failure" in failed.error
+
+
+def test_cells_are_means_over_seeds_of_final_pick_rates():
+    rep = report.build_report([TINY], reps=REPS)
+    t = rep.table
+    assert t.algos == ["fm", "pdm", "cta", "iac", "hseac"]       # paper order; the failed SNAC run is out
+    assert t.layouts == ["ptg_small", "gtp_small"]
+    for (algo, layout), iv in t.cells.items():
+        finals = _finals(layout, algo)
+        assert iv.point == pytest.approx(np.mean(finals), rel=1e-12)
+        assert iv.lo <= iv.point <= iv.hi and iv.n == 3
+    assert t.cell("fm", "gtp_small") is None
+    assert t.baselines == {"ptg_small": "fm", "gtp_small": "cta"}
+    # Normalised aggregate: mean over layouts of (algo mean / best heuristic mean).
+    agg = t.aggregates["hseac"]["norm_mean"]
+    expect = np.mean([np.mean(_finals("ptg_small", "hseac")) / np.mean(_finals("ptg_small", "fm")),
+                      np.mean(_finals("gtp_small", "hseac")) / np.mean(_finals("gtp_small", "cta"))])
+    assert agg.point == pytest.approx(expect, rel=1e-12)
+    assert t.aggregates["fm"]["norm_mean"].point == pytest.approx(1.0)
+
+
+def test_written_table_parses_back_to_the_computed_cells(written):
+    rep, out = written
+    parsed = table.parse_markdown((out / "table.md").read_text())
+    cells = json.loads((out / "table.json").read_text())["cells"]
+    assert len(cells) == len(rep.table.cells) == 7
+    for c in cells:
+        mean, half = parsed[(table.algo_label(c["algo"]), table.layout_label(c["layout"]))]
+        assert mean == pytest.approx(c["mean"], abs=0.051)
+        assert half == pytest.approx(c["halfwidth"], abs=0.051)
+    # report.md carries the same table, the gains and the failed run.
+    md = (out / "report.md").read_text()
+    assert table.parse_markdown(md) == parsed
+    assert "Relative gains over the heuristics" in md and "vs FM" in md and "vs CTA" in md
+    assert "failed: `gtp_small/snac/seed_0`" in md
+    assert "![PTG learning curves](curves_ptg.png)" in md
+    rows = (out / "table.csv").read_text().splitlines()
+    assert rows[0].split(",")[:4] == ["algo", "layout", "mean", "lo"]
+
+
+def test_figures_are_valid_png_and_svg(written):
+    from PIL import Image
+
+    _, out = written
+    for para in ("ptg", "gtp"):
+        png = out / f"curves_{para}.png"
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        with Image.open(png) as im:
+            im.verify()
+        with Image.open(png) as im:
+            assert im.size[0] > 300 and im.size[1] > 200
+        root = ET.parse(out / f"curves_{para}.svg").getroot()
+        assert root.tag.endswith("svg")
+
+
+def test_gains_against_the_heuristics(written):
+    rep, _ = written
+    g = next(g for g in rep.gains if (g.algo, g.baseline, g.layout) == ("hseac", "fm", "ptg_small"))
+    expect = 100 * (np.mean(_finals("ptg_small", "hseac")) / np.mean(_finals("ptg_small", "fm")) - 1)
+    assert g.percent.point == pytest.approx(expect, rel=1e-9)
+    assert g.percent.lo <= g.percent.point <= g.percent.hi
+    assert not any(g.algo in ("fm", "pdm", "cta") for g in rep.gains)
+
+
+def test_partial_runs_only_on_request_and_flagged():
+    rep = report.build_report([TINY], reps=REPS, include_partial=True)
+    assert ("snac", "gtp_small") in rep.table.cells and ("snac", "gtp_small") in rep.table.partial
+    assert "43." in table.to_markdown(rep.table) and "*" in table.to_markdown(rep.table)
+    assert "unfinished" in table.to_terminal(rep.table)
+
+
+def test_last_k_rescoring_uses_progress(tmp_path):
+    rep = report.build_report([TINY], reps=100, last=5)
+    rows = (TINY / "ptg_small/iac/seed_1/progress.csv").read_text().splitlines()[1:]
+    last5 = np.mean([float(r.split(",")[2]) for r in rows[-5:]])
+    rec = next(r for r in rep.records if (r.layout, r.algo, r.seed) == ("ptg_small", "iac", 1))
+    assert rec.score == pytest.approx(last5)
+
+
+def test_runs_without_spec_are_identified_by_path_and_duplicates_refused(tmp_path):
+    run = tmp_path / "a" / "ptg_small" / "iac" / "seed_7"
+    shutil.copytree(TINY / "ptg_small/iac/seed_0", run)
+    (run / "spec.json").unlink()
+    (run / "config.json").unlink()
+    recs = report.load_results([tmp_path / "a"])
+    assert [(r.layout, r.algo, r.seed, r.status) for r in recs] == [("ptg_small", "iac", 7, "done")]
+    shutil.copytree(run, tmp_path / "b" / "x" / "ptg_small" / "iac" / "seed_7")
+    with pytest.raises(ValueError, match="found twice"):
+        report.load_results([tmp_path / "a", tmp_path / "b"])
+
+
+def test_cli_prints_the_table_and_writes_the_folder(tmp_path, capsys):
+    assert main(["report", str(TINY), "--reps", "300"]) == 0
+    text = capsys.readouterr().out
+    assert "HSEAC" in text and "PTG Small" in text and "±" in text
+    out = tmp_path / "rep"
+    assert main(["report", str(TINY), "-o", str(out), "--reps", "300", "--format", "markdown", "--no-curves"]) == 0
+    assert table.parse_markdown(capsys.readouterr().out) == table.parse_markdown((out / "table.md").read_text())
+    assert not list(out.glob("*.png"))
+    assert main(["report", str(tmp_path / "nothing")]) == 1
+
+
+def test_smoothing_and_binning():
+    np.testing.assert_allclose(curves.smooth(np.array([1.0, 3.0, 5.0, 7.0]), 2), [1.0, 2.0, 4.0, 6.0])
+    b = curves.binned(np.array([1.0, 2.0, 3.0, 4.0]), np.array([1.0, 2.0, 3.0, 4.0]), np.array([0.0, 2.0, 4.0, 6.0]))
+    np.testing.assert_allclose(b[:2], [1.5, 3.5])
+    assert np.isnan(b[2])
+
+
+def test_learning_curves_rise_for_learners_and_stay_flat_for_heuristics():
+    recs = report.load_results([TINY])
+    cs = curves.learning_curves(recs, reps=200)
+    assert set(cs) == {"ptg", "gtp"}
+    by_algo = {c.algo: c for c in cs["ptg"]["ptg_small"]}
+    assert by_algo["fm"].flat and np.ptp(by_algo["fm"].mean) == 0
+    hseac = by_algo["hseac"]
+    assert not hseac.flat and hseac.mean[-1] > hseac.mean[0]
+    assert np.all(hseac.lo <= hseac.mean + 1e-9) and np.all(hseac.mean <= hseac.hi + 1e-9)

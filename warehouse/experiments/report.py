@@ -1,0 +1,253 @@
+"""The report of one or more results folders: table, learning curves, markdown summary.
+
+``load_results(roots)`` finds every run folder under the roots (any folder with a
+``final.json``, ``progress.csv``, ``spec.json`` or ``config.json``), identified as
+``<layout>/<algo>/seed_<s>`` by its ``spec.json`` (written by the sweep) or else
+its path. A run's score is ``final.json``'s ``pick_rate_final`` (the mean of its
+last 50 episodes, per the run-folder contract); with ``last=K`` it is recomputed
+from the last K rows of ``progress.csv``. Unfinished runs are left out of the
+table unless ``include_partial`` (then their progress so far counts, flagged).
+
+``write_report(roots, out)`` writes into ``out``: ``report.md``, ``table.md``,
+``table.csv``, ``table.json``, ``table.tex``, ``table.txt``, ``gains.csv`` and
+``curves_<paradigm>.{png,svg}``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from warehouse.experiments import curves as curves_mod
+from warehouse.experiments import table as table_mod
+from warehouse.experiments.bootstrap import DEFAULT_CI, DEFAULT_REPS
+from warehouse.experiments.runners import FINAL_WINDOW, HEURISTICS, layout_key, read_json, read_progress
+from warehouse.experiments.table import algo_label, layout_label
+
+RUN_FILES = ("final.json", "progress.csv", "spec.json", "config.json")
+_SEED_DIR = re.compile(r"^seed_(\d+)$")
+
+
+@dataclass
+class RunRecord:
+    path: Path
+    algo: str
+    layout: str
+    seed: int
+    status: str                  # done | partial | failed
+    final: dict = field(default_factory=dict)
+    episodes: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    pick_rate: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    score: float | None = None   # what the table uses
+    error: str | None = None
+
+
+def _identify(folder: Path) -> tuple[str, str, int] | None:
+    spec = read_json(folder / "spec.json")
+    if spec and {"algo", "layout", "seed"} <= spec.keys():
+        return str(spec["algo"]).lower(), layout_key(str(spec["layout"])), int(spec["seed"])
+    m = _SEED_DIR.match(folder.name)
+    if m and folder.parent != folder and folder.parent.parent != folder.parent:
+        return folder.parent.name.lower(), folder.parent.parent.name, int(m.group(1))
+    config = read_json(folder / "config.json") or {}
+    if {"algo", "layout", "seed"} <= config.keys():
+        return str(config["algo"]).lower(), layout_key(str(config["layout"])), int(config["seed"])
+    return None
+
+
+def load_run(folder: Path, *, last: int | None = None, include_partial: bool = False) -> RunRecord | None:
+    ident = _identify(folder)
+    if ident is None:
+        return None
+    algo, layout, seed = ident
+    final = read_json(folder / "final.json") or {}
+    rows = read_progress(folder / "progress.csv")
+    try:
+        episodes = np.array([float(r["episode"]) for r in rows])
+        rates = np.array([float(r["pick_rate"]) for r in rows])
+    except (KeyError, ValueError):
+        episodes = rates = np.zeros(0)
+    done = final.get("status") == "done"
+    status = "done" if done else ("failed" if (folder / "error.txt").exists() else "partial")
+    rec = RunRecord(folder, algo, layout, seed, status, final, episodes, rates)
+    if (folder / "error.txt").exists() and not done:
+        lines = (folder / "error.txt").read_text().strip().splitlines()
+        rec.error = lines[-1] if lines else "error"
+    window = last or FINAL_WINDOW
+    if done and last is None and "pick_rate_final" in final:
+        rec.score = float(final["pick_rate_final"])
+    elif (done or include_partial) and rates.size:
+        rec.score = float(np.mean(rates[-window:]))
+    return rec
+
+
+def load_results(roots: Sequence[str | Path], *, last: int | None = None,
+                 include_partial: bool = False) -> list[RunRecord]:
+    """Every run folder under ``roots``; a run found twice (same layout/algo/seed) is an error."""
+    records: dict[tuple[str, str, int], RunRecord] = {}
+    for root in map(Path, roots):
+        if not root.is_dir():
+            raise FileNotFoundError(f"{root}: no such results folder")
+        folders = sorted({p.parent for name in RUN_FILES for p in root.rglob(name)})
+        for folder in folders:
+            if any(q in folders for q in folder.parents):
+                continue  # a checkpoint folder inside a run
+            rec = load_run(folder, last=last, include_partial=include_partial)
+            if rec is None:
+                continue
+            key = (rec.layout, rec.algo, rec.seed)
+            if key in records:
+                raise ValueError(f"run {'/'.join(map(str, key))} found twice: {records[key].path} and {folder}")
+            records[key] = rec
+    return [records[k] for k in sorted(records)]
+
+
+# ---------------------------------------------------------------------------
+# the report
+
+@dataclass
+class Report:
+    records: list[RunRecord]
+    table: table_mod.Table
+    gains: list[table_mod.Gain]
+    files: list[Path] = field(default_factory=list)
+
+
+def build_report(roots: Sequence[str | Path], *, reps: int = DEFAULT_REPS, ci: float = DEFAULT_CI, seed: int = 0,
+                 last: int | None = None, include_partial: bool = False) -> Report:
+    records = load_results(roots, last=last, include_partial=include_partial)
+    table = table_mod.build_table(records, reps=reps, ci=ci, seed=seed)
+    gains = table_mod.relative_gains(records, table)
+    return Report(records, table, gains)
+
+
+def write_report(roots: Sequence[str | Path], out_dir: str | Path, *, reps: int = DEFAULT_REPS,
+                 ci: float = DEFAULT_CI, seed: int = 0, last: int | None = None, include_partial: bool = False,
+                 curves: bool = True, smooth_episodes: int | None = None,
+                 formats: tuple[str, ...] = ("png", "svg")) -> Report:
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    rep = build_report(roots, reps=reps, ci=ci, seed=seed, last=last, include_partial=include_partial)
+    t = rep.table
+    figures: dict[str, list[Path]] = {}
+    if curves:
+        by_paradigm = curves_mod.learning_curves(rep.records, smooth_episodes=smooth_episodes, ci=ci, seed=seed)
+        for para, layouts in by_paradigm.items():
+            title = {"ptg": "Person-to-goods (PTG)", "gtp": "Goods-to-person (GTP)"}.get(para, para)
+            figures[para] = curves_mod.plot_paradigm(layouts, f"{title}: pick rate during training",
+                                                     out / f"curves_{para}", formats)
+    texts = {
+        "table.md": table_mod.to_markdown(t),
+        "table.txt": table_mod.to_terminal(t),
+        "table.csv": table_mod.to_csv(t),
+        "table.tex": table_mod.to_latex(t),
+        "table.json": json.dumps(table_mod.to_json(t), indent=2) + "\n",
+        "gains.csv": gains_csv(rep.gains),
+        "report.md": render_markdown(rep, roots, figures, out),
+    }
+    for name, text in texts.items():
+        (out / name).write_text(text)
+    rep.files = [out / n for n in texts] + [p for ps in figures.values() for p in ps]
+    return rep
+
+
+def gains_csv(gains: Iterable[table_mod.Gain]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["algo", "baseline", "layout", "gain_percent", "lo", "hi"])
+    for g in gains:
+        w.writerow([g.algo, g.baseline, g.layout, repr(g.percent.point), repr(g.percent.lo), repr(g.percent.hi)])
+    return buf.getvalue()
+
+
+def _fmt_gain(iv) -> str:
+    return f"{iv.point:+.1f}% [{iv.lo:+.1f}, {iv.hi:+.1f}]"
+
+
+def render_markdown(rep: Report, roots: Sequence[str | Path], figures: dict[str, list[Path]], out: Path) -> str:
+    t = rep.table
+    lines = ["# Results", ""]
+    lines += ["Sources: " + ", ".join(f"`{r}`" for r in roots), ""]
+    for root in map(Path, roots):
+        manifest = read_json(root / "sweep.json")
+        if manifest:
+            for inv in manifest.get("invocations", []):
+                cmd = " ".join(inv.get("command") or [])
+                summary = ", ".join(f"{n} {s}" for s, n in (inv.get("summary") or {}).items())
+                lines.append(f"- `{cmd}` ({inv.get('started')} → {inv.get('finished', 'unfinished')}"
+                             + (f"; {summary}" if summary else "") + ")")
+    counts = {s: sum(r.status == s for r in rep.records) for s in ("done", "partial", "failed")}
+    lines += ["", f"Runs: {len(rep.records)} ({counts['done']} finished, {counts['partial']} unfinished, "
+                  f"{counts['failed']} failed).", ""]
+    lines += ["## Pick rate (order-lines per hour)", "",
+              f"Mean over seeds of each run's final pick rate ± half-width of the {t.ci:.0%} percentile bootstrap "
+              f"CI over seeds ({t.reps} resamples, seed {t.seed}). Norm. columns: scores divided by the layout's "
+              "best heuristic mean, aggregated over layouts with seeds resampled within each layout "
+              "(stratified bootstrap; mean of per-layout means, and IQM of all runs); (k/n) = over k of n layouts.",
+              "", table_mod.to_markdown(t)]
+    if t.partial:
+        lines.append("\\* = includes unfinished runs, scored on their progress so far.")
+    lines.append("")
+    seeds = {(a, lay): len(s) for (a, lay), s in t.seeds.items()}
+    if len(set(seeds.values())) > 1:
+        lines += ["Seeds per cell: " + ", ".join(f"{algo_label(a)}/{layout_label(lay)} {n}"
+                                                 for (a, lay), n in sorted(seeds.items())), ""]
+    partial = [r for r in rep.records if r.status != "done" and r.score is not None]
+    if partial:
+        lines += [f"Includes {len(partial)} unfinished run(s), scored on their last {FINAL_WINDOW} episodes so far: "
+                  + ", ".join(f"{r.layout}/{r.algo}/seed_{r.seed} ({len(r.pick_rate)} ep.)" for r in partial), ""]
+    if rep.gains:
+        lines += ["## Relative gains over the heuristics", "",
+                  "100 × (mean / heuristic mean − 1), with a 95% bootstrap CI (both sides resampled over seeds).", ""]
+        for base in table_mod.BASELINES:
+            gs = [g for g in rep.gains if g.baseline == base]
+            if not gs:
+                continue
+            lays = table_mod.ordered({g.layout for g in gs}, table_mod.LAYOUT_ORDER)
+            algos = table_mod.ordered({g.algo for g in gs}, table_mod.ALGO_ORDER)
+            cell = {(g.algo, g.layout): g for g in gs}
+            lines += [f"vs {algo_label(base)}:", "",
+                      "| | " + " | ".join(layout_label(x) for x in lays) + " |",
+                      "|:---|" + "---:|" * len(lays)]
+            for a in algos:
+                lines.append(f"| {algo_label(a)} | " + " | ".join(
+                    _fmt_gain(cell[(a, x)].percent) if (a, x) in cell else "–" for x in lays) + " |")
+            lines.append("")
+        headline = [g for g in rep.gains if g.algo == "hseac" and g.baseline == t.baselines.get(g.layout)]
+        if headline:
+            lines += ["Headline (HSEAC vs the best heuristic per layout): " + "; ".join(
+                f"{layout_label(g.layout)} vs {algo_label(g.baseline)} {g.percent.point:+.1f}%" for g in headline), ""]
+    compare = [(a, lay) for (a, lay) in t.cells if (a, lay) in table_mod.PAPER_TABLE]
+    if compare:
+        lines += ["## Against the paper (Table I)", "", "| | layout | ours | paper | ours / paper |",
+                  "|:---|:---|---:|---:|---:|"]
+        for a, lay in sorted(compare, key=lambda k: (t.algos.index(k[0]), t.layouts.index(k[1]))):
+            ours = t.cells[(a, lay)]
+            paper = table_mod.PAPER_TABLE[(a, lay)]
+            lines.append(f"| {algo_label(a)} | {layout_label(lay)} | {table_mod.fmt_cell(ours)} | "
+                         f"{paper[0]:.1f} ± {paper[1]:.1f} | {ours.point / paper[0]:.3f} |")
+        lines.append("")
+    if figures:
+        lines += ["## Learning curves", "",
+                  "Mean over seeds of the smoothed per-episode pick rate, 95% bootstrap band over seeds; "
+                  "heuristics dashed (mean over all their episodes).", ""]
+        for para, paths in figures.items():
+            png = next((p for p in paths if p.suffix == ".png"), paths[0])
+            lines.append(f"![{para.upper()} learning curves]({png.relative_to(out).as_posix()})")
+        lines.append("")
+    failed = [r for r in rep.records if r.status == "failed"]
+    unfinished = [r for r in rep.records if r.status == "partial"]
+    if failed or unfinished:
+        lines += ["## Not finished", ""]
+        lines += [f"- failed: `{r.layout}/{r.algo}/seed_{r.seed}`: {r.error}" for r in failed]
+        lines += [f"- unfinished: `{r.layout}/{r.algo}/seed_{r.seed}` ({len(r.pick_rate)} episodes so far)"
+                  for r in unfinished]
+        lines.append("")
+    return "\n".join(lines)
