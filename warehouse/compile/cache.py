@@ -38,6 +38,27 @@ def compiler_fingerprint() -> str:
     return h.hexdigest()
 
 
+def resolve_layout_path(name: str | Path) -> Path:
+    """``name`` as given if it exists; else a shipped layout of the source tree named like
+    ``ptg/small``, ``ptg_small``, ``ptg-small`` or ``gtp/large.json``."""
+    path = Path(name)
+    if path.exists():
+        return path
+    text = str(name).replace("\\", "/")
+    if text.endswith(".json"):
+        text = text[:-5]
+    root = Path(__file__).resolve().parents[2] / "layouts"
+    candidates = [text]
+    for sep in ("_", "-"):
+        if "/" not in text and sep in text:
+            candidates.append(text.replace(sep, "/", 1))
+    for cand in candidates:
+        shipped = root / f"{cand}.json"
+        if shipped.is_file():
+            return shipped
+    return path
+
+
 def is_npz(path: Path) -> bool:
     if path.suffix.lower() == ".npz":
         return True
@@ -54,14 +75,15 @@ def compile_file(path: str | Path) -> CompiledLayout:
 
 
 def load_layout(layout: str | Path | CompiledLayout, *, use_cache: bool = True) -> CompiledLayout:
-    """The CompiledLayout for a layout JSON file, a compiled .npz, or a CompiledLayout.
+    """The CompiledLayout for a layout JSON file, a compiled .npz, a CompiledLayout, or
+    the name of a shipped layout (``gtp/small``, ``ptg_large``; see resolve_layout_path).
 
     JSON layouts are compiled once per (source hash, compiler version) and cached in
     :func:`cache_dir`; a corrupt cache entry is recompiled; an unwritable cache is skipped.
     """
     if isinstance(layout, CompiledLayout):
         return layout
-    path = Path(layout)
+    path = resolve_layout_path(layout)
     if is_npz(path):
         return load_compiled(path)
     spec = load_spec(path)

@@ -79,6 +79,9 @@ def load_compiled(path: str | Path) -> CompiledLayout:
     """Read a .npz written by :func:`save_compiled`. A corrupt or foreign file raises
     WarehouseError (never a pickle load)."""
     try:
+        with open(path, "rb") as fh:
+            if fh.read(4) != b"PK\x03\x04":
+                raise _bad(path, "not a compiled layout (.npz) file: it is not a zip archive")
         with np.load(path, allow_pickle=False) as npz:
             files = set(npz.files)
             if "metadata" not in files:
