@@ -1,0 +1,323 @@
+"""PTGEnv: the Person-to-Goods array environment (implements warehouse.envs.api.ArrayEnv).
+
+Actions (both kinds): 0 = no-op (always legal), a >= 1 = location a - 1.
+
+* AGV mask: the item locations of its order's remaining lines; once all are
+  received, the delivery locations instead. Busy or retired AGVs: no-op only.
+* Picker mask: item locations that some AGV targets (travelling there, queued or
+  being picked) and that no picker targets (walking to, waiting at or picking).
+  Busy pickers: no-op only. Two pickers choosing the same location in one step:
+  the lower index gets it, the other's action becomes a no-op.
+
+Decision points: ``step`` applies the actions, then advances simulated time to
+the next event that needs a decision: an agent becoming idle (a pick done, an
+order delivered), an AGV starting to wait where no picker is coming while a
+picker is idle, or, right away with 0 s elapsed, new picker options created by
+this step's AGV actions while a picker is idle. ``deciding`` = idle and at least
+one non-no-op action legal. If every worker waits and nothing is pending, 5 s
+pass (the step's reward then carries the time penalty).
+
+Rewards (paper appendix): picker +0.1 per item picked onto an AGV; AGV +0.1 per
+item received and +0.1 per order delivered; every agent -0.01 per *timestep*,
+one timestep = 5 simulated seconds, charged pro rata for the seconds each step
+covers (``elapsed_s``). Pick rate = order-lines picked per simulated hour.
+
+Seed contract: ``reset(seed)`` with an int makes a fresh ``np.random.default_rng(seed)``;
+``reset(None)`` continues the env's generator (a fresh OS-seeded one the first
+time). The generator draws, in this order: random start locations (when the
+layout asks for them), the storage assignment and the orders (see
+``orders.py``), then pick-time noise in event order. Nothing else is random, so
+a seed and a sequence of actions fix the whole episode.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from warehouse.compile.compiled import CompiledLayout
+from warehouse.envs.api import KINDS, StepBatch
+from warehouse.envs.ptg import observations as O
+from warehouse.envs.ptg.events import (
+    A_IDLE, A_QUEUED, A_PICKED, A_RETIRED, A_TRAVEL, P_IDLE, P_WAIT, PTGSim,
+)
+from warehouse.envs.ptg.orders import OrderSampler
+from warehouse.envs.ptg.params import IDLE_TICK_S, TIMESTEP_S, PTGParams, params_from_layout
+from warehouse.errors import Problem, WarehouseError
+
+TIME_PENALTY = 0.01  # per timestep (TIMESTEP_S simulated seconds), every agent
+
+
+def check_ptg_layout(layout: CompiledLayout) -> None:
+    """Raise a WarehouseError unless ``layout`` is a usable PTG layout."""
+    src = str((layout.meta or {}).get("source", "") or layout.name)
+    if not isinstance(layout, CompiledLayout):
+        raise TypeError(f"expected a CompiledLayout, got {type(layout).__name__}")
+    if layout.paradigm != "ptg":
+        raise WarehouseError([Problem(src, "/paradigm",
+                                      f"PTGEnv needs a 'ptg' layout, this one is {layout.paradigm!r} "
+                                      "(use warehouse.envs.registry.make_env to dispatch by paradigm)",
+                                      "paradigm")])
+    if layout.n_delivery < 1 or layout.n_items < 1:
+        raise WarehouseError([Problem(src, "/geometry",
+                                      f"a PTG layout needs at least one depot and one item location "
+                                      f"(has {layout.n_delivery} and {layout.n_items})", "ptg-locations")])
+
+
+class PTGEnv:
+    """Event-driven PTG environment over a compiled layout."""
+
+    kinds = KINDS
+
+    def __init__(self, layout: CompiledLayout, *, n_orders: int | None = None,
+                 order_profile: dict[str, Any] | None = None, **param_overrides):
+        check_ptg_layout(layout)
+        self.layout = layout
+        self.params: PTGParams = params_from_layout(layout, **param_overrides)
+        if n_orders is not None:
+            self.params = PTGParams(**{**self.params.__dict__, "episode_orders": int(n_orders)})
+        self.sampler = OrderSampler(layout, order_profile)
+        self.max_lines = self.sampler.max_lines
+        V, P, L = self.params.n_agvs, self.params.n_pickers, layout.n_locations
+        self.n_agents = {"agv": V, "picker": P}
+        self.n_actions = {"agv": L + 1, "picker": L + 1}
+        self.n_zones = layout.n_zones
+        zone = np.concatenate(([-1], layout.location_zone)).astype(np.int32)
+        self.action_zone = {"agv": zone.copy(), "picker": zone.copy()}
+        self.obs_dim = {k: O.obs_dim(k, V, P, self.max_lines) for k in KINDS}
+        self.manager_obs_dim = O.obs_dim("manager", V, P, self.max_lines)
+        self.state_dim = self.manager_obs_dim
+        self.agent_ids = {"agv": [f"agv_{i}" for i in range(V)],
+                          "picker": [f"picker_{i}" for i in range(P)]}
+        self.sim = PTGSim(layout, self.params, self.max_lines)
+        # Location features: normalised (row, col); row L = a sentinel of zeros.
+        rows, cols = layout.grid_shape
+        rc = layout.location_cell.astype(np.float32)
+        feat = np.zeros((L + 1, 2), dtype=np.float32)
+        feat[:L, 0] = rc[:, 0] / max(rows - 1, 1)
+        feat[:L, 1] = rc[:, 1] / max(cols - 1, 1)
+        self._loc_feat = feat
+        self.sim.loc_feat = feat
+        self._lut_agv = np.array([[0, 0], [1, 0], [1, 1], [1, 0], [1, 0], [0, 0]], dtype=np.float32)
+        self._lut_pk = np.array([[0, 0], [1, 0], [1, 1], [1, 0]], dtype=np.float32)
+        self._is_item = np.zeros(L + 1, dtype=bool)
+        self._is_item[1 + layout.n_delivery:] = True
+        self._rng: np.random.Generator | None = None
+        self.steps = 0
+        self.done = True
+
+    # --------------------------------------------------------------- episode
+    def reset(self, seed: int | None = None, *, orders: tuple[list, list] | None = None) -> StepBatch:
+        """Start an episode. ``orders=(locations, units)`` (lists of per-order arrays of
+        location ids and unit counts) replaces the sampled orders: scripted scenarios."""
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        elif self._rng is None:
+            self._rng = np.random.default_rng()
+        rng = self._rng
+        lay, p = self.layout, self.params
+        V, P = p.n_agvs, p.n_pickers
+        agv_start = self._starts(p.agv_start, V, rng)
+        pk_start = self._starts(p.picker_start, P, rng)
+        if orders is None:
+            locs, units = self.sampler.sample(p.episode_orders, rng)
+        else:
+            raw = [np.asarray(o, dtype=np.int32) for o in orders[0]]
+            srt = [np.argsort(o, kind="stable") for o in raw]
+            locs = [o[k] for o, k in zip(raw, srt)]
+            units = [np.asarray(u, dtype=np.int32)[k] for u, k in zip(orders[1], srt)]
+            for o in locs:
+                if o.size == 0 or o.size > self.max_lines or len(set(o.tolist())) != o.size \
+                        or o.min() < lay.n_delivery or o.max() >= lay.n_locations:
+                    raise ValueError(f"bad scripted order {o.tolist()}: 1..{self.max_lines} distinct item locations")
+        self.sim.reset(locs, units, rng, agv_start, pk_start)
+        self.steps = 0
+        self.done = False
+        self.truncated = False
+        return self._batch(0.0, {})
+
+    def _starts(self, how: str, n: int, rng: np.random.Generator) -> np.ndarray:
+        lay = self.layout
+        if how == "random":
+            return (lay.n_delivery + rng.integers(0, lay.n_items, n)).astype(np.int32)
+        return (np.arange(n) % lay.n_delivery).astype(np.int32)
+
+    def step(self, actions: dict[str, np.ndarray]) -> StepBatch:
+        if self.done:
+            raise RuntimeError("step() called on a finished episode; call reset() first")
+        sim = self.sim
+        a_agv = self._check_actions(actions, "agv")
+        a_pk = self._check_actions(actions, "picker")
+        pk_row0 = sim.pk_row.copy()  # picker actions are checked against the returned mask
+        sim.rew_agv[:] = 0.0
+        sim.rew_pk[:] = 0.0
+        sim.fresh = False
+        t0 = sim.t
+        new_option = False
+        n_del = sim.n_delivery
+        for v in np.flatnonzero(a_agv):
+            v = int(v)
+            if sim.agv_state[v] != A_IDLE:
+                continue  # busy: ignored
+            a = int(a_agv[v])
+            if not sim.agv_mask[v, a]:
+                raise ValueError(f"agv_{v}: action {a} (location {a - 1}) is masked out")
+            loc = a - 1
+            if loc >= n_del and sim.loc_agv_count[loc] == 0 and sim.loc_picker[loc] < 0:
+                new_option = True
+            sim.agv_go(v, loc)
+        for p in np.flatnonzero(a_pk):
+            p = int(p)
+            if sim.pk_state[p] != P_IDLE:
+                continue
+            a = int(a_pk[p])
+            if a == 0 or not pk_row0[a]:
+                raise ValueError(f"picker_{p}: action {a} (location {a - 1}) is masked out")
+            loc = a - 1
+            if sim.loc_picker[loc] >= 0:
+                continue  # taken this step by a lower-index picker
+            sim.picker_go(p, loc)
+        if not (new_option and (sim.pk_state == P_IDLE).any()):
+            sim.run_until_fresh()
+            if not sim.fresh and not sim.heap and not sim.all_done:
+                sim.t += IDLE_TICK_S  # everyone waits and nothing is pending
+        self.steps += 1
+        elapsed = sim.t - t0
+        info: dict[str, Any] = {}
+        if sim.all_done:
+            self.done = True
+        elif sim.t >= self.params.max_time_s:
+            self.done = True
+            self.truncated = True
+        return self._batch(elapsed, info)
+
+    def _check_actions(self, actions: dict[str, np.ndarray], kind: str) -> np.ndarray:
+        n = self.n_agents[kind]
+        try:
+            a = actions[kind]
+        except (KeyError, TypeError):
+            raise ValueError(f"actions must map {kind!r} to an int array of shape ({n},)") from None
+        a = np.asarray(a)
+        if a.shape != (n,) or a.dtype.kind not in "iu":
+            if a.shape == (n,) and a.dtype.kind == "f" and np.all(a == np.round(a)):
+                a = a.astype(np.int64)
+            else:
+                raise ValueError(f"actions[{kind!r}] must be an int array of shape ({n},), "
+                                 f"got dtype {a.dtype} shape {a.shape}")
+        if n and (a.min() < 0 or a.max() >= self.n_actions[kind]):
+            i = int(np.flatnonzero((a < 0) | (a >= self.n_actions[kind]))[0])
+            raise ValueError(f"{kind}_{i}: action {int(a[i])} out of range [0, {self.n_actions[kind]})")
+        return a
+
+    # ---------------------------------------------------------- observations
+    def _agent_blocks(self) -> np.ndarray:
+        sim = self.sim
+        N = sim.V + sim.P
+        cur = sim.cur
+        idx = np.concatenate((cur, np.where(sim.tgt < 0, cur, sim.tgt)))
+        f = self._loc_feat[idx]
+        blk = np.empty((N, O.AGENT_DIM), dtype=np.float32)
+        blk[:, 0:2] = f[:N]
+        blk[:, 2:4] = f[N:]
+        blk[: sim.V, 4:6] = self._lut_agv[sim.agv_state]
+        blk[sim.V :, 4:6] = self._lut_pk[sim.pk_state]
+        return blk
+
+    def _order_blocks(self) -> np.ndarray:
+        return self.sim.order_feat
+
+    def _obs(self, blk: np.ndarray, orders: np.ndarray) -> dict[str, np.ndarray]:
+        V, P = self.sim.V, self.sim.P
+        A = O.AGENT_DIM
+        flat_agents = blk.reshape(-1)
+        na = flat_agents.size
+        agv = np.empty((V, self.obs_dim["agv"]), dtype=np.float32)
+        agv[:, :A] = blk[:V]
+        agv[:, A:A + na] = flat_agents
+        agv[:, A + na:] = orders
+        pk = np.empty((P, self.obs_dim["picker"]), dtype=np.float32)
+        pk[:, :A] = blk[V:]
+        pk[:, A:A + na] = flat_agents
+        pk[:, A + na:] = orders.reshape(-1)
+        return {"agv": agv, "picker": pk}
+
+    def manager_obs(self) -> np.ndarray:
+        blk = self._agent_blocks()
+        orders = self._order_blocks()
+        left = (self.sim.n_orders - self.sim.orders_done) / max(self.sim.n_orders, 1)
+        return np.concatenate((blk.reshape(-1), orders.reshape(-1), [left])).astype(np.float32)
+
+    def state(self) -> np.ndarray:
+        return self.manager_obs()
+
+    # ------------------------------------------------------------------ masks
+    def picker_options(self) -> np.ndarray:
+        """bool [n_actions]: locations a free picker may choose now (column 0 excluded)."""
+        return self.sim.pk_row.astype(bool)
+
+    def _masks(self) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+        sim = self.sim
+        m_agv = sim.agv_mask.copy()
+        dec_agv = sim.agv_state == A_IDLE
+        pk_idle = sim.pk_state == P_IDLE
+        m_pk = np.zeros((sim.P, sim.L + 1), dtype=np.int8)
+        if sim.n_pk_opts > 0:
+            m_pk[pk_idle] = sim.pk_row
+            dec_pk = pk_idle
+        else:
+            dec_pk = np.zeros(sim.P, dtype=bool)
+        m_pk[:, 0] = 1
+        return {"agv": m_agv, "picker": m_pk}, {"agv": dec_agv, "picker": dec_pk}
+
+    # ----------------------------------------------------------------- output
+    def _batch(self, elapsed: float, info: dict[str, Any]) -> StepBatch:
+        sim = self.sim
+        blk = self._agent_blocks()
+        orders = self._order_blocks()
+        obs = self._obs(blk, orders)
+        mask, deciding = self._masks()
+        pen = TIME_PENALTY * elapsed / TIMESTEP_S
+        reward = {"agv": (sim.rew_agv - pen).astype(np.float32),
+                  "picker": (sim.rew_pk - pen).astype(np.float32)}
+        info.update(time_s=sim.t, elapsed_s=elapsed, lines_picked=sim.lines_done,
+                    orders_done=sim.orders_done, truncated=self.truncated)
+        if self.done:
+            info["episode"] = self.episode_summary()
+        return StepBatch(obs=obs, mask=mask, reward=reward,
+                         deciding=deciding, done=self.done, elapsed_s=elapsed, info=info)
+
+    # ---------------------------------------------------------------- metrics
+    def pick_rate(self) -> float:
+        t = self.sim.t
+        return 3600.0 * self.sim.lines_done / t if t > 0 else 0.0
+
+    def episode_summary(self) -> dict[str, Any]:
+        """Per-episode metrics (what `warehouse run` reports)."""
+        sim = self.sim
+        T = max(sim.t, 1e-9)
+        return {
+            "pick_rate": self.pick_rate(),
+            "lines": int(sim.lines_done),
+            "orders": int(sim.orders_done),
+            "duration_s": float(sim.t),
+            "steps": int(self.steps),
+            "truncated": bool(self.truncated),
+            "picker_utilisation": float(sim.pk_pick_s.sum() / (sim.P * T)),
+            "picker_busy_fraction": float((sim.pk_pick_s.sum() + sim.pk_walk_s.sum()) / (sim.P * T)),
+            "agv_wait_s_per_line": float(sim.agv_wait_s.sum() / max(sim.lines_done, 1)),
+            "agv_wait_s_mean": float(sim.agv_wait_s.mean()),
+            "picker_distance_m": float(sim.pk_dist_m.mean()),
+            "agv_distance_m": float(sim.agv_dist_m.mean()),
+            "picker_distance_m_total": float(sim.pk_dist_m.sum()),
+            "agv_distance_m_total": float(sim.agv_dist_m.sum()),
+        }
+
+    # ------------------------------------------------------------ rendering
+    def render(self, mode: str = "rgb_array"):
+        from warehouse.envs.ptg import render as R
+        if mode == "ansi":
+            return R.render_ansi(self)
+        if mode == "rgb_array":
+            return R.render_rgb(self)
+        raise ValueError(f"unknown render mode {mode!r} (rgb_array or ansi)")

@@ -1,0 +1,171 @@
+"""Order sampling from an order profile (schemas/orders.schema.json).
+
+An order is a set of distinct item locations (its order-lines) with a unit count
+each. What the episode generator draws, in this order (the seed contract):
+
+1. the storage assignment (which item location gets which popularity rank): one
+   permutation per episode when ``popularity.assignment == "random"``; none for
+   ``nearest_depot`` (ranks follow the distance to the nearest delivery location)
+   or ``uniform`` popularity;
+2. the line counts of all orders at once, then for each order in turn its
+   locations (without replacement, weighted by popularity) and its units per line.
+
+Counts are clipped to ``[1, max_lines]``; ``max_lines`` is the profile's ``max``
+when given, otherwise a cap that real draws practically never reach
+(mean + 4 standard deviations, at least 2) and never above the item count.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from warehouse.compile.compiled import CompiledLayout
+
+DEFAULT_LINES = {"distribution": "shifted_poisson", "mean": 5.0, "shift": 1}
+DEFAULT_UNITS = {"distribution": "fixed", "value": 1}
+
+
+def _mean_sd(dist: dict[str, Any]) -> tuple[float, float]:
+    kind = dist["distribution"]
+    shift = int(dist.get("shift", 1))
+    if kind == "fixed":
+        return float(dist["value"]), 0.0
+    if kind == "empirical":
+        v = np.asarray(dist["values"], float)
+        w = np.asarray(dist["weights"], float)
+        w = w / w.sum()
+        m = float((v * w).sum())
+        return m, float(math.sqrt(max(((v - m) ** 2 * w).sum(), 0.0)))
+    m = float(dist["mean"]) - shift
+    if kind == "shifted_poisson":
+        var = m
+    elif kind == "negative_binomial":
+        var = m + m * m / float(dist["dispersion"])
+    elif kind == "geometric":
+        p = 1.0 / (m + 1.0)
+        var = (1 - p) / (p * p)
+    else:
+        raise ValueError(f"unknown count distribution {kind!r}")
+    return m + shift, math.sqrt(max(var, 0.0))
+
+
+def count_cap(dist: dict[str, Any], limit: int | None = None) -> int:
+    """Largest count this distribution yields after clipping."""
+    kind = dist["distribution"]
+    if "max" in dist:
+        cap = int(dist["max"])
+    elif kind == "fixed":
+        cap = int(dist["value"])
+    elif kind == "empirical":
+        cap = int(max(dist["values"]))
+    else:
+        m, sd = _mean_sd(dist)
+        cap = max(2, int(math.ceil(m + 4 * sd)))
+    if limit is not None:
+        cap = min(cap, int(limit))
+    return max(cap, 1)
+
+
+def draw_counts(dist: dict[str, Any], size: int, rng: np.random.Generator, cap: int) -> np.ndarray:
+    """``size`` counts from ``dist``, clipped to [1, cap]."""
+    kind = dist["distribution"]
+    shift = int(dist.get("shift", 1))
+    if kind == "fixed":
+        out = np.full(size, int(dist["value"]))
+    elif kind == "shifted_poisson":
+        out = shift + rng.poisson(max(float(dist["mean"]) - shift, 0.0), size)
+    elif kind == "negative_binomial":
+        m = max(float(dist["mean"]) - shift, 1e-12)
+        r = float(dist["dispersion"])
+        out = shift + rng.negative_binomial(r, r / (r + m), size)
+    elif kind == "geometric":
+        m = max(float(dist["mean"]) - shift, 0.0)
+        out = shift - 1 + rng.geometric(1.0 / (m + 1.0), size)
+    elif kind == "empirical":
+        v = np.asarray(dist["values"], dtype=np.int64)
+        w = np.asarray(dist["weights"], dtype=float)
+        out = v[rng.choice(v.size, size=size, p=w / w.sum())]
+    else:
+        raise ValueError(f"unknown count distribution {kind!r}")
+    return np.clip(out, 1, cap).astype(np.int64)
+
+
+def popularity_weights(layout: CompiledLayout, popularity: dict[str, Any],
+                       rng: np.random.Generator) -> np.ndarray | None:
+    """Probability of each item location (index over items, not all locations); None = uniform."""
+    model = popularity.get("model", "uniform")
+    n = layout.n_items
+    if model == "uniform":
+        return None
+    if model == "zipf":
+        by_rank = np.arange(1, n + 1, dtype=float) ** -float(popularity["alpha"])
+    elif model == "abc":
+        by_rank = np.zeros(n)
+        start = 0
+        classes = popularity["classes"]
+        for k, c in enumerate(classes):
+            size = n - start if k == len(classes) - 1 else int(round(c["share_of_items"] * n))
+            size = max(0, min(size, n - start))
+            if size:
+                by_rank[start:start + size] = float(c["share_of_picks"]) / size
+            start += size
+    else:
+        raise ValueError(f"unknown popularity model {model!r}")
+    assignment = popularity.get("assignment", "random")
+    if assignment == "random":
+        rank_of_item = rng.permutation(n)
+    elif assignment == "nearest_depot":
+        items = np.arange(layout.n_delivery, layout.n_locations)
+        d = layout.location_distance(items[:, None], np.arange(layout.n_delivery)[None, :]).min(axis=1)
+        rank_of_item = np.empty(n, dtype=np.int64)
+        rank_of_item[np.argsort(d, kind="stable")] = np.arange(n)
+    else:
+        raise ValueError(f"unknown storage assignment {assignment!r}")
+    w = by_rank[rank_of_item]
+    total = w.sum()
+    if not total > 0:
+        raise ValueError("popularity weights sum to zero")
+    return w / total
+
+
+def _clean(block: dict[str, Any]) -> dict[str, Any]:
+    """Drop unset (None) fields: the compiled profile spells every optional field out."""
+    return {k: v for k, v in dict(block).items() if v is not None}
+
+
+class OrderSampler:
+    """Draws the orders of one episode from a layout's order profile."""
+
+    def __init__(self, layout: CompiledLayout, profile: dict[str, Any] | None = None):
+        profile = dict(profile if profile is not None else (layout.orders or {}))
+        self.layout = layout
+        self.lines = _clean(profile.get("lines_per_order") or DEFAULT_LINES)
+        self.units = _clean(profile.get("units_per_line") or DEFAULT_UNITS)
+        self.popularity = _clean(profile.get("popularity") or {"model": "uniform"})
+        self.release = _clean(profile.get("release") or {"mode": "static"})
+        mode = self.release.get("mode", "static")
+        if mode not in ("static", "queue"):
+            # Poisson arrivals are not modelled yet: all orders exist at t = 0.
+            mode = "static"
+        self.release_mode = mode
+        self.max_lines = count_cap(self.lines, layout.n_items)
+        self.max_units = count_cap(self.units)
+
+    def sample(self, n_orders: int, rng: np.random.Generator) -> tuple[list[np.ndarray], list[np.ndarray]]:
+        """(locations, units) per order; locations are global location ids, sorted."""
+        weights = popularity_weights(self.layout, self.popularity, rng)
+        n = self.layout.n_items
+        off = self.layout.n_delivery
+        locs, units = [], []
+        counts = draw_counts(self.lines, n_orders, rng, self.max_lines)
+        for k in counts:
+            if weights is None:
+                pick = rng.choice(n, size=int(k), replace=False)
+            else:
+                pick = rng.choice(n, size=int(k), replace=False, p=weights)
+            locs.append(np.sort(pick).astype(np.int32) + off)
+            units.append(draw_counts(self.units, int(k), rng, self.max_units).astype(np.int32))
+        return locs, units

@@ -1,0 +1,88 @@
+"""Physical parameters of a PTG episode, read from a CompiledLayout.
+
+The layout's ``workers`` / ``time_model`` / ``orders`` blocks (schemas/layout.schema.json)
+carry the numbers; anything missing falls back to the defaults below, which are the
+calibration of FACTS §4 (picker 1.3 m/s, AGV 2.0 m/s, 8 s per order-line, 30 s at the
+depot, 80 orders per episode).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from warehouse.compile.compiled import CompiledLayout
+
+DEFAULTS = {
+    "picker_speed_m_s": 1.3,
+    "agv_speed_m_s": 2.0,
+    "pick_time_s": 8.0,
+    "pick_time_per_unit_s": 0.0,
+    "depot_time_s": 30.0,
+    "episode_orders": 80,
+}
+TIMESTEP_S = 5.0          # one "timestep" of the paper's -0.01 penalty = 5 simulated seconds
+IDLE_TICK_S = 5.0         # time that passes when every worker waits and nothing is pending
+DEFAULT_MAX_TIME_S = 24 * 3600.0
+
+
+@dataclass(frozen=True)
+class PTGParams:
+    n_agvs: int
+    n_pickers: int
+    agv_speed: float
+    picker_speed: float
+    pick_s: float
+    pick_unit_s: float
+    noise: str              # none | normal | lognormal | uniform
+    noise_cv: float
+    depot_s: float
+    episode_orders: int
+    max_time_s: float
+    agv_start: str          # depot | random
+    picker_start: str
+
+
+def _get(block: Any, key: str, default=None):
+    if block is None:
+        return default
+    if isinstance(block, dict):
+        v = block.get(key, default)
+    else:
+        v = getattr(block, key, default)
+    return default if v is None else v
+
+
+def params_from_layout(layout: CompiledLayout, **overrides) -> PTGParams:
+    """Resolve a PTG episode's parameters; keyword overrides win (tests, calibration)."""
+    w = layout.workers or {}
+    agv = _get(w, "agv", {}) or {}
+    pk = _get(w, "picker", {}) or {}
+    tm = layout.time_model or {}
+    noise = _get(pk, "pick_time_noise", {}) or {}
+    ep = layout.episode or {}
+    values = dict(
+        n_agvs=int(_get(agv, "count", 0)),
+        n_pickers=int(_get(pk, "count", 0)),
+        agv_speed=float(_get(agv, "speed_m_s", DEFAULTS["agv_speed_m_s"])),
+        picker_speed=float(_get(pk, "speed_m_s", DEFAULTS["picker_speed_m_s"])),
+        pick_s=float(_get(pk, "pick_time_s", _get(agv, "pick_time_s", DEFAULTS["pick_time_s"]))),
+        pick_unit_s=float(_get(pk, "pick_time_per_unit_s", DEFAULTS["pick_time_per_unit_s"])),
+        noise=str(_get(noise, "distribution", "none")),
+        noise_cv=float(_get(noise, "cv", 0.0)),
+        depot_s=float(_get(agv, "depot_time_s", _get(pk, "depot_time_s", DEFAULTS["depot_time_s"]))),
+        episode_orders=int(_get(tm, "episode_orders", _get(ep, "orders", DEFAULTS["episode_orders"]))),
+        max_time_s=float(_get(tm, "max_time_s", _get(ep, "max_time_s", DEFAULT_MAX_TIME_S))),
+        agv_start=str(_get(agv, "start", "depot")),
+        picker_start=str(_get(pk, "start", "depot")),
+    )
+    unknown = set(overrides) - set(values)
+    if unknown:
+        raise TypeError(f"unknown PTG parameter(s): {sorted(unknown)}")
+    values.update({k: v for k, v in overrides.items() if v is not None})
+    if values["n_agvs"] < 1 or values["n_pickers"] < 1:
+        raise ValueError(f"a PTG layout needs at least one AGV and one picker, got "
+                         f"{values['n_agvs']} AGVs and {values['n_pickers']} pickers")
+    if values["noise"] not in ("none", "normal", "lognormal", "uniform"):
+        raise ValueError(f"unknown pick-time noise {values['noise']!r}")
+    return PTGParams(**values)
