@@ -119,7 +119,7 @@ def build(g: PtgGeometry) -> dict:
         cell_type[np.ix_(common, np.arange(a, b))] = CellType.HIGHWAY
 
     # ---- depots -----------------------------------------------------------------------
-    depot_cells = []
+    depot_cells, depot_section = [], []
     for d in g.depots:
         si = by_name[d.section]
         col = sec_col0[si] + 3 * d.aisle + 1
@@ -129,6 +129,7 @@ def build(g: PtgGeometry) -> dict:
             row = int(cross_rows[si]["back"].max()) + 1
         cell_type[row, col] = CellType.DELIVERY
         depot_cells.append((row, col))
+        depot_section.append(si)
 
     item_r = np.concatenate(item_r)
     passable = cell_type != CellType.BLOCKED
@@ -140,6 +141,7 @@ def build(g: PtgGeometry) -> dict:
         "passable": passable,
         "one_way": one_way if one_way.any() else None,
         "delivery_cells": np.asarray(depot_cells, dtype=np.int64).reshape(-1, 2),
+        "delivery_section": np.asarray(depot_section, dtype=np.int32),
         "item_cells": np.stack([item_r, np.concatenate(item_c)], axis=1),
         "item_level": np.concatenate(level),
         "item_aisle": np.concatenate(aisle_g).astype(np.int32),

@@ -1,0 +1,56 @@
+"""The JSON Schemas themselves: valid draft 2020-12, documented, shipped, self-consistent."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from jsonschema import Draft202012Validator
+
+from warehouse.spec.schemas import SCHEMA_FILES, load_schema, registry, validator
+
+REPO = Path(__file__).resolve().parents[1]
+SHIPPED = sorted(p for p in (REPO / "layouts").rglob("*.json"))
+
+
+@pytest.mark.parametrize("name", SCHEMA_FILES)
+def test_schema_is_valid_2020_12(name):
+    schema = load_schema(name)
+    Draft202012Validator.check_schema(schema)
+    assert schema["$schema"] == "https://json-schema.org/draft/2020-12/schema"
+    assert schema["$id"].endswith(name)
+    # The copy in the source tree is the one loaded (editable install fallback or package data).
+    assert json.loads((REPO / "schemas" / name).read_text()) == schema
+
+
+def _properties(node, path=""):
+    if isinstance(node, dict):
+        for key, sub in node.get("properties", {}).items():
+            yield f"{path}/properties/{key}", sub
+        for key, sub in node.items():
+            if key != "if":   # an `if` only tests properties; it declares none
+                yield from _properties(sub, f"{path}/{key}")
+    elif isinstance(node, list):
+        for i, sub in enumerate(node):
+            yield from _properties(sub, f"{path}/{i}")
+
+
+@pytest.mark.parametrize("name", SCHEMA_FILES)
+def test_every_property_has_a_description(name):
+    missing = [p for p, sub in _properties(load_schema(name)) if not (isinstance(sub, dict) and sub.get("description"))]
+    assert not missing, missing
+
+
+def test_registry_resolves_orders_schema_offline():
+    orders_id = load_schema("orders.schema.json")["$id"]
+    assert registry().get_or_retrieve(orders_id).value.contents["title"] == "Warehouse order profile"
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: str(p.relative_to(REPO)))
+def test_shipped_files_carry_schema_and_validate(path):
+    doc = json.loads(path.read_text())
+    assert "$schema" in doc
+    name = "orders.schema.json" if "orders.schema" in doc["$schema"] else "layout.schema.json"
+    assert (path.parent / doc["$schema"]).resolve() == (REPO / "schemas" / name).resolve()
+    assert not list(validator(name).iter_errors(doc))

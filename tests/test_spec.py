@@ -1,0 +1,75 @@
+"""Spec layer: typed frozen dataclasses, defaults, hashing, and every invalid example."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import pytest
+
+from warehouse.errors import WarehouseError
+from warehouse.spec import GtpGeometry, LayoutSpec, PtgGeometry, load_spec, spec_from_dict
+
+REPO = Path(__file__).resolve().parents[1]
+VALID = REPO / "tests/data/layouts/valid"
+INVALID = REPO / "tests/data/layouts/invalid"
+EXPECTED = json.loads((INVALID / "expected.json").read_text())
+
+
+def test_gtp_tiny_spec_is_typed_and_frozen():
+    spec = load_spec(VALID / "gtp_tiny.json")
+    assert isinstance(spec, LayoutSpec) and isinstance(spec.geometry, GtpGeometry)
+    assert spec.geometry.highway_width == 2 and spec.geometry.delivery_rows == 3   # defaults filled in
+    assert spec.workers["agv"].count == 2 and spec.orders.release.size == 4
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        spec.name = "other"
+    with pytest.raises(TypeError):
+        GtpGeometry(1, 1, 1, 1)   # keyword-only
+
+
+def test_ptg_spec_resolves_relative_order_file():
+    spec = load_spec(REPO / "layouts/ptg/large.json")
+    assert isinstance(spec.geometry, PtgGeometry)
+    assert spec.orders.name == "ptg-paper-5-lines"
+    assert spec.orders.lines_per_order.mean == 5.0 and spec.orders.release.orders == 80
+    assert spec.orders_path.endswith("ptg-paper-5-lines.json")
+    s = spec.geometry.sections[0]
+    assert (s.aisles, s.locations_per_side, s.levels, s.bays) == (22, 29, 2, 15)
+
+
+def test_hash_ignores_comments_and_notes_but_not_values():
+    doc = json.loads((VALID / "ptg_tiny.json").read_text())
+    base = spec_from_dict(doc).source_hash
+    doc2 = json.loads(json.dumps(doc))
+    doc2["$comment"] = "a note"
+    doc2["workers"]["agv"]["source"] = {"speed_m_s": "somewhere"}
+    assert spec_from_dict(doc2).source_hash == base
+    doc2["geometry"]["sections"][0]["levels"] = 2        # the default, spelt out
+    assert spec_from_dict(doc2).source_hash == base
+    doc2["workers"]["agv"]["speed_m_s"] = 1.5
+    assert spec_from_dict(doc2).source_hash != base
+
+
+def test_embedded_and_file_orders_hash_alike(tmp_path):
+    doc = json.loads((REPO / "layouts/ptg/small.json").read_text())
+    orders = json.loads((REPO / "layouts/orders/ptg-paper-5-lines.json").read_text())
+    embedded = dict(doc, orders={k: v for k, v in orders.items() if k != "$schema"})
+    assert spec_from_dict(embedded).source_hash == load_spec(REPO / "layouts/ptg/small.json").source_hash
+
+
+def test_invalid_folder_has_enough_cases():
+    files = sorted(p.name for p in INVALID.glob("*.json") if p.name != "expected.json")
+    assert len(files) >= 15
+    assert sorted(EXPECTED) == files
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_invalid_layout_reports_pointer_and_rule(name):
+    from warehouse.compile import compile_file
+    with pytest.raises(WarehouseError) as info:
+        compile_file(INVALID / name)
+    first = info.value.problems[0]
+    assert (first.pointer, first.rule) == (EXPECTED[name]["pointer"], EXPECTED[name]["rule"]), first.message
+    assert first.message
+    assert str(first).startswith(str(INVALID / name) + "::")
