@@ -1,0 +1,163 @@
+"""The sweep engine: grid, process pool, failures, resume after a killed sweep, CLI."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+import warehouse
+from warehouse.cli import main
+from warehouse.errors import WarehouseError
+from warehouse.experiments.runners import episode_seed, layout_key, read_progress
+from warehouse.experiments.sweep import Grid, parse_seeds, run_sweep
+
+SRC = str(Path(warehouse.__file__).resolve().parents[1])
+
+
+def synthetic_grid(**kw) -> Grid:
+    base = dict(algos=("fm", "iac"), layouts=("ptg/small",), seeds=(0, 1), episodes=12, runner="synthetic")
+    base.update(kw)
+    return Grid(**base)
+
+
+def folder_results(out: Path) -> dict[str, tuple[str, float]]:
+    """run key -> (progress.csv text, pick_rate_final)."""
+    res = {}
+    for final in sorted(out.rglob("final.json")):
+        run = final.parent
+        res[run.relative_to(out).as_posix()] = ((run / "progress.csv").read_text(),
+                                                json.loads(final.read_text())["pick_rate_final"])
+    return res
+
+
+def test_parse_seeds_and_grid_order():
+    assert parse_seeds("0-4") == (0, 1, 2, 3, 4)
+    assert parse_seeds("3, 0,5-6,3") == (3, 0, 5, 6)
+    for bad in ("", "a", "4-2", "1-"):
+        with pytest.raises(WarehouseError):
+            parse_seeds(bad)
+    keys = [s.key for s in synthetic_grid(layouts=("layouts/ptg/small.json", "gtp_large")).specs()]
+    assert keys[:2] == ["ptg_small/fm/seed_0", "ptg_small/fm/seed_1"] and keys[-1] == "gtp_large/iac/seed_1"
+    with pytest.raises(WarehouseError, match="unknown algo"):
+        Grid(algos=("dqn",), layouts=("x",), seeds=(0,), episodes=1)
+
+
+def test_layout_keys_and_episode_seeds():
+    assert layout_key("layouts/gtp/large.json") == layout_key("gtp/large") == layout_key("gtp_large") == "gtp_large"
+    seeds = {episode_seed(s, e) for s in range(5) for e in range(100)}
+    assert len(seeds) == 500          # no episode shared between runs of neighbouring seeds
+    assert episode_seed(3, 7) == episode_seed(3, 7)
+
+
+def test_pool_and_serial_give_identical_run_folders(tmp_path):
+    grid = synthetic_grid()
+    a = run_sweep(grid, tmp_path / "pool", workers=2, echo=None)
+    b = run_sweep(grid, tmp_path / "serial", workers=1, echo=None)
+    assert a.ok and b.ok and a.summary() == {"done": 4, "skipped": 0, "failed": 0}
+    assert folder_results(tmp_path / "pool") == folder_results(tmp_path / "serial")
+    run = tmp_path / "pool" / "ptg_small" / "iac" / "seed_1"
+    assert {"config.json", "progress.csv", "final.json", "spec.json", "log.txt"} <= {p.name for p in run.iterdir()}
+    assert len(read_progress(run / "progress.csv")) == 12
+    manifest = json.loads((tmp_path / "pool" / "sweep.json").read_text())
+    assert manifest["grid"]["seeds"] == [0, 1] and len(manifest["runs"]) == 4
+    assert manifest["invocations"][-1]["summary"] == {"done": 4, "skipped": 0, "failed": 0}
+    # A rerun does nothing but skip.
+    again = run_sweep(grid, tmp_path / "pool", workers=2, echo=None)
+    assert again.summary() == {"done": 0, "skipped": 4, "failed": 0}
+    assert len(json.loads((tmp_path / "pool" / "sweep.json").read_text())["invocations"]) == 2
+
+
+def test_a_failing_run_is_reported_and_does_not_stop_the_others(tmp_path):
+    grid = synthetic_grid(options={"fail_seeds": [1]})
+    res = run_sweep(grid, tmp_path, workers=2, echo=None)
+    assert res.summary() == {"done": 2, "skipped": 0, "failed": 2}
+    assert {o.key for o in res.failed} == {"ptg_small/fm/seed_1", "ptg_small/iac/seed_1"}
+    err = (tmp_path / "ptg_small/iac/seed_1/error.txt").read_text()
+    assert "Traceback" in err and "synthetic failure of seed 1" in err
+    assert "FAILED" in res.summary_text()
+    # Fixed: the failed runs resume from their partial progress and finish; error.txt is kept aside.
+    fixed = run_sweep(synthetic_grid(), tmp_path, workers=2, echo=None)
+    assert fixed.summary() == {"done": 2, "skipped": 2, "failed": 0}
+    assert not (tmp_path / "ptg_small/iac/seed_1/error.txt").exists()
+    assert (tmp_path / "ptg_small/iac/seed_1/error.previous.txt").exists()
+    ref = run_sweep(synthetic_grid(), tmp_path / "ref", workers=1, echo=None)
+    assert ref.ok
+    res_all = folder_results(tmp_path)
+    assert {k: v for k, v in res_all.items() if not k.startswith("ref/")} == folder_results(tmp_path / "ref")
+
+
+def test_cli_exit_status_and_dry_run(tmp_path, capsys):
+    out = tmp_path / "cli"
+    args = ["sweep", "--algos", "fm,iac", "--layouts", "ptg/small", "--seeds", "0-1", "--episodes", "5",
+            "--out", str(out), "--runner", "synthetic", "--workers", "1"]
+    assert main(args + ["--dry-run"]) == 0
+    assert capsys.readouterr().out.count("new") == 4
+    assert main(args + ["--set", "fail_seeds=[0]"]) == 3
+    assert main(args) == 0
+    assert "2 done, 2 skipped" in capsys.readouterr().out
+    assert main(args + ["--dry-run"]) == 0
+    assert capsys.readouterr().out.count("finished") == 4
+
+
+def test_a_second_sweep_on_the_same_folder_is_refused(tmp_path):
+    import fcntl
+    tmp_path.mkdir(exist_ok=True)
+    with open(tmp_path / ".sweep.lock", "w") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        with pytest.raises(WarehouseError, match="another sweep"):
+            run_sweep(synthetic_grid(), tmp_path, workers=1, echo=None)
+
+
+def test_resume_after_a_killed_sweep_matches_an_uninterrupted_one(tmp_path):
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "warehouse", "sweep", "--algos", "iac", "--layouts", "ptg/small",
+           "--seeds", "0-3", "--episodes", "20", "--out", str(out), "--runner", "synthetic", "--workers", "2",
+           "--set", "sleep_s=0.04"]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (SRC, os.environ.get("PYTHONPATH")) if p)}
+    proc = subprocess.Popen(cmd, cwd=tmp_path, env=env, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60
+    try:
+        while time.monotonic() < deadline:
+            finished = list(out.rglob("final.json"))
+            partial = [p for p in out.rglob("progress.csv")
+                       if not (p.parent / "final.json").exists() and len(read_progress(p)) >= 3]
+            if finished and partial:
+                break
+            if proc.poll() is not None:
+                pytest.fail(f"sweep ended before it could be killed: {proc.stderr.read().decode()}")
+            time.sleep(0.01)
+        else:
+            pytest.fail("sweep made no progress")
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    done_before = {p.parent.relative_to(out).as_posix() for p in out.rglob("final.json")}
+    partial_before = {p.parent.relative_to(out).as_posix(): p.read_text() for p in out.rglob("progress.csv")
+                      if not (p.parent / "final.json").exists()}
+    assert done_before and partial_before
+
+    grid = Grid(algos=("iac",), layouts=("ptg/small",), seeds=(0, 1, 2, 3), episodes=20, runner="synthetic")
+    res = run_sweep(grid, out, workers=2, echo=None)
+    assert res.ok
+    assert {o.key for o in res.outcomes if o.status == "skipped"} == done_before
+    assert {o.key for o in res.outcomes if o.status == "done"} == {s.key for s in grid.specs()} - done_before
+    for key, text in partial_before.items():   # resumed, not restarted: the old rows are kept as they were
+        kept = [ln for ln in text.splitlines(keepends=True) if ln.endswith("\n")]
+        assert (out / key / "progress.csv").read_text().startswith("".join(kept))
+    ref = tmp_path / "ref"
+    assert run_sweep(grid, ref, workers=1, echo=None).ok
+    assert folder_results(out) == folder_results(ref)
+
+
+def test_ray_backend_without_ray_says_how_to_install(tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "ray", None)   # makes `import ray` raise ImportError
+    with pytest.raises(WarehouseError, match=r"pip install .*\[distributed\]"):
+        run_sweep(synthetic_grid(), tmp_path, backend="ray", echo=None)
