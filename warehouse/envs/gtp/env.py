@@ -28,6 +28,14 @@ episode, one draw per delivery for the replacement request. Nothing else is
 random, so the same seed and the same actions give the same trajectory, and a
 sequence of ``reset()`` calls after one seeded reset is reproducible.
 
+Options
+-------
+``observation``: ``"partial"`` (TA-RWARE's and the paper's, default) or ``"global"``.
+``loaded_agv_on_highway``: route loaded AGVs on highways only. Off by default:
+TA-RWARE's planner restricts pickers only (its ``find_path``), and with it off CTA
+reproduces the paper's pick rates and spread (see benchmarks/results/gtp_cta_fidelity.txt).
+``enforce_mask``: see below. ``max_steps`` and GtpParams fields override the layout.
+
 Invalid input
 -------------
 Actions outside ``[0, n_actions)`` or arrays of the wrong shape raise
@@ -67,7 +75,7 @@ class GtpEnv:
         *,
         observation: str = "partial",
         enforce_mask: bool = True,
-        loaded_agv_on_highway: bool = True,
+        loaded_agv_on_highway: bool = False,
         max_steps: int | None = None,
         render_mode: str | None = None,
         **param_overrides: Any,
