@@ -69,7 +69,7 @@ def build(g: PtgGeometry) -> dict:
     cell_type = np.full((rows, cols), CellType.BLOCKED, dtype=np.int8)
     one_way = np.zeros((rows, cols), dtype=np.int8)
 
-    item_r, item_c, stand_c, level, aisle_g, section_i, bay_i = [], [], [], [], [], [], []
+    item_r, item_c, stand_c, level, aisle_g, section_i, bay_i, along_i = [], [], [], [], [], [], [], []
     cross_rows: list[dict[str, np.ndarray]] = []
     aisle_offset = 0
     for si, s in enumerate(sections):
@@ -109,6 +109,7 @@ def build(g: PtgGeometry) -> dict:
         aisle_g.append(aisle_offset + a)
         section_i.append(np.full(a.size, si))
         bay_i.append(bay)
+        along_i.append(kk)
         aisle_offset += s.aisles
 
     # ---- passages ---------------------------------------------------------------------
@@ -147,6 +148,7 @@ def build(g: PtgGeometry) -> dict:
         "item_aisle": np.concatenate(aisle_g).astype(np.int32),
         "item_section": np.concatenate(section_i).astype(np.int32),
         "item_bay": np.concatenate(bay_i),
+        "item_along": np.concatenate(along_i),   # index along the aisle side, front to back
         "item_stand_cells": np.stack([item_r, np.concatenate(stand_c)], axis=1),
         "highway": np.zeros((0, 0), dtype=bool),
         "meta": {

@@ -30,7 +30,8 @@ def assign(spec: LayoutSpec, built: dict, where: Where) -> tuple[np.ndarray, lis
             mine = built["item_section"] == si
             local = built["item_aisle"][mine] - first
             group = local // p.aisles_per_zone
-            segment = built["item_bay"][mine] * p.segments // s.bays
+            # Equal runs of locations along the aisle side (a bay may straddle two segments).
+            segment = built["item_along"][mine] * p.segments // s.locations_per_side
             n_groups = -(-s.aisles // p.aisles_per_zone)
             zone[mine] = len(names) + group * p.segments + segment
             for gi in range(n_groups):

@@ -183,10 +183,10 @@ def _partitions(spec: T.LayoutSpec, where: Where) -> list[Problem]:
         out.append(where.at("/partitions/by", f"partitions by {p.by!r} only apply to {fits} layouts; this one is "
                                               f"{spec.paradigm}", "partition-paradigm"))
     if p.by == "aisle" and not gtp:
-        fewest = min(s.bays for s in spec.geometry.sections)
+        fewest = min(s.locations_per_side for s in spec.geometry.sections)
         if p.segments > fewest:
-            out.append(where.at("/partitions/segments", f"{p.segments} segments per aisle but an aisle has only "
-                                                        f"{fewest} bays", "partition-segments"))
+            out.append(where.at("/partitions/segments", f"{p.segments} segments per aisle but an aisle side has "
+                                                        f"only {fewest} item locations", "partition-segments"))
     n_items = spec.n_items
     n_aisles = 0 if gtp else sum(s.aisles for s in spec.geometry.sections)
     names: dict[str, int] = {}
