@@ -1,0 +1,146 @@
+"""`warehouse validate | compile | render`, in process."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from warehouse.cli import main
+from warehouse.compile import load_compiled
+
+REPO = Path(__file__).resolve().parents[1]
+VALID = REPO / "tests/data/layouts/valid"
+INVALID = REPO / "tests/data/layouts/invalid"
+
+
+def test_validate_ok(capsys):
+    files = [str(p) for p in sorted((REPO / "layouts").rglob("*.json"))]
+    assert main(["validate", *files]) == 0
+    out = capsys.readouterr().out
+    assert out.count(": ok") == len(files)
+
+
+def test_validate_bad_prints_best_match_only(capsys):
+    bad = INVALID / "zero_workers.json"
+    assert main(["validate", str(VALID / "gtp_tiny.json"), str(bad)]) == 1
+    captured = capsys.readouterr()
+    assert "gtp_tiny.json: ok" in captured.out
+    lines = captured.err.strip().splitlines()
+    assert lines == [f"{bad}::/workers: zero workers: at least one agv and (for ptg) one picker are needed"]
+    assert "Traceback" not in captured.err
+
+
+def test_validate_verbose_prints_every_problem(capsys):
+    bad = INVALID / "embedded_orders_bad_mode.json"
+    doc = json.loads(bad.read_text())
+    assert main(["validate", str(bad)]) == 1
+    short = capsys.readouterr().err.strip().splitlines()
+    assert short[0].startswith(f"{bad}::/orders/release/mode: ")
+    assert main(["--verbose", "validate", str(bad)]) == 1
+    assert len(capsys.readouterr().err.strip().splitlines()) >= 1
+    assert doc["orders"]["release"]["mode"] == "sometimes"
+
+
+def test_validate_many_problems_hint(tmp_path, capsys):
+    doc = json.loads((VALID / "ptg_tiny.json").read_text())
+    doc["geometry"]["sections"][0]["aisles"] = 0
+    doc["workers"]["agv"]["count"] = -1
+    doc["paradigm"] = "ptg"
+    path = tmp_path / "two.json"
+    path.write_text(json.dumps(doc))
+    assert main(["validate", str(path)]) == 1
+    err = capsys.readouterr().err
+    assert "more problem(s)" in err and "--verbose" in err
+    assert main(["-v", "validate", str(path)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and all(line.startswith(f"{path}::/") for line in err)
+
+
+def test_validate_json_format(capsys):
+    bad = INVALID / "queue_exceeds_items.json"
+    assert main(["validate", "--format", "json", str(bad)]) == 1
+    report = json.loads(capsys.readouterr().out)
+    assert report[str(bad)][0]["rule"] == "queue-exceeds-items"
+    assert report[str(bad)][0]["pointer"] == "/orders/release/size"
+
+
+def test_malformed_json_names_line_and_column(capsys):
+    bad = INVALID / "malformed_json.json"
+    assert main(["validate", str(bad)]) == 1
+    err = capsys.readouterr().err
+    assert f"{bad}::/: invalid JSON at line" in err and "column" in err
+
+
+def test_missing_file_is_exit_1(capsys, tmp_path):
+    assert main(["validate", str(tmp_path / "nope.json")]) == 1
+    assert "file not found" in capsys.readouterr().err
+
+
+def test_compile_writes_npz_and_json_summary(tmp_path, capsys):
+    out = tmp_path / "small.npz"
+    assert main(["compile", str(REPO / "layouts/gtp/small.json"), "-o", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["grid"] == [25, 22]
+    assert summary["item_locations"] == 160 and summary["delivery_locations"] == 10
+    assert summary["zones"] == 10 and summary["workers"] == {"agv": 8, "picker": 4}
+    assert summary["nodes"] == 550 and summary["edges"] > 0 and summary["seconds"] >= 0
+    layout = load_compiled(out)
+    assert layout.n_items == 160
+    with np.load(out, allow_pickle=False) as npz:
+        meta = json.loads(str(npz["metadata"][0]))
+    assert meta["counts"]["item_locations"] == 160 and meta["source_hash"] == summary["source_hash"]
+
+
+def test_compile_text_summary_and_default_output(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["compile", str(REPO / "layouts/ptg/large.json")]) == 0
+    text = capsys.readouterr().out
+    assert "1276 item locations" in text and "22 zones" in text and "grid 18 x 66" in text and "8 picker" in text
+    assert (tmp_path / "large.npz").is_file()
+
+
+def test_failed_compile_keeps_existing_output(tmp_path, capsys):
+    out = tmp_path / "out.npz"
+    out.write_bytes(b"previous contents")
+    assert main(["compile", str(INVALID / "partition_overlap.json"), "-o", str(out)]) == 1
+    assert out.read_bytes() == b"previous contents"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.npz"]
+    assert "partition" in capsys.readouterr().err
+
+
+def test_compile_to_missing_folder_is_exit_1(tmp_path, capsys):
+    assert main(["compile", str(VALID / "gtp_tiny.json"), "-o", str(tmp_path / "no" / "x.npz")]) == 1
+    assert "cannot write" in capsys.readouterr().err
+
+
+def test_render_png(tmp_path, capsys):
+    out = tmp_path / "layout.png"
+    assert main(["render", str(REPO / "layouts/ptg/disjoint.json"), "-o", str(out)]) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    npz = tmp_path / "tiny.npz"
+    assert main(["compile", str(VALID / "gtp_tiny.json"), "-o", str(npz)]) == 0
+    assert main(["render", str(npz), "-o", str(tmp_path / "tiny.svg"), "--no-labels"]) == 0
+    assert (tmp_path / "tiny.svg").read_text().lstrip().startswith("<?xml")
+
+
+def test_usage_errors_exit_2(capsys):
+    for argv in (["validate"], ["compile"], ["render", "x.json"], ["compile", "a.json", "--bogus"]):
+        with pytest.raises(SystemExit) as info:
+            main(argv)
+        assert info.value.code == 2
+
+
+def test_python_dash_m_matches(tmp_path):
+    env = dict(os.environ, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    bad = subprocess.run([sys.executable, "-m", "warehouse", "validate", str(INVALID / "depot_aisle_range.json")],
+                         capture_output=True, text=True, env=env)
+    assert bad.returncode == 1 and "/geometry/depots/0/aisle" in bad.stderr and "Traceback" not in bad.stderr
+    good = subprocess.run([sys.executable, "-m", "warehouse", "validate", str(VALID / "ptg_tiny.json")],
+                          capture_output=True, text=True, env=env)
+    assert good.returncode == 0, good.stderr
