@@ -1,0 +1,86 @@
+"""Macro-action transitions of one agent kind across K lockstep envs.
+
+An agent's transition opens when it makes a choice (it is deciding and has a
+valid action besides the no-op) and closes at its next choice, or at the end of
+the episode. In between, its rewards are accumulated with the discount of the
+step they arrive in: ``R = sum_j gamma^j r_{t+j}`` and the transition's
+discount is ``gamma^k`` for a k-step macro action (0 when the episode ended).
+Busy steps and forced no-ops (only the no-op valid) are never trained on; their
+rewards belong to the open macro action. Closed transitions wait in the
+buffer for the next update; open ones carry over to the next rollout.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class KindBuffer:
+    def __init__(self, n_envs: int, n_agents: int, obs_dim: int, n_actions: int):
+        self.n_envs, self.n_agents = n_envs, n_agents
+        shape = (n_envs, n_agents)
+        self.open = np.zeros(shape, bool)
+        self.obs = np.zeros((*shape, obs_dim), np.float32)
+        self.mask = np.zeros((*shape, n_actions), bool)
+        self.act = np.zeros(shape, np.int64)
+        self.ret = np.zeros(shape, np.float64)
+        self.disc = np.ones(shape, np.float64)
+        self.seq = np.zeros(shape, np.int64)        # decisions so far, per agent (links chains)
+        self.mgr = np.full(shape, -1, np.int64)      # manager record that gave the goal
+        self._closed: list[dict[str, np.ndarray]] = []
+
+    def accumulate(self, reward: np.ndarray, gamma: float, env_active: np.ndarray) -> None:
+        """Add one step of rewards [K, n] to every open macro action of an active env."""
+        m = self.open & env_active[:, None]
+        self.ret[m] += self.disc[m] * reward[m]
+        self.disc[m] *= gamma
+
+    def close(self, select: np.ndarray, next_obs: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """Close the open transitions in ``select`` [K, n]; next_obs None = episode ended.
+
+        Returns (manager record ids, rewards) of the closed transitions, for eq. 1.
+        """
+        sel = select & self.open
+        e, i = np.nonzero(sel)
+        if e.size == 0:
+            return np.zeros(0, np.int64), np.zeros(0)
+        terminal = next_obs is None
+        chunk = {
+            "obs": self.obs[e, i],
+            "mask": self.mask[e, i],
+            "act": self.act[e, i],
+            "reward": self.ret[e, i],
+            "discount": np.zeros(e.size) if terminal else self.disc[e, i],
+            "next_obs": np.zeros_like(self.obs[e, i]) if terminal else next_obs[e, i],
+            "agent": i.astype(np.int64),
+            "stream": (e * self.n_agents + i).astype(np.int64),
+            "seq": self.seq[e, i],
+        }
+        self._closed.append(chunk)
+        self.open[sel] = False
+        return self.mgr[e, i], chunk["reward"]
+
+    def open_new(self, select: np.ndarray, obs: np.ndarray, mask: np.ndarray, act: np.ndarray,
+                 mgr: np.ndarray | None = None) -> None:
+        self.open[select] = True
+        self.obs[select] = obs[select]
+        self.mask[select] = mask[select]
+        self.act[select] = act[select]
+        self.ret[select] = 0.0
+        self.disc[select] = 1.0
+        self.seq[select] += 1
+        self.mgr[select] = -1 if mgr is None else mgr[select]
+
+    def __len__(self) -> int:
+        return sum(len(c["act"]) for c in self._closed)
+
+    def take(self) -> dict[str, np.ndarray] | None:
+        """All closed transitions, oldest first, and empty the buffer."""
+        if not self._closed:
+            return None
+        out = {k: np.concatenate([c[k] for c in self._closed]) for k in self._closed[0]}
+        self._closed = []
+        return out
+
+    def reset_open(self) -> None:
+        self.open[:] = False

@@ -1,0 +1,76 @@
+"""Checkpoints: plain tensors and primitive containers only, written atomically.
+
+Layout of a checkpoint (``torch.load(path, weights_only=True)`` reads it):
+
+    format      "warehouse-learn-checkpoint"
+    version     1
+    config      TrainConfig.to_dict()
+    env_spec    EnvSpec.to_dict()
+    model       Learner.state_dict()
+    optimizer   Adam state_dict()
+    rng         {"torch": ByteTensor, "sampler": ByteTensor}
+    counters    {"episodes", "env_steps", "updates", "wall_s", ...}
+    pick_rates  [float] one per finished episode (final.json needs the last 50)
+
+Checkpoints are taken at episode boundaries only, where no macro action is in
+flight, so nothing of the envs' state needs saving: every episode's env seed
+is derived from (seed, episode index) and ``reset(seed)`` reseeds the env's
+generator.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from warehouse.errors import Problem, WarehouseError
+
+FORMAT = "warehouse-learn-checkpoint"
+VERSION = 1
+REQUIRED = ("config", "env_spec", "model", "optimizer", "rng", "counters", "pick_rates")
+
+
+def save_checkpoint(path: str | Path, payload: dict[str, Any]) -> None:
+    """torch.save to a temp file in the same folder, fsync, then os.replace (atomic)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    data = {"format": FORMAT, "version": VERSION, **payload}
+    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            torch.save(data, fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def load_checkpoint(path: str | Path) -> dict[str, Any]:
+    """Load and check a checkpoint; anything else raises WarehouseError with the reason."""
+    path = Path(path)
+
+    def fail(message: str) -> WarehouseError:
+        return WarehouseError([Problem(file=str(path), pointer="", message=message, rule="checkpoint")])
+
+    if not path.is_file():
+        raise fail("no such checkpoint file")
+    try:
+        data = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # truncated, corrupt, pickled objects, not a torch file at all
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise fail(f"not a readable warehouse checkpoint ({type(exc).__name__}: {first[:200]})") from None
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        raise fail(f"not a warehouse learner checkpoint (expected format {FORMAT!r})")
+    if data.get("version") != VERSION:
+        raise fail(f"checkpoint version {data.get('version')!r} is not supported (expected {VERSION})")
+    missing = [k for k in REQUIRED if k not in data]
+    if missing:
+        raise fail(f"checkpoint lacks {', '.join(missing)}")
+    return data

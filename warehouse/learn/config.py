@@ -1,0 +1,116 @@
+"""One typed config for every learner. Defaults are the paper's (appendix A).
+
+Field docs (``metadata["help"]``) become ``warehouse train --help``; the resolved
+config is saved as ``config.json`` in the run folder and inside every checkpoint.
+No torch here: the CLI builds its parser from this module without loading torch.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any
+
+from warehouse.errors import WarehouseError
+
+ALGOS = ("iac", "snac", "seac", "hiac", "hsnac", "hseac")
+
+# How workers of one kind share: "independent" (a network per agent),
+# "shared" (one network per kind), "seac" (a network per agent + shared-experience loss).
+SHARING = {"iac": "independent", "snac": "shared", "seac": "seac"}
+
+
+def _f(default: Any, help: str) -> Any:
+    return field(default=default, metadata={"help": help})
+
+
+@dataclass
+class TrainConfig:
+    layout: str = _f("", "layout JSON (or compiled .npz) to train on")
+    algo: str = _f("hseac", "iac | snac | seac | hiac | hsnac | hseac (h* = with the zone manager)")
+    episodes: int = _f(10_000, "training episodes (the paper: 10,000)")
+    seed: int = _f(0, "master seed: network init, action sampling and every episode's env seed")
+    envs: int = _f(4, "environments stepped in lockstep; every forward pass batches all of them")
+    update_every: int = _f(0, "env steps between updates (per env); 0 = the paper's 250 on GTP, 100 on PTG")
+    gamma: float = _f(0.99, "discount per env step; a k-step macro action is discounted by gamma^k")
+    gae_lambda: float = _f(0.96, "GAE lambda, applied once per decision (semi-MDP GAE)")
+    lr: float = _f(3e-4, "Adam learning rate (workers and manager)")
+    adam_eps: float = _f(1e-3, "Adam epsilon")
+    entropy_coef: float = _f(0.01, "entropy bonus coefficient")
+    value_coef: float = _f(0.5, "value loss coefficient")
+    max_grad_norm: float = _f(0.5, "gradient-norm clip, per agent network (and for the manager)")
+    seac_lambda: float = _f(1.0, "SEAC shared-experience loss weight (seac/hseac only)")
+    worker_hidden: tuple[int, ...] = _f((64, 64), "hidden layers of each worker actor and critic")
+    manager_hidden: tuple[int, ...] = _f((128, 128, 128), "hidden layers of the manager trunk")
+    obs_norm: bool = _f(True, "normalise observations with running mean/std (saved with the model)")
+    threads: int = _f(2, "torch intra-op threads (torch.set_num_threads)")
+    checkpoint_every: int = _f(100, "updates between checkpoints (written at the next episode boundary)")
+    final_window: int = _f(50, "pick_rate_final = mean pick rate of the last this-many episodes")
+    tensorboard: bool = _f(True, "write TensorBoard event files into OUT/tb")
+    progress: bool = _f(True, "progress bar on stderr")
+
+    def __post_init__(self) -> None:
+        self.worker_hidden = tuple(int(h) for h in self.worker_hidden)
+        self.manager_hidden = tuple(int(h) for h in self.manager_hidden)
+        if self.algo not in ALGOS:
+            raise WarehouseError(f"unknown algo {self.algo!r}; choose one of {', '.join(ALGOS)}")
+        for name in ("episodes", "envs", "threads", "checkpoint_every", "final_window"):
+            if getattr(self, name) < 1:
+                raise WarehouseError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.update_every < 0:
+            raise WarehouseError(f"update_every must be >= 0, got {self.update_every}")
+        if not 0.0 <= self.gamma <= 1.0 or not 0.0 <= self.gae_lambda <= 1.0:
+            raise WarehouseError("gamma and gae_lambda must lie in [0, 1]")
+
+    @property
+    def hierarchical(self) -> bool:
+        return self.algo.startswith("h")
+
+    @property
+    def sharing(self) -> str:
+        return SHARING[self.algo.removeprefix("h")]
+
+    def to_dict(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        d["worker_hidden"] = list(self.worker_hidden)
+        d["manager_hidden"] = list(self.manager_hidden)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "TrainConfig":
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(d) - known)
+        if unknown:
+            raise WarehouseError(f"unknown config field(s): {', '.join(unknown)}")
+        return cls(**d)
+
+
+def add_config_arguments(parser: argparse.ArgumentParser, skip: tuple[str, ...] = ()) -> None:
+    """One ``--flag`` per config field, help text from the field docs.
+
+    Defaults are left as None so that an explicit flag can be told apart from
+    "not given" (needed when resuming: only explicitly given flags override).
+    """
+    for f in dataclasses.fields(TrainConfig):
+        if f.name in skip:
+            continue
+        flag = "--" + f.name.replace("_", "-")
+        default = f.default
+        help_ = f"{f.metadata['help']} (default: {default})"
+        if isinstance(default, bool):
+            parser.add_argument(flag, dest=f.name, action=argparse.BooleanOptionalAction, default=None, help=help_)
+        elif isinstance(default, tuple):
+            parser.add_argument(flag, dest=f.name, type=int, nargs="+", default=None, help=help_)
+        else:
+            parser.add_argument(flag, dest=f.name, type=type(default), default=None, help=help_)
+
+
+def overrides_from_args(args: argparse.Namespace) -> dict[str, Any]:
+    """The config fields the user gave explicitly on the command line."""
+    out = {}
+    for f in dataclasses.fields(TrainConfig):
+        value = getattr(args, f.name, None)
+        if value is not None:
+            out[f.name] = tuple(value) if isinstance(f.default, tuple) else value
+    return out

@@ -1,0 +1,109 @@
+"""The zone manager of HIAC / HSNAC / HSEAC: goal masks and reward aggregation.
+
+Zones: item zones ``0..n_zones-1`` and the delivery zone ``n_zones`` (from
+``env.action_zone[kind]``), so the manager chooses among ``n_zones + 1`` goals.
+A deciding worker may be given a zone only if the zone holds at least one
+location that the env's mask allows it; the worker then chooses a location
+inside that zone (its mask = env mask AND zone, plus the always-legal no-op).
+
+Manager reward (the paper's eq. 1): a manager decision at step t assigns goals
+to the workers choosing at t; its reward is the sum, over those goals, of the
+reward each worker earned over the goal's duration (the worker transition's
+accumulated, discounted return). The decision's transition discounts by
+gamma^(t' - t) to the manager's next decision at t' in the same env.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def zone_table(action_zone: np.ndarray, n_choices: int) -> np.ndarray:
+    """[n_actions, n_choices] float32 one-hot of each action's zone; the no-op row is zero."""
+    table = np.zeros((len(action_zone), n_choices), np.float32)
+    valid = action_zone >= 0
+    table[np.flatnonzero(valid), action_zone[valid]] = 1.0
+    return table
+
+
+def zone_mask(mask: np.ndarray, table: np.ndarray) -> np.ndarray:
+    """Zones holding at least one valid (non-no-op) location: mask [..., A] -> bool [..., Z]."""
+    return (mask.astype(np.float32) @ table) > 0
+
+
+def restrict_to_zone(mask: np.ndarray, action_zone: np.ndarray, zone: np.ndarray) -> np.ndarray:
+    """Worker mask inside its goal: env mask AND (action in zone), the no-op always kept."""
+    inside = action_zone == zone[..., None]
+    inside[..., 0] = True
+    return mask & inside
+
+
+def one_hot(zone: np.ndarray, n_choices: int) -> np.ndarray:
+    """[..., n_choices] float32; rows for zone -1 (no goal) are zero."""
+    out = np.zeros((*zone.shape, n_choices), np.float32)
+    idx = np.nonzero(zone >= 0)
+    out[(*idx, zone[idx])] = 1.0
+    return out
+
+
+class ManagerBuffer:
+    """Manager decisions whose reward is still being earned by their goals."""
+
+    def __init__(self, gamma: float):
+        self.gamma = gamma
+        self.records: dict[int, dict] = {}
+        self.last: dict[int, int] = {}   # env -> its latest decision, waiting for the next one
+        self.next_id = 0
+        self.seq: dict[int, int] = {}
+
+    def decide(self, env: int, t: int, obs: np.ndarray, zones: np.ndarray, zmask: np.ndarray) -> int:
+        """Record a decision at step t of env; zones [W] (-1 = no goal), zmask [W, Z]."""
+        prev = self.last.get(env)
+        if prev is not None:
+            rec = self.records[prev]
+            rec["next_obs"] = obs
+            rec["discount"] = self.gamma ** (t - rec["t"])
+        rid = self.next_id
+        self.next_id += 1
+        self.seq[env] = self.seq.get(env, 0) + 1
+        self.records[rid] = {"env": env, "t": t, "seq": self.seq[env], "obs": obs, "zones": zones,
+                             "zmask": zmask, "reward": 0.0, "pending": int((zones >= 0).sum()),
+                             "discount": None, "next_obs": None}
+        self.last[env] = rid
+        return rid
+
+    def add_rewards(self, ids: np.ndarray, rewards: np.ndarray) -> None:
+        """Goals finished: credit each worker's macro-action return to the decision that set it."""
+        for rid, r in zip(ids.tolist(), rewards.tolist()):
+            if rid < 0:
+                continue
+            rec = self.records[rid]
+            rec["reward"] += r
+            rec["pending"] -= 1
+
+    def end_episode(self, env: int) -> None:
+        prev = self.last.pop(env, None)
+        if prev is not None:
+            rec = self.records[prev]
+            rec["discount"] = 0.0
+            rec["next_obs"] = np.zeros_like(rec["obs"])
+
+    def __len__(self) -> int:
+        return len(self.records)
+
+    def take(self) -> dict[str, np.ndarray] | None:
+        """Complete decisions (all goals over, next decision known), oldest first."""
+        done = [rid for rid, r in self.records.items() if r["pending"] == 0 and r["discount"] is not None]
+        if not done:
+            return None
+        recs = [self.records.pop(rid) for rid in done]
+        return {
+            "obs": np.stack([r["obs"] for r in recs]),
+            "next_obs": np.stack([r["next_obs"] for r in recs]),
+            "zones": np.stack([r["zones"] for r in recs]),
+            "zmask": np.stack([r["zmask"] for r in recs]),
+            "reward": np.array([r["reward"] for r in recs]),
+            "discount": np.array([r["discount"] for r in recs]),
+            "stream": np.array([r["env"] for r in recs], np.int64),
+            "seq": np.array([r["seq"] for r in recs], np.int64),
+        }

@@ -1,0 +1,173 @@
+"""All networks of one learner and its batched acting step (shared by training and evaluation).
+
+``EnvSpec`` is what the networks need to know about an env (dims, zones); it is
+saved in checkpoints so that a policy can be rebuilt without the env.
+``Learner.act`` chooses actions for every choosing agent of K envs at once:
+one manager call for all envs (hierarchical), one stacked worker call per kind.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+import torch
+from torch import nn
+
+from warehouse.learn.config import TrainConfig
+from warehouse.learn.manager import one_hot, restrict_to_zone, zone_mask, zone_table
+from warehouse.learn.networks import ManagerNet, RunningNorm, WorkerNets, sample_masked
+
+
+@dataclass
+class EnvSpec:
+    kinds: tuple[str, ...]
+    n_agents: dict[str, int]
+    obs_dim: dict[str, int]
+    n_actions: dict[str, int]
+    n_zones: int
+    manager_obs_dim: int
+    action_zone: dict[str, list[int]]
+
+    @classmethod
+    def of(cls, env: Any) -> "EnvSpec":
+        return cls(kinds=tuple(env.kinds), n_agents={k: int(env.n_agents[k]) for k in env.kinds},
+                   obs_dim={k: int(env.obs_dim[k]) for k in env.kinds},
+                   n_actions={k: int(env.n_actions[k]) for k in env.kinds}, n_zones=int(env.n_zones),
+                   manager_obs_dim=int(env.manager_obs_dim),
+                   action_zone={k: [int(z) for z in np.asarray(env.action_zone[k])] for k in env.kinds})
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kinds": list(self.kinds), "n_agents": dict(self.n_agents), "obs_dim": dict(self.obs_dim),
+                "n_actions": dict(self.n_actions), "n_zones": self.n_zones,
+                "manager_obs_dim": self.manager_obs_dim, "action_zone": {k: list(v) for k, v in self.action_zone.items()}}
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "EnvSpec":
+        return cls(kinds=tuple(d["kinds"]), n_agents=dict(d["n_agents"]), obs_dim=dict(d["obs_dim"]),
+                   n_actions=dict(d["n_actions"]), n_zones=int(d["n_zones"]),
+                   manager_obs_dim=int(d["manager_obs_dim"]), action_zone=dict(d["action_zone"]))
+
+
+@dataclass
+class ActStep:
+    """One lockstep step's choices: what the trainer stores. Arrays are [K, n_kind, ...]."""
+
+    actions: dict[str, np.ndarray]
+    choosers: dict[str, np.ndarray]
+    worker_obs: dict[str, np.ndarray]
+    worker_mask: dict[str, np.ndarray]
+    zones: dict[str, np.ndarray] = field(default_factory=dict)
+    # hierarchical: per env that got a manager decision: (env, manager obs, zones [W], zone mask [W, Z])
+    decisions: list[tuple[int, np.ndarray, np.ndarray, np.ndarray]] = field(default_factory=list)
+
+
+class Learner(nn.Module):
+    def __init__(self, cfg: TrainConfig, spec: EnvSpec):
+        super().__init__()
+        self.spec = spec
+        self.hierarchical = cfg.hierarchical
+        self.n_choices = spec.n_zones + 1
+        extra = self.n_choices if self.hierarchical else 0
+        self.workers = nn.ModuleDict({
+            k: WorkerNets(1 if cfg.sharing == "shared" else spec.n_agents[k], spec.obs_dim[k] + extra,
+                          spec.n_actions[k], cfg.worker_hidden)
+            for k in spec.kinds})
+        self.manager = (ManagerNet(spec.manager_obs_dim, sum(spec.n_agents.values()), self.n_choices,
+                                   cfg.manager_hidden) if self.hierarchical else None)
+        self.obs_norm = nn.ModuleDict({k: RunningNorm(spec.obs_dim[k], cfg.obs_norm) for k in spec.kinds})
+        self.manager_norm = RunningNorm(spec.manager_obs_dim, cfg.obs_norm) if self.hierarchical else None
+        self.action_zone = {k: np.asarray(spec.action_zone[k], np.int64) for k in spec.kinds}
+        self.zone_tables = {k: zone_table(self.action_zone[k], self.n_choices) for k in spec.kinds}
+
+    # ---- observation normalisation (raw observations are stored; networks see normalised ones) ----
+    def normalise_worker(self, kind: str, x: np.ndarray) -> np.ndarray:
+        """x [..., obs_dim (+ zone one-hot)]: normalise the env's part, keep the goal one-hot."""
+        d = self.spec.obs_dim[kind]
+        head = self.obs_norm[kind](x[..., :d])
+        if x.shape[-1] == d:
+            return np.ascontiguousarray(head, dtype=np.float32)
+        return np.concatenate([head, x[..., d:]], -1).astype(np.float32)
+
+    def normalise_manager(self, x: np.ndarray) -> np.ndarray:
+        return np.ascontiguousarray(self.manager_norm(x), dtype=np.float32)
+
+    def update_normalisers(self, seen: dict[str, np.ndarray]) -> None:
+        """After a gradient step: fold in the raw observations of the transitions just trained on."""
+        for k, x in seen.items():
+            if k == "__manager__":
+                self.manager_norm.update(x)
+            else:
+                self.obs_norm[k].update(x[:, :self.spec.obs_dim[k]])
+
+    # ---- network calls ---------------------------------------------------
+    def worker_forward(self, kind: str, part: str, x: torch.Tensor) -> torch.Tensor:
+        """Dense call: x [K, n, d] -> [K, n, out] (agent j of every env uses network j)."""
+        net = getattr(self.workers[kind], part)
+        K, n, d = x.shape
+        if net.members == 1:
+            return net(x.reshape(1, K * n, d)).reshape(K, n, -1)
+        return net(x.transpose(0, 1)).transpose(0, 1)
+
+    def own_values(self, kind: str, x: torch.Tensor, agent: torch.Tensor) -> torch.Tensor:
+        """V of each transition under its own agent's critic: x [N, d] -> [N]."""
+        from warehouse.learn.losses import grouped_forward
+
+        nets = self.workers[kind]
+        if nets.members == 1:
+            return nets.value(x.unsqueeze(0))[0]
+        return grouped_forward(nets.critic, x, agent, nets.members).squeeze(-1)
+
+    # ---- acting ------------------------------------------------------------
+    @torch.no_grad()
+    def act(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray], deciding: dict[str, np.ndarray],
+            manager_obs: Callable[[int], np.ndarray], generator: torch.Generator, greedy: bool = False) -> ActStep:
+        """obs [K, n, d], mask bool [K, n, A], deciding bool [K, n]; manager_obs(env) -> [m_dim]."""
+        kinds = self.spec.kinds
+        choosers = {k: deciding[k] & mask[k][:, :, 1:].any(-1) for k in kinds}
+        step = ActStep(actions={}, choosers=choosers, worker_obs={}, worker_mask={})
+        if self.hierarchical:
+            self._assign_zones(step, mask, manager_obs, generator, greedy)
+        for k in kinds:
+            if self.hierarchical:
+                step.worker_obs[k] = np.concatenate([obs[k], one_hot(step.zones[k], self.n_choices)], -1)
+                step.worker_mask[k] = restrict_to_zone(mask[k], self.action_zone[k], step.zones[k])
+            else:
+                step.worker_obs[k], step.worker_mask[k] = obs[k], mask[k]
+            actions = np.zeros(choosers[k].shape, np.int64)
+            rows = np.flatnonzero(choosers[k].any(1))
+            if rows.size:
+                x = torch.from_numpy(self.normalise_worker(k, step.worker_obs[k][rows]))
+                m = torch.from_numpy(step.worker_mask[k][rows])
+                logits = self.worker_forward(k, "actor", x)
+                a = (logits.masked_fill(~m, float("-inf")).argmax(-1) if greedy
+                     else sample_masked(logits, m, generator)).numpy()
+                actions[rows] = np.where(choosers[k][rows], a, 0)
+            step.actions[k] = actions
+        return step
+
+    def _assign_zones(self, step: ActStep, mask, manager_obs, generator, greedy) -> None:
+        kinds = self.spec.kinds
+        K = next(iter(mask.values())).shape[0]
+        chooser_all = np.concatenate([step.choosers[k] for k in kinds], 1)          # [K, W]
+        envs = np.flatnonzero(chooser_all.any(1))
+        for k in kinds:
+            step.zones[k] = np.full(step.choosers[k].shape, -1, np.int64)
+        if envs.size == 0:
+            return
+        zmask = np.concatenate([zone_mask(mask[k][envs], self.zone_tables[k]) for k in kinds], 1)  # [E, W, Z]
+        chosen = chooser_all[envs]
+        zmask = zmask & chosen[..., None]
+        mobs = np.stack([np.asarray(manager_obs(int(e)), np.float32) for e in envs])
+        logits, _ = self.manager(torch.from_numpy(self.normalise_manager(mobs)))
+        m = torch.from_numpy(zmask | ~chosen[..., None])
+        z = (logits.masked_fill(~m, float("-inf")).argmax(-1) if greedy
+             else sample_masked(logits, m, generator)).numpy()
+        z = np.where(chosen, z, -1)
+        offset = 0
+        for k in kinds:
+            n = self.spec.n_agents[k]
+            step.zones[k][envs] = z[:, offset:offset + n]
+            offset += n
+        step.decisions = [(int(e), mobs[j], z[j], zmask[j]) for j, e in enumerate(envs)]

@@ -1,0 +1,163 @@
+"""Networks: stacked per-agent MLPs (one bmm per layer for all agents) and the manager.
+
+A ``StackedMLP`` holds ``members`` independent MLPs as stacked weight tensors
+``[members, in, out]``: IAC/SEAC use one member per agent of a kind, SNAC one
+member per kind. Every call takes ``x [members, batch, in]`` and runs all members
+at once, so the cost of acting or learning does not grow with a Python loop over
+agents. Adam is elementwise, so one optimiser over stacked weights equals one
+optimiser per agent; gradient clipping is done per member (``clip_per_member``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import torch
+from torch import nn
+
+NEG_INF = float("-inf")
+
+
+class StackedMLP(nn.Module):
+    """``members`` MLPs ``in -> hidden... -> out`` with ReLU, orthogonal init."""
+
+    def __init__(self, members: int, sizes: list[int], out_gain: float):
+        super().__init__()
+        self.members = members
+        self.weights = nn.ParameterList()
+        self.biases = nn.ParameterList()
+        n_layers = len(sizes) - 1
+        for layer, (fan_in, fan_out) in enumerate(zip(sizes[:-1], sizes[1:])):
+            gain = out_gain if layer == n_layers - 1 else math.sqrt(2.0)
+            w = torch.empty(members, fan_in, fan_out)
+            for m in range(members):
+                nn.init.orthogonal_(w[m], gain=gain)
+            self.weights.append(nn.Parameter(w))
+            self.biases.append(nn.Parameter(torch.zeros(members, 1, fan_out)))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        last = len(self.weights) - 1
+        for layer, (w, b) in enumerate(zip(self.weights, self.biases)):
+            x = torch.baddbmm(b, x, w)
+            if layer < last:
+                x = torch.relu(x)
+        return x
+
+
+def clip_per_member(modules: list[StackedMLP], max_norm: float) -> torch.Tensor:
+    """Clip the gradient norm of each member (actor + critic of one agent) to max_norm.
+
+    Returns the per-member norms before clipping. Same rule as
+    ``clip_grad_norm_`` applied to every agent's parameters separately.
+    """
+    grads = [p.grad for m in modules for p in m.parameters() if p.grad is not None]
+    members = modules[0].members
+    sq = torch.zeros(members)
+    for g in grads:
+        sq += g.reshape(members, -1).pow(2).sum(1)
+    norms = sq.sqrt()
+    scale = (max_norm / (norms + 1e-6)).clamp(max=1.0)
+    for g in grads:
+        g.mul_(scale.view(-1, *([1] * (g.dim() - 1))))
+    return norms
+
+
+class WorkerNets(nn.Module):
+    """Actor and critic of every agent of one kind (separate networks, as in the paper)."""
+
+    def __init__(self, members: int, obs_dim: int, n_actions: int, hidden: tuple[int, ...]):
+        super().__init__()
+        self.members = members
+        self.actor = StackedMLP(members, [obs_dim, *hidden, n_actions], out_gain=0.01)
+        self.critic = StackedMLP(members, [obs_dim, *hidden, 1], out_gain=1.0)
+
+    def value(self, x: torch.Tensor) -> torch.Tensor:
+        return self.critic(x).squeeze(-1)
+
+
+class ManagerNet(nn.Module):
+    """Multi-headed manager: a 3x128 ReLU trunk, one zone head per worker, a value head."""
+
+    def __init__(self, obs_dim: int, n_workers: int, n_choices: int, hidden: tuple[int, ...]):
+        super().__init__()
+        layers: list[nn.Module] = []
+        fan_in = obs_dim
+        for h in hidden:
+            lin = nn.Linear(fan_in, h)
+            nn.init.orthogonal_(lin.weight, gain=math.sqrt(2.0))
+            nn.init.zeros_(lin.bias)
+            layers += [lin, nn.ReLU()]
+            fan_in = h
+        self.trunk = nn.Sequential(*layers)
+        self.n_workers, self.n_choices = n_workers, n_choices
+        self.heads = nn.Linear(fan_in, n_workers * n_choices)
+        nn.init.orthogonal_(self.heads.weight, gain=0.01)
+        nn.init.zeros_(self.heads.bias)
+        self.value_head = nn.Linear(fan_in, 1)
+        nn.init.orthogonal_(self.value_head.weight, gain=1.0)
+        nn.init.zeros_(self.value_head.bias)
+
+    def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """x [B, obs] -> (zone logits [B, n_workers, n_choices], value [B])."""
+        h = self.trunk(x)
+        logits = self.heads(h).view(-1, self.n_workers, self.n_choices)
+        return logits, self.value_head(h).squeeze(-1)
+
+
+class RunningNorm(nn.Module):
+    """Running mean/variance of observation features; state lives in buffers (checkpointed)."""
+
+    def __init__(self, dim: int, enabled: bool = True, clip: float = 10.0):
+        super().__init__()
+        self.enabled, self.clip = enabled, clip
+        self.register_buffer("mean", torch.zeros(dim, dtype=torch.float64))
+        self.register_buffer("var", torch.ones(dim, dtype=torch.float64))
+        self.register_buffer("count", torch.zeros((), dtype=torch.float64))
+
+    def update(self, x) -> None:
+        """Chan et al.'s parallel update with a batch x [N, dim] (numpy)."""
+        if not self.enabled or len(x) == 0:
+            return
+        x = torch.as_tensor(x, dtype=torch.float64)
+        n = float(x.shape[0])
+        b_mean, b_var = x.mean(0), x.var(0, unbiased=False)
+        tot = self.count + n
+        delta = b_mean - self.mean
+        self.mean += delta * n / tot
+        m2 = self.var * self.count + b_var * n + delta.pow(2) * self.count * n / tot
+        self.var.copy_(m2 / tot)
+        self.count.fill_(float(tot))
+
+    def __call__(self, x):
+        """Normalise numpy x [..., dim] (float32 out); identity before the first update."""
+        if not self.enabled or float(self.count) == 0.0:
+            return x
+        mean = self.mean.numpy().astype(np.float32)
+        std = np.sqrt(self.var.numpy() + 1e-8).astype(np.float32)
+        return np.clip((x - mean) / std, -self.clip, self.clip).astype(np.float32)
+
+
+# ---- masked categorical helpers (logit masking: a masked action has probability 0) ----
+
+def masked_log_probs(logits: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    """log pi over the last axis with masked entries at -inf (exactly zero probability)."""
+    return torch.log_softmax(logits.masked_fill(~mask, NEG_INF), dim=-1)
+
+
+def masked_entropy(logp: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    # Masked entries: p = 0 and logp = -inf. Zero logp *before* multiplying, or the
+    # backward pass computes 0 * inf = nan even though the forward value is masked out.
+    safe = torch.where(mask, logp, torch.zeros_like(logp))
+    return -(safe.exp() * safe * mask).sum(-1)
+
+
+def sample_masked(logits: torch.Tensor, mask: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
+    """Gumbel-max sample; masked entries stay -inf, so they can never win the argmax.
+
+    Rows whose mask is all False return 0 (callers never ask for those).
+    """
+    u = torch.rand(logits.shape, generator=generator).clamp_(min=1e-20, max=1.0 - 1e-7)
+    gumbel = -torch.log(-torch.log(u))
+    scores = (logits + gumbel).masked_fill(~mask, NEG_INF)
+    return scores.argmax(-1)

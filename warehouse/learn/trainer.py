@@ -1,0 +1,487 @@
+"""Training loop for IAC, SNAC, SEAC, HIAC, HSNAC, HSEAC (CleanRL-style, top to bottom).
+
+    train(config, out_dir, resume=True) -> final metrics (the run-folder contract)
+
+One pass of the loop runs ``config.envs`` episodes in lockstep (episode e of
+the run uses env seed ``episode_seed(config.seed, e)``):
+
+1. Every step, agents that are deciding and have a valid action besides the
+   no-op *choose*; all other agents are busy (or forced to no-op) and are not
+   evaluated. In the hierarchical variants the manager first gives every
+   choosing worker a zone (one call for all envs), then each kind's workers
+   choose locations in one stacked call (``Learner.act``).
+2. A choice closes the agent's previous macro action (a transition whose
+   reward was accumulated, discounted, over its duration: ``buffers.py``) and
+   opens a new one. The manager's decision is credited with the returns of the
+   goals it set (the paper's eq. 1, ``manager.py``).
+3. Every ``update_every`` env steps (per env), and at the end of the episodes,
+   the closed transitions are turned into advantages (semi-MDP GAE,
+   ``gae.py``) and one gradient step is taken on every network
+   (``losses.py``); critic values are computed then, in one batch.
+4. At episode boundaries: progress.csv / TensorBoard rows, and every
+   ``checkpoint_every`` updates a checkpoint. SIGINT/SIGTERM finish the
+   episodes in flight, save a checkpoint and return.
+
+Checkpoints are only taken at episode boundaries, where no macro action is in
+flight and the buffers are empty; with seeds derived from the episode index,
+a resumed run repeats the uninterrupted one bit for bit.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import signal
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+import torch
+
+from warehouse.errors import WarehouseError
+from warehouse.learn.buffers import KindBuffer
+from warehouse.learn.checkpoint import load_checkpoint, save_checkpoint
+from warehouse.learn.config import TrainConfig
+from warehouse.learn.gae import gae, link_chains
+from warehouse.learn.losses import manager_loss, worker_loss
+from warehouse.learn.manager import ManagerBuffer
+from warehouse.learn.model import EnvSpec, Learner
+from warehouse.learn.networks import clip_per_member
+
+# Config fields that may change when a run resumes (they do not change what is learnt).
+RESUMABLE_CHANGES = ("episodes", "progress", "tensorboard", "checkpoint_every", "threads", "final_window")
+
+CSV_FIELDS = ("episode", "env_steps", "pick_rate", "episode_steps", "updates", "sps", "wall_s",
+              "loss_policy", "loss_value", "entropy", "loss_seac_policy", "loss_seac_value",
+              "seac_importance_weight", "loss_manager_policy", "loss_manager_value", "manager_entropy")
+
+DEFAULT_UPDATE_EVERY = {"gtp": 250, "ptg": 100}
+
+
+def episode_seed(run_seed: int, episode: int) -> int:
+    """Env seed of training episode ``episode`` (0-based); same derivation as the evaluation runners."""
+    return int(np.random.SeedSequence([int(run_seed), int(episode)]).generate_state(1, np.uint32)[0])
+
+
+def make_env_from_layout(layout: str):
+    """The real env for a layout name or path (GTP or PTG), through the env registry."""
+    try:
+        from warehouse.envs.registry import make_env
+    except ImportError as exc:  # pragma: no cover - only while the registry is missing
+        raise WarehouseError(f"cannot build an env for {layout!r}: {exc}") from None
+    return make_env(layout)
+
+
+def train(config: TrainConfig | dict, out_dir: str | Path, resume: bool = True,
+          env_factory: Callable[[], Any] | None = None) -> dict:
+    """Train (or resume) into ``out_dir``; returns the final metrics (final.json's content).
+
+    Resumes when ``out_dir`` holds ``checkpoints/latest.pt`` and ``resume`` is
+    True; with ``resume=False`` such a folder is an error. When the run is
+    interrupted by SIGINT/SIGTERM the returned dict has ``status: interrupted``.
+    ``env_factory`` builds one env (default: the registry's env for
+    ``config.layout``).
+    """
+    cfg = TrainConfig.from_dict(config) if isinstance(config, dict) else config
+    trainer = Trainer(cfg, out_dir, resume=resume, env_factory=env_factory)
+    return trainer.run()
+
+
+class Trainer:
+    def __init__(self, cfg: TrainConfig, out_dir: str | Path, *, resume: bool = True,
+                 env_factory: Callable[[], Any] | None = None,
+                 on_episodes: Callable[["Trainer"], None] | None = None):
+        self.out = Path(out_dir)
+        self.ckpt_path = self.out / "checkpoints" / "latest.pt"
+        ckpt = None
+        if self.ckpt_path.exists():
+            if not resume:
+                raise WarehouseError(f"{self.out} already holds a run (checkpoints/latest.pt); "
+                                     "resume it or choose another output folder")
+            ckpt = load_checkpoint(self.ckpt_path)
+            cfg = self._merge_resumed_config(TrainConfig.from_dict(dict(ckpt["config"])), cfg)
+        self.cfg = cfg
+        self.on_episodes = on_episodes
+        torch.set_num_threads(cfg.threads)
+        factory = env_factory or (lambda: make_env_from_layout(cfg.layout))
+        self.envs = [factory() for _ in range(cfg.envs)]
+        self.spec = EnvSpec.of(self.envs[0])
+        paradigm = getattr(self.envs[0], "paradigm", None)
+        self.update_every = cfg.update_every or DEFAULT_UPDATE_EVERY.get(paradigm, 100)
+
+        torch.manual_seed(cfg.seed)
+        self.model = Learner(cfg, self.spec)
+        self.opt = torch.optim.Adam(self.model.parameters(), lr=cfg.lr, eps=cfg.adam_eps)
+        self.sampler = torch.Generator().manual_seed(cfg.seed)
+        self.episodes = 0
+        self.env_steps = 0
+        self.updates = 0
+        self.wall_s = 0.0
+        self.last_ckpt_update = 0
+        self.pick_rates: list[float] = []
+        if ckpt is not None:
+            self._restore(ckpt)
+        self.bufs = {k: KindBuffer(cfg.envs, self.spec.n_agents[k], self.model.workers[k].actor.weights[0].shape[1],
+                                   self.spec.n_actions[k]) for k in self.spec.kinds}
+        self.mbuf = ManagerBuffer(cfg.gamma) if cfg.hierarchical else None
+        self.rollout_steps = 0
+        self.stop_signal: int | None = None
+        self._stats: dict[str, list[float]] = {}
+
+    # ---- the loop -----------------------------------------------------------------------
+    def run(self) -> dict:
+        cfg = self.cfg
+        final_path = self.out / "final.json"
+        if self.episodes >= cfg.episodes and final_path.exists():
+            return json.loads(final_path.read_text())
+        self.out.mkdir(parents=True, exist_ok=True)
+        _write_json_atomic(self.out / "config.json", self._config_record())
+        csv_file, writer = self._open_progress()
+        tb = self._open_tensorboard()
+        bar = ProgressBar(cfg.episodes, enabled=cfg.progress)
+        old_handlers = self._install_signal_handlers()
+        start, start_steps = time.perf_counter(), self.env_steps
+        wall_before = self.wall_s
+        status = "done"
+        try:
+            while self.episodes < cfg.episodes:
+                n_run = min(cfg.envs, cfg.episodes - self.episodes)
+                rates, lengths = self._run_episodes(n_run)
+                self.wall_s = wall_before + time.perf_counter() - start
+                sps = (self.env_steps - start_steps) / max(time.perf_counter() - start, 1e-9)
+                stats = {k: float(np.mean(v)) for k, v in self._stats.items()}
+                self._stats = {}
+                for e in range(n_run):
+                    self.episodes += 1
+                    self.pick_rates.append(float(rates[e]))
+                    row = {"episode": self.episodes, "env_steps": self.env_steps, "pick_rate": rates[e],
+                           "episode_steps": int(lengths[e]), "updates": self.updates, "sps": round(sps, 1),
+                           "wall_s": round(self.wall_s, 2), **_csv_stats(stats, self.spec.kinds)}
+                    writer.writerow(row)
+                    if tb is not None:
+                        tb.add_scalar("charts/pick_rate", rates[e], self.env_steps)
+                        tb.add_scalar("charts/episode_steps", lengths[e], self.env_steps)
+                csv_file.flush()
+                if tb is not None:
+                    tb.add_scalar("charts/SPS", sps, self.env_steps)
+                    tb.add_scalar("charts/episodes", self.episodes, self.env_steps)
+                    for key, value in stats.items():
+                        tb.add_scalar(key, value, self.env_steps)
+                bar.update(self.episodes, float(np.mean(self.pick_rates[-cfg.final_window:])), sps)
+                if self.on_episodes is not None:
+                    self.on_episodes(self)
+                if self.stop_signal is not None:
+                    status = "interrupted"
+                    break
+                if self.updates - self.last_ckpt_update >= cfg.checkpoint_every:
+                    self.save()
+            self.save()
+        finally:
+            self._restore_signal_handlers(old_handlers)
+            bar.close()
+            csv_file.close()
+            if tb is not None:
+                tb.close()
+        summary = self._summary(status, sps=(self.env_steps - start_steps) / max(time.perf_counter() - start, 1e-9))
+        if status == "done":
+            _write_json_atomic(final_path, summary)
+        return summary
+
+    def _run_episodes(self, n_run: int) -> tuple[np.ndarray, np.ndarray]:
+        """Run episodes ``self.episodes .. + n_run`` in lockstep, learning as they go."""
+        cfg, spec, kinds = self.cfg, self.spec, self.spec.kinds
+        K = cfg.envs
+        obs = {k: np.zeros((K, spec.n_agents[k], spec.obs_dim[k]), np.float32) for k in kinds}
+        mask = {k: np.zeros((K, spec.n_agents[k], spec.n_actions[k]), bool) for k in kinds}
+        deciding = {k: np.zeros((K, spec.n_agents[k]), bool) for k in kinds}
+        reward = {k: np.zeros((K, spec.n_agents[k]), np.float32) for k in kinds}
+        active = np.zeros(K, bool)
+        rates, lengths = np.zeros(K), np.zeros(K, np.int64)
+        for e in range(n_run):
+            self._store(e, self.envs[e].reset(seed=episode_seed(cfg.seed, self.episodes + e)), obs, mask, deciding, reward)
+            active[e] = True
+        t = 0
+        while active.any():
+            for k in kinds:
+                deciding[k] &= active[:, None]
+            step = self.model.act(obs, mask, deciding, lambda e: self.envs[e].manager_obs(), self.sampler)
+            goal_of = self._manager_decisions(step, t)
+            for k in kinds:
+                ch = step.choosers[k]
+                ids, rets = self.bufs[k].close(ch, step.worker_obs[k])
+                if self.mbuf is not None:
+                    self.mbuf.add_rewards(ids, rets)
+                self.bufs[k].open_new(ch, step.worker_obs[k], step.worker_mask[k], step.actions[k],
+                                      goal_of.get(k))
+            finished = []
+            for e in np.flatnonzero(active).tolist():
+                batch = self.envs[e].step({k: step.actions[k][e] for k in kinds})
+                self._store(e, batch, obs, mask, deciding, reward)
+                if batch.done:
+                    finished.append(e)
+            for k in kinds:
+                self.bufs[k].accumulate(reward[k], cfg.gamma, active)
+            lengths[active] += 1
+            self.env_steps += int(active.sum())
+            t += 1
+            for e in finished:
+                active[e] = False
+                rates[e] = float(self.envs[e].pick_rate())
+                self._end_episode(e)
+            self.rollout_steps += 1
+            if self.rollout_steps >= self.update_every and active.any():
+                self._update()
+        self._update()
+        return rates[:n_run], lengths[:n_run]
+
+    def _store(self, e, batch, obs, mask, deciding, reward) -> None:
+        for k in self.spec.kinds:
+            obs[k][e] = batch.obs[k]
+            mask[k][e] = batch.mask[k] != 0
+            deciding[k][e] = batch.deciding[k]
+            reward[k][e] = batch.reward[k]
+
+    def _manager_decisions(self, step, t: int) -> dict[str, np.ndarray]:
+        """Record the manager's decisions; returns, per kind, the record id that set each new goal."""
+        if self.mbuf is None:
+            return {}
+        goal_of = {k: np.full(step.choosers[k].shape, -1, np.int64) for k in self.spec.kinds}
+        for e, mobs, zones, zmask in step.decisions:
+            rid = self.mbuf.decide(e, t, mobs, zones, zmask)
+            offset = 0
+            for k in self.spec.kinds:
+                n = self.spec.n_agents[k]
+                goal_of[k][e, zones[offset:offset + n] >= 0] = rid
+                offset += n
+        return goal_of
+
+    def _end_episode(self, e: int) -> None:
+        sel = np.zeros(self.cfg.envs, bool)
+        sel[e] = True
+        for k in self.spec.kinds:
+            ids, rets = self.bufs[k].close(np.repeat(sel[:, None], self.spec.n_agents[k], 1), None)
+            if self.mbuf is not None:
+                self.mbuf.add_rewards(ids, rets)
+        if self.mbuf is not None:
+            self.mbuf.end_episode(e)
+
+    # ---- learning -----------------------------------------------------------------------
+    def _update(self) -> None:
+        self.rollout_steps = 0
+        cfg = self.cfg
+        losses = []
+        stats: dict[str, float] = {}
+        seen_obs = {}
+        for k in self.spec.kinds:
+            data = self.bufs[k].take()
+            if data is None:
+                continue
+            seen_obs[k] = data["obs"]
+            obs = torch.from_numpy(self.model.normalise_worker(k, data["obs"]))
+            next_obs = torch.from_numpy(self.model.normalise_worker(k, data["next_obs"]))
+            agent = torch.from_numpy(data["agent"])
+            with torch.no_grad():
+                v = self.model.own_values(k, obs, agent).double().numpy()
+                nv = self.model.own_values(k, next_obs, agent).double().numpy()
+            adv, ret = gae(data["reward"], data["discount"], v, nv, link_chains(data["stream"], data["seq"]),
+                           cfg.gae_lambda)
+            loss, st = worker_loss(self.model.workers[k], obs, torch.from_numpy(data["act"]),
+                                   torch.from_numpy(data["mask"]), torch.from_numpy(adv).float(),
+                                   torch.from_numpy(ret).float(), agent, cfg.sharing, cfg.seac_lambda,
+                                   cfg.entropy_coef, cfg.value_coef)
+            losses.append(loss)
+            stats.update({key.replace("losses/", f"losses/{k}_"): val for key, val in st.items()})
+            stats[f"charts/{k}_transitions"] = float(len(agent))
+        if self.mbuf is not None:
+            data = self.mbuf.take()
+            if data is not None:
+                mobs = torch.from_numpy(self.model.normalise_manager(data["obs"]))
+                logits, value = self.model.manager(mobs)
+                with torch.no_grad():
+                    _, nv = self.model.manager(torch.from_numpy(self.model.normalise_manager(data["next_obs"])))
+                adv, ret = gae(data["reward"], data["discount"], value.detach().double().numpy(),
+                               nv.double().numpy(), link_chains(data["stream"], data["seq"]), cfg.gae_lambda)
+                loss, st = manager_loss(logits, value, torch.from_numpy(data["zones"]),
+                                        torch.from_numpy(data["zmask"]), torch.from_numpy(adv).float(),
+                                        torch.from_numpy(ret).float(), cfg.entropy_coef, cfg.value_coef)
+                losses.append(loss)
+                stats.update(st)
+                seen_obs["__manager__"] = data["obs"]
+        if not losses:
+            return
+        self.opt.zero_grad(set_to_none=True)
+        torch.stack(losses).sum().backward()
+        for k in self.spec.kinds:
+            nets = self.model.workers[k]
+            clip_per_member([nets.actor, nets.critic], cfg.max_grad_norm)
+        if self.model.manager is not None:
+            torch.nn.utils.clip_grad_norm_(self.model.manager.parameters(), cfg.max_grad_norm)
+        self.opt.step()
+        self.updates += 1
+        self.model.update_normalisers(seen_obs)
+        for key, val in stats.items():
+            self._stats.setdefault(key, []).append(val)
+
+    # ---- checkpoints, resume ---------------------------------------------------------------
+    def state(self) -> dict[str, Any]:
+        return {
+            "config": self.cfg.to_dict(),
+            "env_spec": self.spec.to_dict(),
+            "model": self.model.state_dict(),
+            "optimizer": self.opt.state_dict(),
+            "rng": {"torch": torch.get_rng_state(), "sampler": self.sampler.get_state()},
+            "counters": {"episodes": self.episodes, "env_steps": self.env_steps, "updates": self.updates,
+                         "wall_s": self.wall_s, "update_every": self.update_every},
+            "pick_rates": list(self.pick_rates),
+        }
+
+    def save(self) -> None:
+        save_checkpoint(self.ckpt_path, self.state())
+        self.last_ckpt_update = self.updates
+
+    def _restore(self, ckpt: dict[str, Any]) -> None:
+        spec = EnvSpec.from_dict(ckpt["env_spec"])
+        if spec != self.spec:
+            raise WarehouseError(f"{self.ckpt_path}: the checkpoint was trained on a different env "
+                                 "(agents, observation or action sizes differ)")
+        self.model.load_state_dict(ckpt["model"])
+        self.opt.load_state_dict(ckpt["optimizer"])
+        torch.set_rng_state(ckpt["rng"]["torch"])
+        self.sampler.set_state(ckpt["rng"]["sampler"])
+        c = ckpt["counters"]
+        self.episodes, self.env_steps, self.updates = int(c["episodes"]), int(c["env_steps"]), int(c["updates"])
+        self.wall_s = float(c["wall_s"])
+        self.last_ckpt_update = self.updates
+        self.pick_rates = [float(r) for r in ckpt["pick_rates"]]
+
+    @staticmethod
+    def _merge_resumed_config(saved: TrainConfig, given: TrainConfig) -> TrainConfig:
+        a, b = saved.to_dict(), given.to_dict()
+        if b.get("layout") in ("", None):
+            b["layout"] = a["layout"]
+        differ = [k for k in a if k not in RESUMABLE_CHANGES and a[k] != b[k]]
+        if differ:
+            raise WarehouseError("cannot resume with a different " + ", ".join(
+                f"{k} (run: {a[k]!r}, given: {b[k]!r})" for k in differ))
+        return TrainConfig.from_dict({**a, **{k: b[k] for k in RESUMABLE_CHANGES}})
+
+    # ---- run-folder files -------------------------------------------------------------------
+    def _config_record(self) -> dict[str, Any]:
+        env = self.envs[0]
+        layout = getattr(env, "layout", None)
+        return {**self.cfg.to_dict(), "update_every_resolved": self.update_every,
+                "paradigm": getattr(env, "paradigm", None),
+                "layout_name": getattr(layout, "name", None),
+                "layout_source_hash": getattr(layout, "source_hash", None),
+                "env_spec": {k: v for k, v in self.spec.to_dict().items() if k != "action_zone"},
+                "torch": torch.__version__}
+
+    def _open_progress(self):
+        path = self.out / "progress.csv"
+        rows: list[dict[str, str]] = []
+        if path.exists() and self.episodes > 0:
+            with open(path, newline="") as fh:
+                rows = [r for r in csv.DictReader(fh) if int(r["episode"]) <= self.episodes]
+        fh = open(path, "w", newline="")
+        writer = csv.DictWriter(fh, fieldnames=CSV_FIELDS, extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(rows)  # the rows after the checkpoint (if any) are replayed by the resumed run
+        return fh, writer
+
+    def _open_tensorboard(self):
+        if not self.cfg.tensorboard:
+            return None
+        from torch.utils.tensorboard import SummaryWriter
+
+        return SummaryWriter(str(self.out / "tb"), purge_step=self.env_steps if self.env_steps else None)
+
+    def _summary(self, status: str, sps: float) -> dict[str, Any]:
+        w = self.cfg.final_window
+        last = self.pick_rates[-w:]
+        return {"status": status, "pick_rate_final": float(np.mean(last)) if last else math.nan,
+                "pick_rate_final_window": len(last), "pick_rate_mean": float(np.mean(self.pick_rates)) if self.pick_rates else math.nan,
+                "episodes": self.episodes, "env_steps": self.env_steps, "updates": self.updates,
+                "wall_s": round(self.wall_s, 2), "sps": round(sps, 1), "algo": self.cfg.algo,
+                "layout": self.cfg.layout, "seed": self.cfg.seed, "checkpoint": str(self.ckpt_path)}
+
+    # ---- signals ------------------------------------------------------------------------------
+    def _install_signal_handlers(self):
+        if threading.current_thread() is not threading.main_thread():
+            return None
+
+        def handler(signum, frame):
+            if self.stop_signal is not None:  # second signal: stop now, keep the last checkpoint
+                raise KeyboardInterrupt
+            self.stop_signal = signum
+            print(f"\nsignal {signum}: finishing the episodes in flight, then saving a checkpoint",
+                  file=sys.stderr, flush=True)
+
+        return {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+
+    @staticmethod
+    def _restore_signal_handlers(old) -> None:
+        if old:
+            for s, h in old.items():
+                signal.signal(s, h)
+
+
+def _csv_stats(stats: dict[str, float], kinds: tuple[str, ...]) -> dict[str, Any]:
+    """progress.csv columns: worker losses averaged over kinds, the manager's as they are."""
+    def over_kinds(name: str):
+        vals = [stats[f"losses/{k}_{name}"] for k in kinds if f"losses/{k}_{name}" in stats]
+        return round(float(np.mean(vals)), 6) if vals else ""
+
+    def get(key: str):
+        return round(stats[key], 6) if key in stats else ""
+
+    return {"loss_policy": over_kinds("policy"), "loss_value": over_kinds("value"),
+            "entropy": over_kinds("entropy"), "loss_seac_policy": over_kinds("seac_policy"),
+            "loss_seac_value": over_kinds("seac_value"),
+            "seac_importance_weight": over_kinds("seac_importance_weight"),
+            "loss_manager_policy": get("losses/manager_policy"),
+            "loss_manager_value": get("losses/manager_value"),
+            "manager_entropy": get("losses/manager_entropy")}
+
+
+def _write_json_atomic(path: Path, data: Any) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=2, sort_keys=True, default=str) + "\n")
+    os.replace(tmp, path)
+
+
+class ProgressBar:
+    """Episodes, pick rate, steps/s and ETA on one stderr line (no dependency)."""
+
+    def __init__(self, total: int, enabled: bool = True, min_interval_s: float = 0.5):
+        self.total, self.enabled, self.min_interval = total, enabled and sys.stderr is not None, min_interval_s
+        self.t0 = time.perf_counter()
+        self.start_done: int | None = None
+        self.last = 0.0
+
+    def update(self, done: int, pick_rate: float, sps: float) -> None:
+        if not self.enabled:
+            return
+        now = time.perf_counter()
+        if self.start_done is None:
+            self.start_done = done - 1
+        if now - self.last < self.min_interval and done < self.total:
+            return
+        self.last = now
+        rate = (done - self.start_done) / max(now - self.t0, 1e-9)
+        eta = (self.total - done) / rate if rate > 0 else float("inf")
+        width = 24
+        fill = int(width * done / max(self.total, 1))
+        eta_s = time.strftime("%H:%M:%S", time.gmtime(eta)) if math.isfinite(eta) else "--:--:--"
+        sys.stderr.write(f"\r[{'#' * fill}{'.' * (width - fill)}] {done}/{self.total} ep | "
+                         f"pick rate {pick_rate:7.1f} | {sps:7.0f} steps/s | ETA {eta_s} ")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.enabled and self.start_done is not None:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
