@@ -81,13 +81,36 @@ def test_forty_stops_is_a_valid_permutation_and_beats_nearest_neighbour():
 
 def test_aisle_routings_visit_every_stop():
     from warehouse.envs.ptg.testing import aisle_ascii, ptg_from_ascii
+    from warehouse.heuristics import aisle_routing as ar
     lay = ptg_from_ascii(aisle_ascii(4, 6), n_agvs=1, n_pickers=1)
     rng = np.random.default_rng(3)
     for _ in range(10):
         stops = rng.choice(np.arange(lay.n_delivery, lay.n_locations), size=9, replace=False)
-        for fn in (tsp.sshape_order, tsp.largest_gap_order):
+        for fn in (ar.sshape_order, ar.largest_gap_order):
             order = fn(lay, stops, start_loc=0)
             assert sorted(order.tolist()) == sorted(stops.tolist())
         # S-shape: aisles visited in monotone order.
-        a = lay.location_aisle[tsp.sshape_order(lay, stops, start_loc=0)]
+        a = lay.location_aisle[ar.sshape_order(lay, stops, start_loc=0)]
         assert np.all(np.diff(a) >= 0) or np.all(np.diff(a) <= 0)
+
+
+def test_route_on_layout_matches_exact_order_length():
+    from warehouse.envs.ptg.testing import aisle_ascii, ptg_from_ascii
+    from warehouse.heuristics import aisle_routing as ar
+    lay = ptg_from_ascii(aisle_ascii(4, 6), n_agvs=1, n_pickers=1, levels=2)
+    rng = np.random.default_rng(4)
+
+    def length(order):
+        seq = np.concatenate(([0], order, [0]))
+        return float(lay.location_distance(seq[:-1], seq[1:]).sum())
+
+    for _ in range(10):
+        stops = rng.choice(np.arange(1, lay.n_locations), size=6, replace=False)
+        best = min(length(np.array(p)) for p in itertools.permutations(stops))
+        got = ar.route(lay, stops, start_loc=0, end_loc=0)
+        assert sorted(got.tolist()) == sorted(stops.tolist())
+        assert length(got) == pytest.approx(best)
+        for m in ("sshape", "largest_gap"):
+            assert length(ar.route(lay, stops, 0, 0, method=m)) >= best - 1e-9
+    with pytest.raises(ValueError, match="routing"):
+        ar.route(lay, [1, 2], method="zigzag")

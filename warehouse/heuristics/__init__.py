@@ -14,6 +14,8 @@ from typing import Any, Callable
 _REGISTRY: dict[str, tuple[Callable[..., Any] | str, tuple[str, ...]]] = {
     "cta": ("warehouse.heuristics.cta:ClosestTaskAssignment", ("gtp",)),
     "random": ("warehouse.heuristics.random_policy:RandomPolicy", ("gtp", "ptg")),
+    "fm": ("warehouse.heuristics.follow_me:FollowMe", ("ptg",)),
+    "pdm": ("warehouse.heuristics.pick_dont_move:PickDontMove", ("ptg",)),
 }
 
 

@@ -16,8 +16,7 @@ The 2-opt move assumes a symmetric matrix (a reversed segment costs the same);
 PTG aisles are two-way, so the compiled ``dist_m`` is symmetric. On an
 asymmetric matrix the result is still a valid route, only less tight.
 
-Warehouse-style alternatives (``sshape_order``, ``largest_gap_order``) order
-the stops by aisle the way pickers are taught to, for comparison with TSP.
+Warehouse-style alternatives (S-shape, largest gap) live in ``aisle_routing``.
 """
 
 from __future__ import annotations
@@ -249,100 +248,3 @@ def _heuristic(sub: np.ndarray, n: int) -> np.ndarray:
         if c < best_c - 1e-12:
             best, best_c = path, c
     return best[1:-1].copy()
-
-
-# ----------------------------------------------------------------- aisle routing
-def _aisle_axis_pos(layout, locs: np.ndarray) -> np.ndarray:
-    """Position of each location along its aisle (the coordinate that varies within it)."""
-    rc = layout.location_cell[locs].astype(np.float64)
-    aisles = layout.location_aisle[locs]
-    pos = np.empty(locs.size)
-    for a in np.unique(aisles):
-        sel = aisles == a
-        all_in = layout.location_cell[layout.location_aisle == a]
-        axis = 0 if np.ptp(all_in[:, 0]) >= np.ptp(all_in[:, 1]) else 1
-        pos[sel] = rc[sel, axis]
-    return pos
-
-
-def sshape_order(layout, locs, start_loc: int | None = None) -> np.ndarray:
-    """S-shape (traversal) routing: visit aisles holding stops one after another,
-    traversing each one fully in alternating directions.
-
-    Aisles are taken in increasing (section, aisle) order, starting from the end
-    nearer ``start_loc``; stops without an aisle (delivery) go last.
-    """
-    locs = np.unique(np.asarray(locs, dtype=np.int64))
-    if locs.size <= 1:
-        return locs
-    aisle = layout.location_aisle[locs]
-    sect = layout.location_section[locs]
-    pos = _aisle_axis_pos(layout, locs)
-    keys = sorted(set(zip(sect.tolist(), aisle.tolist())))
-    if start_loc is not None and len(keys) > 1:
-        first = locs[(sect == keys[0][0]) & (aisle == keys[0][1])][0]
-        lastl = locs[(sect == keys[-1][0]) & (aisle == keys[-1][1])][0]
-        if layout.location_distance(start_loc, lastl) < layout.location_distance(start_loc, first):
-            keys = keys[::-1]
-    out = []
-    # Start each traversal from the aisle end nearer the start (front = low pos by default).
-    ascending = True
-    if start_loc is not None:
-        sel0 = (sect == keys[0][0]) & (aisle == keys[0][1])
-        p0 = pos[sel0]
-        lo, hi = locs[sel0][np.argmin(p0)], locs[sel0][np.argmax(p0)]
-        ascending = layout.location_distance(start_loc, lo) <= layout.location_distance(start_loc, hi)
-    for sc, ai in keys:
-        sel = (sect == sc) & (aisle == ai)
-        o = np.argsort(pos[sel], kind="stable")
-        if not ascending:
-            o = o[::-1]
-        out.append(locs[sel][o])
-        ascending = not ascending
-    return np.concatenate(out)
-
-
-def largest_gap_order(layout, locs, start_loc: int | None = None) -> np.ndarray:
-    """Largest-gap routing: the first and last aisles are traversed fully; in the
-    others the picker enters from the front and from the back up to the largest
-    gap between stops. Visiting order: first aisle (front to back), back parts
-    of the middle aisles, last aisle (back to front), front parts of the middle
-    aisles on the way back. Per section, sections in index order.
-    """
-    locs = np.unique(np.asarray(locs, dtype=np.int64))
-    if locs.size <= 1:
-        return locs
-    aisle = layout.location_aisle[locs]
-    sect = layout.location_section[locs]
-    pos = _aisle_axis_pos(layout, locs)
-    out = []
-    for sc in np.unique(sect):
-        s_sel = sect == sc
-        aisles = np.unique(aisle[s_sel])
-        if aisles.size == 1:
-            sel = s_sel & (aisle == aisles[0])
-            out.append(locs[sel][np.argsort(pos[sel], kind="stable")])
-            continue
-        # Aisle extent (front = min pos) from all its locations.
-        front, back = [], []
-        ext_lo = pos[s_sel].min()
-        ext_hi = pos[s_sel].max()
-        for k, ai in enumerate(aisles):
-            sel = s_sel & (aisle == ai)
-            p = pos[sel]
-            o = np.argsort(p, kind="stable")
-            l_sorted, p_sorted = locs[sel][o], p[o]
-            if k == 0:
-                front.append(l_sorted)           # traversed front -> back
-                continue
-            if k == aisles.size - 1:
-                back.append(l_sorted[::-1])      # traversed back -> front
-                continue
-            gaps = np.diff(np.concatenate(([ext_lo], p_sorted, [ext_hi])))
-            g = int(np.argmax(gaps))             # stops [0, g) from front, [g, ..) from back
-            back.append(l_sorted[g:][::-1])
-            front.insert(1, l_sorted[:g])        # front parts visited in reverse aisle order
-        # Order: first aisle, back parts (increasing aisle), last aisle, front parts (decreasing).
-        seq = [front[0]] + back[:-1] + [back[-1]] + front[1:]
-        out.append(np.concatenate([x for x in seq if x.size]))
-    return np.concatenate(out)

@@ -69,6 +69,7 @@ class PTGEnv:
     """Event-driven PTG environment over a compiled layout."""
 
     kinds = KINDS
+    paradigm = "ptg"
 
     def __init__(self, layout: CompiledLayout, *, n_orders: int | None = None,
                  order_profile: dict[str, Any] | None = None, **param_overrides):

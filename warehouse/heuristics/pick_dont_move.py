@@ -1,0 +1,107 @@
+"""Pick, Don't Move (PDM): pickers own zones, AGVs roam (paper, Heuristic Solutions).
+
+* Zones (the layout's partitions) are split into ``n_pickers`` contiguous groups;
+  picker ``p`` owns group ``p``.
+* An AGV visits its order's item locations in route order (TSP from where it is
+  when the order starts, ending at the nearest delivery location; ``routing``
+  picks an aisle routing instead), then goes to the nearest delivery location.
+* A free picker serves the AGVs already waiting in its zones, the nearest first
+  (shortest walk; ties: lower location id). With ``anticipate=True`` it also
+  walks to AGVs still on their way into its zones (nearest first).
+
+Reads the env's state through the ``PTGEnv`` it was reset with.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from warehouse.envs.ptg.events import A_IDLE, A_QUEUED, P_IDLE
+from warehouse.heuristics.aisle_routing import route
+
+
+def split_groups(n: int, groups: int) -> list[range]:
+    k, m = divmod(n, groups)
+    return [range(i * k + min(i, m), (i + 1) * k + min(i + 1, m)) for i in range(groups)]
+
+
+class _AgvRouter:
+    """Per-AGV route over its current order, computed when the order starts."""
+
+    def __init__(self, env, routing: str):
+        self.env = env
+        self.routing = routing
+        lay = env.layout
+        V = env.n_agents["agv"]
+        self.route: list[list[int]] = [[] for _ in range(V)]
+        self.order_of_route = np.full(V, -1, dtype=np.int64)
+        dep = np.arange(lay.n_delivery)
+        items = np.arange(lay.n_locations)
+        self.nearest_depot = dep[np.argmin(lay.location_distance(items[:, None], dep[None, :]), axis=1)]
+
+    def next_target(self, v: int) -> int:
+        """Location AGV ``v`` should head to now (it is idle)."""
+        sim = self.env.sim
+        cur = int(sim.agv_loc[v])
+        if sim.agv_remaining[v] == 0:
+            return int(self.nearest_depot[cur])
+        k = int(sim.agv_order[v])
+        if self.order_of_route[v] != k:
+            locs = np.flatnonzero(sim.agv_need[v])
+            end = int(self.nearest_depot[cur])
+            self.route[v] = route(self.env.layout, locs, cur, end, self.routing).tolist()
+            self.order_of_route[v] = k
+        r = self.route[v]
+        need = sim.agv_need[v]
+        while r and not need[r[0]]:
+            r.pop(0)
+        return r[0]
+
+
+class PickDontMove:
+    def __init__(self, *, routing: str = "tsp", anticipate: bool = False):
+        self.routing = routing
+        self.anticipate = anticipate
+        self.env = None
+
+    def reset(self, env, seed: int | None = None) -> None:
+        if getattr(env, "paradigm", None) != "ptg":
+            raise ValueError("PDM needs a PTG env (warehouse.envs.ptg.PTGEnv)")
+        self.env = env
+        lay = env.layout
+        P = env.n_agents["picker"]
+        owner = np.full(lay.n_zones + 1, -1, dtype=np.int64)
+        for p, zr in enumerate(split_groups(lay.n_zones, P)):
+            owner[list(zr)] = p
+        self.owner_of_loc = owner[lay.location_zone]
+        self.router = _AgvRouter(env, self.routing)
+        self._di = lay.location_dist_index
+        self._dist = lay.dist_m
+
+    def act(self, obs, mask) -> dict[str, np.ndarray]:
+        env, sim = self.env, self.env.sim
+        a_agv = np.zeros(env.n_agents["agv"], dtype=np.int64)
+        for v in np.flatnonzero(sim.agv_state == A_IDLE):
+            a_agv[v] = self.router.next_target(int(v)) + 1
+        a_pk = np.zeros(env.n_agents["picker"], dtype=np.int64)
+        free = np.flatnonzero(sim.pk_state == P_IDLE)
+        if free.size and sim.n_pk_opts:
+            opts = sim.pk_row[1:].astype(bool)
+            waiting = opts & (sim.loc_queue_len > 0)
+            heads_waiting = np.flatnonzero(waiting)
+            heads_waiting = heads_waiting[[sim.agv_state[sim.queues[int(l)][0]] == A_QUEUED
+                                           for l in heads_waiting]] if heads_waiting.size else heads_waiting
+            coming = np.flatnonzero(opts) if self.anticipate else np.zeros(0, dtype=np.int64)
+            taken: set[int] = set()
+            for p in free:
+                p = int(p)
+                for cand in (heads_waiting, coming):
+                    mine = cand[self.owner_of_loc[cand] == p] if cand.size else cand
+                    mine = [l for l in mine.tolist() if l not in taken]
+                    if mine:
+                        d = self._dist[self._di[int(sim.pk_loc[p])], self._di[mine]]
+                        l = mine[int(np.argmin(d))]
+                        taken.add(l)
+                        a_pk[p] = l + 1
+                        break
+        return {"agv": a_agv, "picker": a_pk}
