@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 
+from warehouse.experiments.runners import read_progress
 from warehouse.experiments.sweep import Grid, run_sweep
 
 ray = pytest.importorskip("ray", reason="ray is an optional extra: pip install '.[distributed]'")
@@ -22,13 +24,18 @@ def local_ray():
 
 
 def _finals(out):
+    """run key -> (pick_rate_final, per-episode pick rates)."""
     return {p.parent.relative_to(out).as_posix(): (json.loads(p.read_text())["pick_rate_final"],
-                                                   (p.parent / "progress.csv").read_text())
+                                                   [r["pick_rate"] for r in read_progress(p.parent / "progress.csv")])
             for p in out.rglob("final.json")}
 
 
+GTP_TINY = str(Path(__file__).parent / "data" / "layouts" / "valid" / "gtp_tiny.json")
+
+
 def test_ray_and_pool_give_the_same_metrics_and_failures_stay_local(local_ray, tmp_path):
-    grid = Grid(algos=("iac",), layouts=("gtp/small",), seeds=(0, 1), episodes=8, runner="synthetic")
+    # A real cheap runner: the CTA heuristic on the tiny GTP layout, 3 episodes per seed.
+    grid = Grid(algos=("cta",), layouts=(GTP_TINY,), seeds=(0, 1), episodes=3)
     on_ray = run_sweep(grid, tmp_path / "ray", backend="ray", echo=None)
     in_pool = run_sweep(grid, tmp_path / "pool", workers=2, echo=None)
     assert on_ray.summary() == in_pool.summary() == {"done": 2, "skipped": 0, "failed": 0}
@@ -38,7 +45,7 @@ def test_ray_and_pool_give_the_same_metrics_and_failures_stay_local(local_ray, t
     again = run_sweep(grid, tmp_path / "ray", backend="ray", echo=None)
     assert again.summary() == {"done": 0, "skipped": 2, "failed": 0}
 
-    bad = Grid(algos=("iac",), layouts=("gtp/small",), seeds=(0, 1), episodes=8, runner="synthetic",
+    bad = Grid(algos=("iac",), layouts=("gtp_small",), seeds=(0, 1), episodes=8, runner="synthetic",
                options={"fail_seeds": [1]})
     res = run_sweep(bad, tmp_path / "bad", backend="ray", echo=None)
     assert res.summary() == {"done": 1, "skipped": 0, "failed": 1}

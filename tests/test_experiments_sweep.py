@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -27,13 +28,16 @@ def synthetic_grid(**kw) -> Grid:
     return Grid(**base)
 
 
-def folder_results(out: Path) -> dict[str, tuple[str, float]]:
-    """run key -> (progress.csv text, pick_rate_final)."""
+TIMING_COLUMNS = ("wall_s", "sps")
+
+
+def folder_results(out: Path) -> dict[str, tuple[list, float]]:
+    """run key -> (progress rows without timing columns, pick_rate_final)."""
     res = {}
     for final in sorted(out.rglob("final.json")):
         run = final.parent
-        res[run.relative_to(out).as_posix()] = ((run / "progress.csv").read_text(),
-                                                json.loads(final.read_text())["pick_rate_final"])
+        rows = [{k: v for k, v in r.items() if k not in TIMING_COLUMNS} for r in read_progress(run / "progress.csv")]
+        res[run.relative_to(out).as_posix()] = (rows, json.loads(final.read_text())["pick_rate_final"])
     return res
 
 
@@ -161,3 +165,27 @@ def test_ray_backend_without_ray_says_how_to_install(tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "ray", None)   # makes `import ray` raise ImportError
     with pytest.raises(WarehouseError, match=r"pip install .*\[distributed\]"):
         run_sweep(synthetic_grid(), tmp_path, backend="ray", echo=None)
+
+
+GTP_TINY = str(Path(__file__).parent / "data" / "layouts" / "valid" / "gtp_tiny.json")
+
+
+def test_heuristic_runs_resume_from_their_partial_episodes(tmp_path):
+    grid = Grid(algos=("cta", "random"), layouts=(GTP_TINY,), seeds=(3,), episodes=6)
+    ref = run_sweep(grid, tmp_path / "ref", workers=1, echo=None)
+    assert ref.ok
+    run = tmp_path / "ref" / "gtp_tiny" / "cta" / "seed_3"
+    rows = read_progress(run / "progress.csv")
+    assert [int(r["episode"]) for r in rows] == [1, 2, 3, 4, 5, 6]
+    assert len({r["episode_seed"] for r in rows}) == 6
+    final = json.loads((run / "final.json").read_text())
+    assert final["pick_rate_final"] == pytest.approx(sum(float(r["pick_rate"]) for r in rows) / 6)
+    # Simulate a run killed during episode 4: three rows and a torn fourth, no final.json.
+    shutil.copytree(tmp_path / "ref", tmp_path / "cut")
+    cut = tmp_path / "cut" / "gtp_tiny" / "cta" / "seed_3"
+    lines = (cut / "progress.csv").read_text().splitlines(keepends=True)
+    (cut / "progress.csv").write_text("".join(lines[:4]) + lines[4][:7])
+    (cut / "final.json").unlink()
+    res = run_sweep(grid, tmp_path / "cut", workers=1, echo=None)
+    assert res.summary() == {"done": 1, "skipped": 1, "failed": 0}
+    assert folder_results(tmp_path / "cut") == folder_results(tmp_path / "ref")

@@ -277,12 +277,120 @@ def synthetic_runner(spec: RunSpec, run_dir: Path) -> dict:
 # ---------------------------------------------------------------------------
 # registry
 
+HEURISTIC_OPTIONS = ("policy_kwargs", "env_kwargs")
+
+
+def make_env(layout: str, **env_kwargs: Any):
+    """The array env for a layout name or path (through the env registry when it exists)."""
+    try:
+        from warehouse.envs.registry import make_env as registry_make_env
+    except ImportError:
+        registry_make_env = None
+    if registry_make_env is not None:
+        return registry_make_env(layout, **env_kwargs)
+    from warehouse.compile import load_layout
+    compiled = load_layout(layout)
+    if compiled.paradigm == "gtp":
+        from warehouse.envs.gtp.env import GtpEnv
+        return GtpEnv(compiled, **env_kwargs)
+    from warehouse.envs.ptg.env import PTGEnv
+    return PTGEnv(compiled, **env_kwargs)
+
+
+def run_episode(env, policy, seed: int) -> dict[str, float]:
+    """One seeded episode of ``policy`` on ``env``: pick rate, steps and simulated seconds."""
+    batch = env.reset(seed=seed)
+    policy.reset(env, seed=seed)
+    steps, sim_s = 0, 0.0
+    while not batch.done:
+        batch = env.step(policy.act(batch.obs, batch.mask))
+        steps += 1
+        sim_s += float(batch.elapsed_s)
+    return {"pick_rate": float(env.pick_rate()), "episode_steps": steps, "sim_s": sim_s}
+
+
 def heuristic_runner(spec: RunSpec, run_dir: Path) -> dict:
-    raise NotImplementedError("heuristic runner: waiting for warehouse.experiments.evaluate")
+    """``spec.episodes`` evaluation episodes of a heuristic; episode e is seeded ``episode_seed(seed, e)``.
+
+    Resumes after the episodes already in progress.csv (each row is flushed as it
+    is written, so a killed run loses at most the episode in flight).
+    Options: ``policy_kwargs``, ``env_kwargs`` (dicts passed to the constructors).
+    """
+    from warehouse.heuristics import make_policy
+
+    run_dir = Path(run_dir)
+    env = make_env(spec.layout, **spec.options.get("env_kwargs", {}))
+    layout = getattr(env, "layout", None)
+    paradigm = getattr(layout, "paradigm", None) or getattr(env, "paradigm", None)
+    policy = make_policy(spec.algo, paradigm=paradigm, **spec.options.get("policy_kwargs", {}))
+    write_json_atomic(run_dir / "config.json", {
+        "runner": "heuristic", "algo": spec.algo, "policy": spec.algo, "layout": spec.layout,
+        "layout_key": spec.layout_key, "layout_name": getattr(layout, "name", None), "paradigm": paradigm,
+        "source_hash": getattr(layout, "source_hash", None), "seed": spec.seed, "episodes": spec.episodes,
+        "episode_seeds": "numpy SeedSequence([seed, episode]).generate_state(1, uint32)[0], episode 0-based",
+        "options": spec.options,
+    })
+    fields = ["episode", "env_steps", "pick_rate", "episode_seed", "episode_steps", "sim_s", "wall_s"]
+    with ProgressLog(run_dir / "progress.csv", fields) as log:
+        rates = [float(r["pick_rate"]) for r in log.rows]
+        env_steps = int(log.rows[-1]["env_steps"]) if log.rows else 0
+        for e in range(len(log.rows), spec.episodes):
+            t0 = time.perf_counter()
+            seed = episode_seed(spec.seed, e)
+            ep = run_episode(env, policy, seed)
+            env_steps += ep["episode_steps"]
+            log.append({"episode": e + 1, "env_steps": env_steps, "episode_seed": seed,
+                        "wall_s": round(time.perf_counter() - t0, 4), **ep})
+            rates.append(ep["pick_rate"])
+    final = final_summary(rates, algo=spec.algo, layout=spec.layout_key, seed=spec.seed, env_steps=env_steps,
+                          pick_rate_std=float(np.std(rates)))
+    write_json_atomic(run_dir / "final.json", final)
+    return final
+
+
+def learner_options() -> tuple[str, ...]:
+    from warehouse.learn.config import TrainConfig
+    return tuple(f.name for f in dataclasses.fields(TrainConfig) if f.name not in ("layout", "algo", "episodes", "seed"))
+
+
+# Defaults for learners inside a sweep: one torch thread per run (runs share the cores),
+# no progress bar (it would only fill log.txt).
+LEARNER_SWEEP_DEFAULTS = {"threads": 1, "progress": False}
 
 
 def learner_runner(spec: RunSpec, run_dir: Path) -> dict:
-    raise NotImplementedError("learner runner: waiting for warehouse.learn.trainer")
+    """``warehouse.learn.trainer.train`` on the spec; options are TrainConfig fields.
+
+    The trainer resumes from ``checkpoints/latest.pt`` itself; on SIGINT/SIGTERM it
+    checkpoints and returns ``status: interrupted`` without final.json.
+    """
+    from warehouse.learn.config import TrainConfig
+    from warehouse.learn.trainer import train
+
+    known = set(learner_options())
+    config = {**LEARNER_SWEEP_DEFAULTS, **{k: v for k, v in spec.options.items() if k in known},
+              "layout": spec.layout, "algo": spec.algo, "episodes": spec.episodes, "seed": spec.seed}
+    return train(TrainConfig.from_dict(config), Path(run_dir), resume=True)
+
+
+SYNTHETIC_OPTIONS = ("sleep_s", "fail_seeds", "scale")
+
+
+def check_options(options: dict[str, Any], algos: tuple[str, ...], runner: str | None) -> None:
+    """Every option must mean something to some runner of the grid (typos fail before the sweep)."""
+    known: set[str] = set()
+    if runner == "synthetic":
+        known.update(SYNTHETIC_OPTIONS)
+    elif runner is None:
+        if any(a in HEURISTICS for a in algos):
+            known.update(HEURISTIC_OPTIONS)
+        if any(a in LEARNERS for a in algos):
+            known.update(learner_options())
+    else:
+        return  # a custom runner: its options are its own business
+    unknown = sorted(set(options) - known)
+    if unknown:
+        raise ValueError(f"unknown option(s) {', '.join(unknown)} for this grid; known: {', '.join(sorted(known))}")
 
 
 RUNNERS: dict[str, Runner] = {

@@ -38,7 +38,7 @@ from typing import Any, Callable, Iterable, Iterator
 
 from warehouse.errors import WarehouseError
 from warehouse.experiments.runners import (
-    ALGOS, RunSpec, is_finished, read_json, resolve_runner, write_json_atomic,
+    ALGOS, RunSpec, check_options, is_finished, read_json, resolve_runner, write_json_atomic,
 )
 
 MANIFEST = "sweep.json"
@@ -69,6 +69,10 @@ class Grid:
             unknown = [a for a in self.algos if a not in ALGOS]
             if unknown:
                 raise WarehouseError(f"unknown algo(s) {', '.join(unknown)}; expected {', '.join(ALGOS)}")
+        try:
+            check_options(self.options, self.algos, self.runner)
+        except ValueError as exc:
+            raise WarehouseError(str(exc)) from None
 
     def specs(self) -> list[RunSpec]:
         """Runs in a stable order: layout, then algo, then seed."""
@@ -133,7 +137,10 @@ def execute_run(spec_dict: dict[str, Any], run_dir: str) -> dict[str, Any]:
         if not is_finished(folder):
             if not isinstance(result, dict):
                 raise RuntimeError(f"runner for {spec.key} wrote no final.json and returned {type(result).__name__}")
-            write_json_atomic(folder / "final.json", {"status": "done", **result})
+            if result.get("status", "done") != "done":
+                raise RuntimeError(f"run ended with status {result.get('status')!r} (no final.json); "
+                                   "rerun the sweep to resume it")
+            write_json_atomic(folder / "final.json", {**result, "status": "done"})
     except Exception as exc:  # noqa: BLE001 -- a failed run must not stop the sweep
         error_file.write_text(traceback.format_exc())
         msg = f"{type(exc).__name__}: {exc}".splitlines()[0][:300]
