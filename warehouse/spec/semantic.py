@@ -93,6 +93,11 @@ def _ptg_geometry(geom: T.PtgGeometry, where: Where) -> list[Problem]:
             out.append(where.at(f"{base}/aisle_width_m",
                                 f"aisle width {s.aisle_width_m} m leaves no room for racks at {s.aisle_spacing_m} m "
                                 "aisle spacing (must be smaller)", "aisle-width"))
+        if s.one_way == "alternating" and (s.aisles < 2 or not (s.cross_aisles.front and s.cross_aisles.back)):
+            out.append(where.at(f"{base}/one_way",
+                                f"alternating one-way aisles need at least 2 aisles and both a front and a back cross "
+                                f"aisle, or workers cannot get back (section {s.name!r} has {s.aisles} aisle(s), "
+                                f"front={s.cross_aisles.front}, back={s.cross_aisles.back})", "one-way-dead-end"))
         for j, m in enumerate(s.cross_aisles.middle_after_bays):
             if not 1 <= m <= s.bays - 1:
                 out.append(where.at(f"{base}/cross_aisles/middle_after_bays",
