@@ -128,3 +128,48 @@ def tarware_layout(size: str = "small", **kw) -> CompiledLayout:
     args = dict(n_agvs=agvs, n_pickers=pickers, request_queue=queue, name=f"tarware-{size}")
     args.update(kw)
     return layout_from_ascii(tarware_ascii(*shape), **args)
+
+
+def set_state(env, *, agvs, pickers=(), requests=None, carrying=None):
+    """Put agents where a test wants them; returns the fresh StepBatch (obs, masks).
+
+    ``agvs`` / ``pickers``: ``(row, col, heading)`` per agent, heading 0 up, 1 right,
+    2 down, 3 left. ``requests``: item indices whose (initial) shelves are requested.
+    ``carrying``: {agv index: item index} shelves lifted off their rack onto the AGV.
+    Every agent starts idle with no target; the episode clock is unchanged.
+    """
+    core = env.core
+    C = env.grid_shape[1]
+    agents = list(agvs) + list(pickers)
+    if len(agents) != core.n:
+        raise ValueError(f"need {core.n} agents, got {len(agents)}")
+    for i, (r, c, h) in enumerate(agents):
+        core.pos[i] = r * C + c
+        core.head[i] = h
+        core.stuck_pos[i] = core.pos[i]
+        core.stuck_count[i] = 0
+        core.busy[i] = False
+        core.target[i] = -1
+        core.path[i] = []
+        core.fixing[i] = 0
+        core.req[i] = 0
+        core.carrying[i] = -1
+        core.delivered[i] = False
+    if requests is not None:
+        core.requests = [int(s) for s in requests]
+        core.requested[:] = False
+        core.requested[core.requests] = True
+    for agv, item in (carrying or {}).items():
+        cell = env.location_cell(env.n_delivery + item)
+        shelf = core.shelf_at_cell.pop(cell)
+        core.shelf_loc[shelf] = -1
+        core.carrying[agv] = shelf
+    core.end_step()
+    zero = {k: np.zeros(v, dtype=np.float32) for k, v in env.n_agents.items()}
+    return env._batch(zero, done=False, info={}, elapsed=0.0)
+
+
+def item_at(env, row: int, col: int) -> int:
+    """Item index of the rack location at (row, col)."""
+    cell = row * env.grid_shape[1] + col
+    return env.core.item_of_cell[cell]

@@ -1,0 +1,49 @@
+"""PettingZoo face: the official parallel API test on every shipped GTP layout."""
+
+import numpy as np
+import pytest
+from pettingzoo.test import parallel_api_test
+
+from warehouse.envs.registry import make_parallel
+
+LAYOUTS = ["gtp/small", "gtp/large", "tests/data/layouts/valid/gtp_tiny.json"]
+
+
+@pytest.mark.parametrize("layout", LAYOUTS)
+def test_parallel_api(layout):
+    env = make_parallel(layout, max_steps=40)
+    parallel_api_test(env, num_cycles=100)
+
+
+def test_spaces_and_infos():
+    env = make_parallel("gtp-small-v0", max_steps=3)
+    obs, infos = env.reset(seed=0)
+    assert env.possible_agents[:2] == ["agv_0", "agv_1"] and env.possible_agents[-1] == "picker_3"
+    for agent in env.possible_agents:
+        assert env.observation_space(agent).contains(obs[agent])
+        assert obs[agent]["action_mask"][0] == 1
+    assert obs["agv_0"]["observation"].shape == (371,) and obs["picker_0"]["observation"].shape == (72,)
+    assert env.state().shape == env.state_space.shape
+    for _ in range(3):
+        obs, rew, term, trunc, infos = env.step({})
+    assert all(trunc.values()) and not any(term.values()) and env.agents == []
+    info = infos["agv_0"]
+    for key in ("deliveries", "clashes", "stucks", "agv_dist", "agv_idle", "picker_idle", "pick_rate"):
+        assert key in info
+    assert info["episode"]["steps"] == 3
+
+
+def test_bad_agent_or_action():
+    env = make_parallel("gtp-small-v0")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="unknown agent"):
+        env.step({"robot_9": 0})
+    with pytest.raises(ValueError, match="agv_2: action 999"):
+        env.step({"agv_2": 999})
+
+
+def test_render_rgb():
+    env = make_parallel("gtp-small-v0", render_mode="rgb_array")
+    env.reset(seed=0)
+    frame = env.render()
+    assert isinstance(frame, np.ndarray) and frame.ndim == 3

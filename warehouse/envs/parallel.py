@@ -1,0 +1,116 @@
+"""PettingZoo ``ParallelEnv`` face over any ArrayEnv (GTP, PTG, ...).
+
+| | |
+|---|---|
+| agents | ``{kind}_{i}`` for each kind in ``env.kinds`` (``agv_0..``, ``picker_0..``); they never leave mid-episode |
+| observation space | ``Dict(observation=Box(-inf, inf, (obs_dim[kind],), float32), action_mask=Box(0, 1, (n_actions[kind],), int8))`` |
+| action space | ``Discrete(n_actions[kind])``; 0 = no-op, always legal |
+| rewards | the array env's per-agent rewards of the step |
+| termination / truncation | all agents truncate together when the episode ends (fixed length) |
+| info | per agent: ``deciding`` (idle, will take a new target) plus the step's counters; at the end also ``episode`` stats and ``pick_rate`` |
+| state() | the array env's global state vector |
+
+Actions left out of the dict default to the no-op. Unknown agent names or
+out-of-range actions raise ValueError.
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+
+class ArrayParallelEnv(ParallelEnv):
+    metadata = {"name": "warehouse", "render_modes": ["rgb_array", "ansi"], "is_parallelizable": True}
+
+    def __init__(self, env, *, render_mode: str | None = None, name: str | None = None):
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
+        self.env = env
+        self.render_mode = render_mode
+        if name:
+            self.metadata = dict(self.metadata, name=name)
+        self._slots: list[tuple[str, str, int]] = [
+            (f"{kind}_{i}", kind, i) for kind in env.kinds for i in range(env.n_agents[kind])
+        ]
+        self.possible_agents = [a for a, _, _ in self._slots]
+        self._kind_of = {a: (k, i) for a, k, i in self._slots}
+        self.agents: list[str] = []
+        self._obs_spaces = {
+            kind: spaces.Dict({
+                "observation": spaces.Box(-np.inf, np.inf, (env.obs_dim[kind],), np.float32),
+                "action_mask": spaces.Box(0, 1, (env.n_actions[kind],), np.int8),
+            })
+            for kind in env.kinds
+        }
+        self._act_spaces = {kind: spaces.Discrete(env.n_actions[kind]) for kind in env.kinds}
+        state_dim = int(getattr(env, "state_dim", 0)) or None
+        if state_dim:
+            self.state_space = spaces.Box(-np.inf, np.inf, (state_dim,), np.float32)
+        self._batch = None
+
+    @functools.lru_cache(maxsize=None)
+    def observation_space(self, agent: str) -> spaces.Space:
+        return self._obs_spaces[self._kind(agent)[0]]
+
+    @functools.lru_cache(maxsize=None)
+    def action_space(self, agent: str) -> spaces.Space:
+        return self._act_spaces[self._kind(agent)[0]]
+
+    def _kind(self, agent: str) -> tuple[str, int]:
+        try:
+            return self._kind_of[agent]
+        except KeyError:
+            raise ValueError(f"unknown agent {agent!r}; agents are {self.possible_agents[0]}..") from None
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        batch = self.env.reset(seed=seed)
+        self.agents = list(self.possible_agents)
+        self._batch = batch
+        return self._obs(batch), self._infos(batch)
+
+    def step(self, actions: dict[str, Any]):
+        if not self.agents:
+            raise RuntimeError("episode is over; call reset()")
+        arrays = {kind: np.zeros(self.env.n_agents[kind], dtype=np.int64) for kind in self.env.kinds}
+        for agent, a in actions.items():
+            kind, i = self._kind(agent)
+            arrays[kind][i] = int(np.asarray(a).item()) if np.ndim(a) == 0 or np.size(a) == 1 else _bad(agent, a)
+        batch = self.env.step(arrays)
+        self._batch = batch
+        obs, infos = self._obs(batch), self._infos(batch)
+        rewards = {a: float(batch.reward[k][i]) for a, k, i in self._slots}
+        terminations = dict.fromkeys(self.possible_agents, False)
+        truncations = dict.fromkeys(self.possible_agents, bool(batch.done))
+        if batch.done:
+            self.agents = []
+        return obs, rewards, terminations, truncations, infos
+
+    def _obs(self, batch) -> dict[str, dict[str, np.ndarray]]:
+        return {a: {"observation": batch.obs[k][i], "action_mask": batch.mask[k][i]} for a, k, i in self._slots}
+
+    def _infos(self, batch) -> dict[str, dict]:
+        common = {k: v for k, v in batch.info.items() if k != "episode"}
+        if "episode" in batch.info:
+            common["episode"] = batch.info["episode"]
+            common["pick_rate"] = batch.info["episode"].get("pick_rate")
+        return {a: {"deciding": bool(batch.deciding[k][i]), **common} for a, k, i in self._slots}
+
+    def state(self) -> np.ndarray:
+        return self.env.state()
+
+    def render(self):
+        if self.render_mode is None:
+            return None
+        return self.env.render(self.render_mode)
+
+    def close(self) -> None:
+        pass
+
+
+def _bad(agent, a):
+    raise ValueError(f"{agent}: action must be a single integer, got {np.asarray(a).shape}")
