@@ -1,0 +1,90 @@
+"""PTG through the shared faces: registry, PettingZoo ParallelEnv, vector env, rendering."""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pytest
+
+from warehouse.envs.ptg.env import PTGEnv
+from warehouse.envs.ptg.testing import aisle_ascii, ptg_from_ascii
+
+
+def small_env(**kw):
+    return PTGEnv(ptg_from_ascii(aisle_ascii(3, 4), n_agvs=4, n_pickers=2, levels=2, episode_orders=8), **kw)
+
+
+def test_make_env_dispatches_on_paradigm():
+    from warehouse.envs.registry import make, make_env
+    env = make_env("tests/data/layouts/valid/ptg_tiny.json")
+    assert isinstance(env, PTGEnv)
+    env = make("ptg-medium-v0")
+    assert env.n_agents == {"agv": 12, "picker": 6} and env.layout.n_items == 400
+
+
+def test_parallel_api():
+    from pettingzoo.test import parallel_api_test
+    from warehouse.envs.parallel import ArrayParallelEnv
+    parallel_api_test(ArrayParallelEnv(small_env(), name="ptg-test"), num_cycles=1000)
+
+
+def test_parallel_face_state_and_masks():
+    from warehouse.envs.parallel import ArrayParallelEnv
+    pe = ArrayParallelEnv(small_env(), render_mode="ansi")
+    obs, infos = pe.reset(seed=0)
+    assert set(obs) == {f"agv_{i}" for i in range(4)} | {"picker_0", "picker_1"}
+    assert obs["agv_0"]["action_mask"].dtype == np.int8 and obs["agv_0"]["action_mask"][0] == 1
+    assert pe.state().shape == (pe.env.manager_obs_dim,)
+    assert "t=" in pe.render()
+
+
+def test_vector_env_matches_single_envs():
+    from warehouse.envs.vector import VectorEnv
+    from warehouse.heuristics.pick_dont_move import PickDontMove
+    venv = VectorEnv(small_env, 2)
+    vb = venv.reset(seed=10)
+    singles = [small_env(), small_env()]
+    sb = [e.reset(seed=10 + i) for i, e in enumerate(singles)]
+    for i in range(2):
+        for k in ("agv", "picker"):
+            assert np.array_equal(vb.obs[k][i], sb[i].obs[k])
+            assert np.array_equal(vb.mask[k][i], sb[i].mask[k])
+    # Step a few times with the PDM policy driven by the single envs' states.
+    pols = [PickDontMove(), PickDontMove()]
+    for p, e in zip(pols, singles):
+        p.reset(e)
+    for _ in range(20):
+        acts = [p.act(b.obs, b.mask) for p, b in zip(pols, sb)]
+        vb = venv.step({k: np.stack([a[k] for a in acts]) for k in ("agv", "picker")})
+        sb = [e.step(a) if not b.done else b for e, a, b in zip(singles, acts, sb)]
+        for i in range(2):
+            if not sb[i].done:
+                assert np.array_equal(vb.obs["picker"][i], sb[i].obs["picker"])
+                assert vb.elapsed_s[i] == pytest.approx(sb[i].elapsed_s)
+
+
+def test_rgb_ansi_and_gif(tmp_path):
+    from warehouse.envs.ptg.render import record_gif
+    from warehouse.heuristics.follow_me import FollowMe
+    env = small_env()
+    env.reset(seed=0)
+    img = env.render("rgb_array")
+    R, C = env.layout.grid_shape
+    assert img.dtype == np.uint8 and img.shape[:2] == (R * 10, C * 10)
+    assert "pick rate" in env.render("ansi")
+    with pytest.raises(ValueError):
+        env.render("human")
+    info = record_gif(env, FollowMe(), tmp_path / "run.gif", seed=1, max_frames=30)
+    assert info["episode"]["orders"] == 8
+    from PIL import Image
+    with Image.open(tmp_path / "run.gif") as im:
+        assert im.n_frames > 5
+
+
+def test_action_zone_covers_every_action():
+    env = small_env()
+    for k in env.kinds:
+        z = env.action_zone[k]
+        assert z.shape == (env.n_actions[k],) and z[0] == -1
+        assert set(np.unique(z[1:]).tolist()) <= set(range(env.n_zones + 1))
