@@ -1,0 +1,84 @@
+"""A trained checkpoint as a ``Policy``: acts through the same interface as the heuristics.
+
+    policy = load_policy("runs/hseac/checkpoints/latest.pt")
+    policy.reset(env, seed=0)
+    actions = policy.act(batch.obs, batch.mask)
+
+``act`` gets no ``deciding`` flags (the Policy protocol), so every agent with a
+valid action besides the no-op is treated as choosing; the env ignores the
+actions of busy agents. Hierarchical policies read ``env.manager_obs()`` from
+the env given to ``reset``. Actions are sampled from the policy, as during
+training (pick rates comparable with the training curves); ``greedy=True``
+takes the most probable action instead.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from warehouse.errors import WarehouseError
+from warehouse.learn.checkpoint import load_checkpoint
+from warehouse.learn.config import TrainConfig
+from warehouse.learn.model import EnvSpec, Learner
+
+
+class TrainedPolicy:
+    def __init__(self, model: Learner, config: TrainConfig, *, greedy: bool = False, source: str = ""):
+        self.model = model.eval()
+        self.config = config
+        self.greedy = greedy
+        self.source = source
+        self.generator = torch.Generator().manual_seed(0)
+        self.env: Any = None
+
+    @property
+    def name(self) -> str:
+        return self.config.algo
+
+    def reset(self, env: Any, seed: int | None = None) -> None:
+        spec = EnvSpec.of(env)
+        if spec != self.model.spec:
+            raise WarehouseError(f"{self.source or 'policy'}: trained on a different env "
+                                 f"(agents {self.model.spec.n_agents}, obs {self.model.spec.obs_dim}, "
+                                 f"actions {self.model.spec.n_actions}); got agents {spec.n_agents}, "
+                                 f"obs {spec.obs_dim}, actions {spec.n_actions}")
+        self.env = env
+        self.generator.manual_seed(0 if seed is None else int(seed))
+
+    def act(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        if self.env is None:
+            raise RuntimeError("call reset(env, seed) before act()")
+        kinds = self.model.spec.kinds
+        m = {k: (np.asarray(mask[k]) != 0)[None] for k in kinds}
+        o = {k: np.asarray(obs[k], np.float32)[None] for k in kinds}
+        deciding = {k: np.ones(m[k].shape[:2], bool) for k in kinds}
+        with torch.no_grad():
+            step = self.model.act(o, m, deciding, lambda e: self.env.manager_obs(), self.generator,
+                                  greedy=self.greedy)
+        return {k: step.actions[k][0] for k in kinds}
+
+
+def load_policy(path: str | Path, *, greedy: bool = False, threads: int | None = None) -> TrainedPolicy:
+    """Rebuild the networks stored in a checkpoint (WarehouseError if it is not one)."""
+    ckpt = load_checkpoint(path)
+    try:
+        cfg = TrainConfig.from_dict(dict(ckpt["config"]))
+        spec = EnvSpec.from_dict(ckpt["env_spec"])
+        model = Learner(cfg, spec)
+        model.load_state_dict(ckpt["model"])
+    except WarehouseError:
+        raise
+    except Exception as exc:
+        raise WarehouseError(f"{path}: checkpoint does not match this version's networks ({exc})") from None
+    if threads is not None:
+        torch.set_num_threads(threads)
+    return TrainedPolicy(model, cfg, greedy=greedy, source=str(path))
+
+
+def is_checkpoint_path(value: str) -> bool:
+    """True when a --policy argument names a checkpoint file rather than a heuristic."""
+    return str(value).endswith(".pt")
