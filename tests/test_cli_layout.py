@@ -144,3 +144,11 @@ def test_python_dash_m_matches(tmp_path):
     good = subprocess.run([sys.executable, "-m", "warehouse", "validate", str(VALID / "ptg_tiny.json")],
                           capture_output=True, text=True, env=env)
     assert good.returncode == 0, good.stderr
+
+
+def test_rgb_array_without_matplotlib_figure():
+    from warehouse.compile import compile_file
+    from warehouse.render.layout import rgb_array
+    L = compile_file(VALID / "gtp_tiny.json")
+    img = rgb_array(L, scale=4)
+    assert img.shape == (L.grid_shape[0] * 4, L.grid_shape[1] * 4, 3) and img.dtype == np.uint8

@@ -34,7 +34,14 @@ def cell_colours(layout: CompiledLayout) -> np.ndarray:
     rgb[ct == CellType.DELIVERY] = _DELIVERY
     items = slice(layout.n_delivery, None)
     cells = layout.location_cell[items]
-    rgb[cells[:, 0], cells[:, 1]] = zone_colours(max(layout.n_zones, 1))[layout.location_zone[items]]
+    zone = np.full(ct.shape, -1)
+    zone[cells[:, 0], cells[:, 1]] = layout.location_zone[items]
+    # A bay spanning several grid rows keeps its items in the first; colour the rest alike.
+    for r in range(1, ct.shape[0]):
+        fill = (zone[r] < 0) & (ct[r] == CellType.RACK) & (ct[r - 1] == CellType.RACK)
+        zone[r, fill] = zone[r - 1, fill]
+    has = zone >= 0
+    rgb[has] = zone_colours(max(layout.n_zones, 1))[zone[has]]
     return rgb
 
 
