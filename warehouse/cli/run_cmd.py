@@ -1,0 +1,109 @@
+"""`warehouse run LAYOUT --policy cta --episodes 100 --seed 0`: evaluate a heuristic.
+
+Prints mean ± 95% CI (t-interval) of pick rate, clashes and stucks; progress goes
+to stderr; ``--out DIR`` writes per-episode results (episodes.csv, episodes.json)
+and summary.json atomically; ``--json`` prints one JSON object instead of text.
+The env is chosen by the layout's paradigm (warehouse.envs.registry), the policy
+by name (warehouse.heuristics).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "run", help="run seeded episodes of a heuristic policy and report pick rate ± 95% CI",
+        description="Run N seeded episodes (episode i uses seed SEED+i) of a policy on a layout.",
+    )
+    p.add_argument("layout", metavar="LAYOUT", help="layout JSON, compiled .npz, or a shipped layout name")
+    p.add_argument("--policy", default="cta", help="heuristic name (gtp: cta, random; default cta)")
+    p.add_argument("--episodes", type=int, default=100, help="number of episodes (default 100)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the first episode (default 0)")
+    p.add_argument("--max-steps", type=int, default=None, help="override the layout's episode length")
+    p.add_argument("--out", metavar="DIR", default=None, help="write episodes.csv, episodes.json, summary.json")
+    p.add_argument("--json", action="store_true", help="print one JSON object (summary) on stdout")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
+    p.set_defaults(handler=run)
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", newline="") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _episodes_csv(rows: list[dict]) -> str:
+    keys: list[str] = []
+    for r in rows:
+        for k in r:
+            if k not in keys:
+                keys.append(k)
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=keys, lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow(r)
+    return buf.getvalue()
+
+
+def run(args: argparse.Namespace) -> int:
+    from warehouse.compile import load_layout
+    from warehouse.envs.registry import make_env
+    from warehouse.errors import WarehouseError
+    from warehouse.experiments.evaluate import evaluate
+
+    if args.episodes < 1:
+        raise WarehouseError(f"--episodes must be >= 1, got {args.episodes}")
+    layout = load_layout(args.layout)
+    kw = {} if args.max_steps is None else {"max_steps": args.max_steps}
+    try:
+        env = make_env(layout, **kw)
+        from warehouse.heuristics import make_policy
+        policy = make_policy(args.policy, paradigm=layout.paradigm)
+    except ValueError as exc:
+        raise WarehouseError(str(exc)) from None
+
+    def progress(done: int, total: int, stats: dict) -> None:
+        if not args.quiet:
+            print(f"\r[{done}/{total}] pick rate {stats['pick_rate']:.1f}", end="" if done < total else "\n",
+                  file=sys.stderr, flush=True)
+
+    result = evaluate(env, policy, episodes=args.episodes, seed=args.seed, progress=progress)
+    result.policy = args.policy
+    summary = result.summary()
+    summary["layout_source"] = str(args.layout)
+    if args.out:
+        out = Path(args.out)
+        _atomic_write(out / "episodes.csv", _episodes_csv(result.episodes))
+        _atomic_write(out / "episodes.json", json.dumps(result.episodes, indent=1))
+        _atomic_write(out / "summary.json", json.dumps(summary, indent=1))
+    if args.json:
+        print(json.dumps(summary))
+        return 0
+    print(f"{summary['layout']} / {args.policy}: {summary['episodes']} episodes, seeds {args.seed}.."
+          f"{args.seed + args.episodes - 1}, {summary['steps']} steps in {summary['wall_seconds']:.1f} s")
+    for m, label in (("pick_rate", "pick rate (lines/h)"), ("clashes", "clashes / episode"),
+                     ("stucks", "stucks / episode")):
+        print(f"  {label:22s} {summary[m + '_mean']:8.2f} ± {summary[m + '_ci95']:.2f}  (sd {summary[m + '_std']:.2f})"
+              if args.episodes > 1 else f"  {label:22s} {summary[m + '_mean']:8.2f}")
+    if args.out:
+        print(f"  wrote {args.out}/episodes.csv, episodes.json, summary.json")
+    return 0
