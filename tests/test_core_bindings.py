@@ -15,7 +15,15 @@ from warehouse import _core
 
 
 # --------------------------------------------------------------------------- helpers
-def grid_graph(rng, rows, cols, p_block=0.2, p_edge=0.85, weighted=True):
+LENGTHS = {
+    "unit": None,  # all 1: BFS
+    "real": "uniform",  # binary-heap Dijkstra
+    "dyadic": np.array([0.625, 0.9375, 1.0, 1.5]),  # PTG pitches: Dial's buckets, quantum 1/16
+    "decimal": np.array([0.0, 0.1, 0.3, 1.2]),  # Dial, quantum 0.1, zero lengths included
+}
+
+
+def grid_graph(rng, rows, cols, p_block=0.2, p_edge=0.85, weighted="real"):
     """Random directed 4-connected grid graph as (indptr, indices, lengths) int32/int32/float64."""
     free = rng.random((rows, cols)) >= p_block
     src, dst = [], []
@@ -29,11 +37,19 @@ def grid_graph(rng, rows, cols, p_block=0.2, p_edge=0.85, weighted=True):
                     src.append(r * cols + c)
                     dst.append(nr * cols + nc)
     m = len(src)
-    lengths = rng.uniform(1.0, 4.0, m) if weighted else np.ones(m)
+    if weighted in (False, "unit"):
+        lengths = np.ones(m)
+    elif weighted in (True, "real"):
+        lengths = rng.uniform(1.0, 4.0, m)
+    else:
+        lengths = rng.choice(LENGTHS[weighted], m)
     n = rows * cols
-    mat = csr_matrix((lengths, (np.array(src, dtype=np.int64), np.array(dst, dtype=np.int64))), shape=(n, n))
-    mat.sort_indices()
-    return mat.indptr.astype(np.int32), mat.indices.astype(np.int32), mat.data.astype(np.float64), mat
+    # Build the CSR by hand: scipy would drop explicit zero lengths.
+    order = np.lexsort((dst, src))
+    src, dst, lengths = np.asarray(src)[order], np.asarray(dst, dtype=np.int32)[order], lengths[order]
+    indptr = np.searchsorted(src, np.arange(n + 1)).astype(np.int32)
+    mat = csr_matrix((lengths, dst, indptr), shape=(n, n))  # csgraph treats explicit zeros as edges
+    return indptr, dst.astype(np.int32), lengths.astype(np.float64), mat
 
 
 def path_length(mat, path):
@@ -44,9 +60,9 @@ def split(nodes, offsets):
     return [nodes[offsets[i] : offsets[i + 1]] for i in range(len(offsets) - 1)]
 
 
-@pytest.fixture(params=[False, True], ids=["unit", "weighted"])
+@pytest.fixture(params=list(LENGTHS))
 def graph(request):
-    rng = np.random.default_rng(7 + request.param)
+    rng = np.random.default_rng(7 + list(LENGTHS).index(request.param))
     return grid_graph(rng, 9, 11, weighted=request.param)
 
 
@@ -115,12 +131,13 @@ def test_shortest_paths_valid_and_optimal(graph):
     assert nodes.dtype == np.int32 and offsets.dtype == np.int64 and offsets.shape == (501,)
     assert offsets[0] == 0 and offsets[-1] == len(nodes)
     dist = dijkstra(mat, directed=True)
+    edges = csr_matrix((np.ones(len(indices), bool), indices, indptr), shape=mat.shape).toarray()
     for s, g, p in zip(starts, goals, split(nodes, offsets)):
         if np.isinf(dist[s, g]):
             assert len(p) == 0
             continue
         assert p[0] == s and p[-1] == g
-        assert all(mat[p[i], p[i + 1]] > 0 for i in range(len(p) - 1)), "not an edge sequence"
+        assert all(edges[p[i], p[i + 1]] for i in range(len(p) - 1)), "not an edge sequence"
         assert path_length(mat, p) == pytest.approx(dist[s, g], rel=1e-12)
 
 

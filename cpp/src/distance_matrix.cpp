@@ -1,5 +1,5 @@
-// Multi-source distances: one BFS (all lengths equal) or Dijkstra per source,
-// each stopping as soon as every distinct target is settled.
+// Multi-source distances: one search per source (BFS, Dial or heap Dijkstra,
+// see lengths.hpp), each stopping as soon as every distinct target is settled.
 #include <algorithm>
 #include <functional>
 #include <limits>
@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "ids.hpp"
+#include "lengths.hpp"
 #include "parallel.hpp"
 #include "warehouse/routing.hpp"
 
@@ -15,17 +16,11 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// True when every edge has the same length (written to *unit); BFS hop counts
-// times that length are then exact shortest distances.
-bool equal_lengths(const CsrGraph& g, double* unit) {
-    *unit = g.m > 0 ? g.lengths[0] : 1.0;
-    for (std::int64_t e = 1; e < g.m; ++e)
-        if (g.lengths[e] != *unit) return false;
-    return true;
-}
+constexpr std::int32_t kUnreached = std::numeric_limits<std::int32_t>::max();
 
 struct Workspace {
-    std::vector<std::int32_t> hop;      // BFS: -1 = not reached
+    std::vector<std::int32_t> hop;      // BFS: -1 = not reached; Dial: integer distance
+    detail::DialQueue dial;
     std::vector<double> dist;           // Dijkstra: +inf = not reached
     std::vector<std::uint8_t> settled;  // Dijkstra
     std::vector<std::int32_t> touched;  // nodes to reset after a source (BFS: the queue)
@@ -63,6 +58,50 @@ void bfs_row(const CsrGraph& g, std::int32_t src, double unit, const Targets& tg
         row[j] = h < 0 ? kInf : h * unit;
     }
     for (std::int32_t v : queue) hop[v] = -1;
+}
+
+void dial_row(const CsrGraph& g, const detail::LengthModel& lm, std::int32_t src, const Targets& tg, Workspace& ws,
+              double* row) {
+    auto& dist = ws.hop;
+    auto& settled = ws.settled;
+    auto& touched = ws.touched;
+    auto& q = ws.dial;
+    const std::int32_t* w = lm.w.data();
+    touched.clear();
+    q.reset(lm.max_w);
+    dist[src] = 0;
+    touched.push_back(src);
+    q.push(src, 0);
+    std::int64_t found = 0;
+    const std::size_t ring = q.ring.size();
+    for (std::int32_t cur = 0; q.size > 0 && found < tg.distinct; ++cur) {
+        auto& bucket = q.ring[cur % ring];
+        for (std::size_t i = 0; i < bucket.size() && found < tg.distinct; ++i) {  // grows on zero lengths
+            const std::int32_t v = bucket[i];
+            --q.size;
+            if (settled[v] || dist[v] != cur) continue;
+            settled[v] = 1;
+            found += tg.is_target[v];
+            for (std::int32_t e = g.indptr[v], end = g.indptr[v + 1]; e < end; ++e) {
+                const std::int32_t u = g.indices[e];
+                const std::int32_t nd = cur + w[e];
+                if (nd < dist[u]) {
+                    if (dist[u] == kUnreached) touched.push_back(u);
+                    dist[u] = nd;
+                    q.push(u, nd);
+                }
+            }
+        }
+        bucket.clear();
+    }
+    for (std::int64_t j = 0; j < tg.count; ++j) {
+        const std::int32_t t = tg.ids[j];
+        row[j] = settled[t] ? dist[t] * lm.unit : kInf;
+    }
+    for (std::int32_t v : touched) {
+        dist[v] = kUnreached;
+        settled[v] = 0;
+    }
 }
 
 void dijkstra_row(const CsrGraph& g, std::int32_t src, const Targets& tg, Workspace& ws, double* row) {
@@ -123,17 +162,21 @@ RowMatrixXd distance_matrix(const CsrGraph& g, const std::int32_t* sources, std:
         tg.is_target[targets[j]] = 1;
     }
 
-    double unit = 1.0;
-    const bool bfs = equal_lengths(g, &unit);
+    const detail::LengthModel lm = detail::length_model(g);
+    using detail::SearchKind;
     // Rough cost per full search (ns): ~5 per node visit and ~2 per edge scan for
-    // BFS, about four times that for Dijkstra's heap.
-    const double per_search = (5.0 * g.n + 2.0 * g.m) * (bfs ? 1.0 : 4.0);
+    // BFS, twice that for Dial's buckets, about four times for the binary heap.
+    const double factor = lm.kind == SearchKind::Bfs ? 1.0 : lm.kind == SearchKind::Dial ? 2.0 : 4.0;
+    const double per_search = (5.0 * g.n + 2.0 * g.m) * factor;
     const int workers = detail::resolve_workers(threads, n_sources, per_search * n_sources);
 
     std::vector<Workspace> spaces(workers);
     for (auto& ws : spaces) {
-        if (bfs) {
+        if (lm.kind == SearchKind::Bfs) {
             ws.hop.assign(g.n, -1);
+        } else if (lm.kind == SearchKind::Dial) {
+            ws.hop.assign(g.n, kUnreached);
+            ws.settled.assign(g.n, 0);
         } else {
             ws.dist.assign(g.n, kInf);
             ws.settled.assign(g.n, 0);
@@ -141,10 +184,11 @@ RowMatrixXd distance_matrix(const CsrGraph& g, const std::int32_t* sources, std:
     }
     detail::parallel_for(n_sources, workers, [&](std::int64_t i, int w) {
         double* row = out.data() + i * n_targets;
-        if (bfs)
-            bfs_row(g, sources[i], unit, tg, spaces[w], row);
-        else
-            dijkstra_row(g, sources[i], tg, spaces[w], row);
+        switch (lm.kind) {
+            case SearchKind::Bfs: bfs_row(g, sources[i], lm.unit, tg, spaces[w], row); break;
+            case SearchKind::Dial: dial_row(g, lm, sources[i], tg, spaces[w], row); break;
+            case SearchKind::Heap: dijkstra_row(g, sources[i], tg, spaces[w], row); break;
+        }
     });
     return out;
 }

@@ -53,12 +53,31 @@ struct Graph {
     std::int32_t n() const { return static_cast<std::int32_t>(indptr.size()) - 1; }
 };
 
+// How random_grid picks edge lengths; each mode exercises one search kind.
+enum class Lengths {
+    Unit,     // all equal (`unit`): BFS
+    Real,     // uniform in [1, 4): binary-heap Dijkstra
+    Dyadic,   // from {0.625, 0.9375, 1, 1.5} (PTG pitches): Dial, quantum 1/16
+    Decimal,  // from {0, 0.1, 0.3, 1.2}, zero lengths included: Dial, quantum 0.1
+};
+
+inline double draw_length(std::mt19937& rng, Lengths mode, double unit) {
+    static const double dyadic[4] = {0.625, 0.9375, 1.0, 1.5};
+    static const double decimal[4] = {0.0, 0.1, 0.3, 1.2};
+    switch (mode) {
+        case Lengths::Unit: return unit;
+        case Lengths::Real: return std::uniform_real_distribution<double>(1.0, 4.0)(rng);
+        case Lengths::Dyadic: return dyadic[rng() % 4];
+        case Lengths::Decimal: return decimal[rng() % 4];
+    }
+    return unit;
+}
+
 // A random rows x cols grid graph: blocked cells have no edges; each adjacent
-// free pair gets an edge each way with probability p_edge (so some are one-way);
-// lengths are all `unit` or random in [1, 4) when weighted.
-inline Graph random_grid(std::mt19937& rng, int rows, int cols, double p_block, double p_edge, bool weighted,
+// free pair gets an edge each way with probability p_edge (so some are one-way).
+inline Graph random_grid(std::mt19937& rng, int rows, int cols, double p_block, double p_edge, Lengths mode,
                          double unit = 1.0) {
-    std::uniform_real_distribution<double> u01(0.0, 1.0), len(1.0, 4.0);
+    std::uniform_real_distribution<double> u01(0.0, 1.0);
     std::vector<char> blocked(rows * cols);
     for (auto& b : blocked) b = u01(rng) < p_block;
     Graph g;
@@ -71,7 +90,7 @@ inline Graph random_grid(std::mt19937& rng, int rows, int cols, double p_block, 
                     if (nr < 0 || nr >= rows || nc < 0 || nc >= cols || blocked[nr * cols + nc]) continue;
                     if (u01(rng) >= p_edge) continue;
                     g.indices.push_back(nr * cols + nc);
-                    g.lengths.push_back(weighted ? len(rng) : unit);
+                    g.lengths.push_back(draw_length(rng, mode, unit));
                 }
             }
             g.indptr.push_back(static_cast<std::int32_t>(g.indices.size()));

@@ -1,5 +1,5 @@
 // distance_matrix against Floyd-Warshall on random grids with blocked cells,
-// one-way edges and both unit (BFS) and random (Dijkstra) lengths.
+// one-way edges and lengths for every search kind (BFS, Dial, heap Dijkstra).
 #include <cmath>
 #include <limits>
 
@@ -24,16 +24,16 @@ int main() {
     std::mt19937 rng(12345);
     for (int trial = 0; trial < 60; ++trial) {
         const int rows = 2 + trial % 7, cols = 2 + (trial * 3) % 9;
-        const bool weighted = trial % 2 == 1;
-        const double unit = trial % 4 == 0 ? 2.5 : 1.0;  // BFS path scales hop counts
-        Graph g = check::random_grid(rng, rows, cols, 0.25, 0.85, weighted, unit);
+        const auto mode = static_cast<check::Lengths>(trial % 4);
+        const double unit = trial % 8 == 0 ? 2.5 : 1.0;  // BFS path scales hop counts
+        Graph g = check::random_grid(rng, rows, cols, 0.25, 0.85, mode, unit);
         compare_all_pairs(g, 1);
         compare_all_pairs(g, 2);
     }
 
     // Subset of sources/targets with duplicates, in arbitrary order.
     {
-        Graph g = check::random_grid(rng, 8, 9, 0.2, 0.9, true);
+        Graph g = check::random_grid(rng, 8, 9, 0.2, 0.9, check::Lengths::Real);
         const auto ref = check::floyd_warshall(g);
         const int n = g.n();
         std::vector<std::int32_t> src{5, 0, 5, 71}, tgt{3, 3, 70, 0, 12};
@@ -45,8 +45,8 @@ int main() {
     }
 
     // Big enough to take the threaded branch: 2 threads == 1 thread exactly.
-    {
-        Graph g = check::random_grid(rng, 120, 120, 0.2, 0.95, true);
+    for (auto mode : {check::Lengths::Unit, check::Lengths::Real, check::Lengths::Dyadic}) {
+        Graph g = check::random_grid(rng, 120, 120, 0.2, 0.95, mode);
         const int n = g.n();
         std::vector<std::int32_t> src, tgt;
         for (int v = 0; v < n; v += 37) src.push_back(v);

@@ -54,8 +54,7 @@ int main() {
     std::mt19937 rng(777);
     for (int trial = 0; trial < 60; ++trial) {
         const int rows = 2 + trial % 6, cols = 3 + (trial * 5) % 8;
-        const bool weighted = trial % 2 == 1;
-        Graph g = check::random_grid(rng, rows, cols, 0.2, 0.85, weighted);
+        Graph g = check::random_grid(rng, rows, cols, 0.2, 0.85, static_cast<check::Lengths>(trial % 4));
         const int n = g.n();
         const auto ref = check::floyd_warshall(g);
         std::uniform_int_distribution<int> node(0, n - 1);
@@ -114,7 +113,9 @@ int main() {
         CHECK((b.nodes == std::vector<std::int32_t>{0, 2, 3}));
         g.lengths = {1.5, 1.5, 1.5, 1.5};  // unit lengths, another unit
         CHECK((warehouse::shortest_paths(g.view(), &s, &t, 1, nullptr, 0).nodes == std::vector<std::int32_t>{0, 2, 3}));
-        g.lengths = {1.0, 1.0, 2.0, 2.0};  // Dijkstra branch, still tied
+        g.lengths = {1.0, 1.0, 2.0, 2.0};  // Dial branch, still tied
+        CHECK((warehouse::shortest_paths(g.view(), &s, &t, 1, nullptr, 0).nodes == std::vector<std::int32_t>{0, 2, 3}));
+        g.lengths = {1.0 / 3.0, 1.0 / 3.0, 2.0 / 3.0, 2.0 / 3.0};  // heap branch (no quantum), still tied
         CHECK((warehouse::shortest_paths(g.view(), &s, &t, 1, nullptr, 0).nodes == std::vector<std::int32_t>{0, 2, 3}));
     }
 
@@ -125,8 +126,10 @@ int main() {
         g.indices = {1, 2, 0, 2};
         g.lengths = {0.0, 5.0, 0.0, 1.0};
         std::int32_t s = 0, t = 2;
-        const auto b = warehouse::shortest_paths(g.view(), &s, &t, 1, nullptr, 0);
+        const auto b = warehouse::shortest_paths(g.view(), &s, &t, 1, nullptr, 0);  // Dial
         CHECK((b.nodes == std::vector<std::int32_t>{0, 1, 2}));
+        g.lengths = {0.0, 5.0 / 3.0, 0.0, 1.0 / 3.0};  // heap
+        CHECK((warehouse::shortest_paths(g.view(), &s, &t, 1, nullptr, 0).nodes == std::vector<std::int32_t>{0, 1, 2}));
     }
 
     // Start == goal, disallowed start and goal, unreachable goal.
