@@ -38,15 +38,15 @@ def test_ray_and_pool_give_the_same_metrics_and_failures_stay_local(local_ray, t
     grid = Grid(algos=("cta",), layouts=(GTP_TINY,), seeds=(0, 1), episodes=3)
     on_ray = run_sweep(grid, tmp_path / "ray", backend="ray", echo=None)
     in_pool = run_sweep(grid, tmp_path / "pool", workers=2, echo=None)
-    assert on_ray.summary() == in_pool.summary() == {"done": 2, "skipped": 0, "failed": 0}
+    assert on_ray.summary() == in_pool.summary() == {"done": 2, "skipped": 0, "failed": 0, "interrupted": 0}
     assert _finals(tmp_path / "ray") == _finals(tmp_path / "pool") and len(_finals(tmp_path / "ray")) == 2
     assert ray.is_initialized()   # a connection the caller made is left to the caller
 
     again = run_sweep(grid, tmp_path / "ray", backend="ray", echo=None)
-    assert again.summary() == {"done": 0, "skipped": 2, "failed": 0}
+    assert again.summary() == {"done": 0, "skipped": 2, "failed": 0, "interrupted": 0}
 
     bad = Grid(algos=("iac",), layouts=("gtp_small",), seeds=(0, 1), episodes=8, runner="synthetic",
                options={"fail_seeds": [1]})
     res = run_sweep(bad, tmp_path / "bad", backend="ray", echo=None)
-    assert res.summary() == {"done": 1, "skipped": 0, "failed": 1}
+    assert res.summary() == {"done": 1, "skipped": 0, "failed": 1, "interrupted": 0}
     assert "synthetic failure" in (tmp_path / "bad/gtp_small/iac/seed_1/error.txt").read_text()

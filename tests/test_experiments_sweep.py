@@ -64,31 +64,31 @@ def test_pool_and_serial_give_identical_run_folders(tmp_path):
     grid = synthetic_grid()
     a = run_sweep(grid, tmp_path / "pool", workers=2, echo=None)
     b = run_sweep(grid, tmp_path / "serial", workers=1, echo=None)
-    assert a.ok and b.ok and a.summary() == {"done": 4, "skipped": 0, "failed": 0}
+    assert a.ok and b.ok and a.summary() == {"done": 4, "skipped": 0, "failed": 0, "interrupted": 0}
     assert folder_results(tmp_path / "pool") == folder_results(tmp_path / "serial")
     run = tmp_path / "pool" / "ptg_small" / "iac" / "seed_1"
     assert {"config.json", "progress.csv", "final.json", "spec.json", "log.txt"} <= {p.name for p in run.iterdir()}
     assert len(read_progress(run / "progress.csv")) == 12
     manifest = json.loads((tmp_path / "pool" / "sweep.json").read_text())
     assert manifest["grid"]["seeds"] == [0, 1] and len(manifest["runs"]) == 4
-    assert manifest["invocations"][-1]["summary"] == {"done": 4, "skipped": 0, "failed": 0}
+    assert manifest["invocations"][-1]["summary"] == {"done": 4, "skipped": 0, "failed": 0, "interrupted": 0}
     # A rerun does nothing but skip.
     again = run_sweep(grid, tmp_path / "pool", workers=2, echo=None)
-    assert again.summary() == {"done": 0, "skipped": 4, "failed": 0}
+    assert again.summary() == {"done": 0, "skipped": 4, "failed": 0, "interrupted": 0}
     assert len(json.loads((tmp_path / "pool" / "sweep.json").read_text())["invocations"]) == 2
 
 
 def test_a_failing_run_is_reported_and_does_not_stop_the_others(tmp_path):
     grid = synthetic_grid(options={"fail_seeds": [1]})
     res = run_sweep(grid, tmp_path, workers=2, echo=None)
-    assert res.summary() == {"done": 2, "skipped": 0, "failed": 2}
+    assert res.summary() == {"done": 2, "skipped": 0, "failed": 2, "interrupted": 0}
     assert {o.key for o in res.failed} == {"ptg_small/fm/seed_1", "ptg_small/iac/seed_1"}
     err = (tmp_path / "ptg_small/iac/seed_1/error.txt").read_text()
     assert "Traceback" in err and "synthetic failure of seed 1" in err
     assert "FAILED" in res.summary_text()
     # Fixed: the failed runs resume from their partial progress and finish; error.txt is kept aside.
     fixed = run_sweep(synthetic_grid(), tmp_path, workers=2, echo=None)
-    assert fixed.summary() == {"done": 2, "skipped": 2, "failed": 0}
+    assert fixed.summary() == {"done": 2, "skipped": 2, "failed": 0, "interrupted": 0}
     assert not (tmp_path / "ptg_small/iac/seed_1/error.txt").exists()
     assert (tmp_path / "ptg_small/iac/seed_1/error.previous.txt").exists()
     ref = run_sweep(synthetic_grid(), tmp_path / "ref", workers=1, echo=None)
@@ -187,5 +187,39 @@ def test_heuristic_runs_resume_from_their_partial_episodes(tmp_path):
     (cut / "progress.csv").write_text("".join(lines[:4]) + lines[4][:7])
     (cut / "final.json").unlink()
     res = run_sweep(grid, tmp_path / "cut", workers=1, echo=None)
-    assert res.summary() == {"done": 1, "skipped": 1, "failed": 0}
+    assert res.summary() == {"done": 1, "skipped": 1, "failed": 0, "interrupted": 0}
     assert folder_results(tmp_path / "cut") == folder_results(tmp_path / "ref")
+
+
+def test_sigterm_stops_the_sweep_cleanly_and_a_rerun_finishes(tmp_path):
+    out = tmp_path / "term"
+    cmd = [sys.executable, "-m", "warehouse", "sweep", "--algos", "iac", "--layouts", "ptg/small",
+           "--seeds", "0-3", "--episodes", "30", "--out", str(out), "--runner", "synthetic", "--workers", "2",
+           "--set", "sleep_s=0.03"]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (SRC, os.environ.get("PYTHONPATH")) if p)}
+    proc = subprocess.Popen(cmd, cwd=tmp_path, env=env, start_new_session=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not any(len(read_progress(p)) >= 3 for p in out.rglob("progress.csv")):
+        time.sleep(0.01)
+    os.killpg(proc.pid, signal.SIGTERM)          # like `timeout` does: the whole group
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err.decode()
+    manifest = json.loads((out / "sweep.json").read_text())
+    assert manifest["invocations"][-1]["interrupted"] is True
+    assert not list(out.rglob("final.json")) or len(list(out.rglob("final.json"))) < 4
+    grid = Grid(algos=("iac",), layouts=("ptg/small",), seeds=(0, 1, 2, 3), episodes=30, runner="synthetic")
+    assert run_sweep(grid, out, workers=2, echo=None).ok
+    ref = tmp_path / "ref"
+    assert run_sweep(grid, ref, workers=1, echo=None).ok
+    assert folder_results(out) == folder_results(ref)
+
+
+def test_more_episodes_extend_finished_runs_and_fewer_skip_them(tmp_path):
+    short = Grid(algos=("cta",), layouts=(GTP_TINY,), seeds=(1,), episodes=3)
+    long = Grid(algos=("cta",), layouts=(GTP_TINY,), seeds=(1,), episodes=5)
+    assert run_sweep(short, tmp_path / "ext", workers=1, echo=None).ok
+    assert run_sweep(long, tmp_path / "ext", workers=1, echo=None).summary()["done"] == 1
+    assert run_sweep(short, tmp_path / "ext", workers=1, echo=None).summary()["skipped"] == 1
+    assert run_sweep(long, tmp_path / "ref", workers=1, echo=None).ok
+    assert folder_results(tmp_path / "ext") == folder_results(tmp_path / "ref")

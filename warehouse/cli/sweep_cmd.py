@@ -66,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
         from pathlib import Path
         for spec in grid.specs():
             folder = Path(args.out) / spec.key
-            state = "finished" if is_finished(folder) else ("partial" if folder.exists() else "new")
+            state = "finished" if is_finished(folder, spec.episodes) else ("partial" if folder.exists() else "new")
             print(f"{state:8s} {folder}")
         return 0
     result = run_sweep(grid, args.out, backend="ray" if args.ray_address else "local", workers=args.workers,

@@ -156,9 +156,13 @@ def read_json(path: Path) -> dict | None:
         return None
 
 
-def is_finished(run_dir: Path) -> bool:
+def is_finished(run_dir: Path, episodes: int | None = None) -> bool:
+    """final.json says done (with at least ``episodes`` episodes, when given: a rerun asking
+    for more episodes extends a finished run)."""
     final = read_json(Path(run_dir) / "final.json")
-    return bool(final) and final.get("status") == "done"
+    if not final or final.get("status") != "done":
+        return False
+    return episodes is None or int(final.get("episodes", episodes)) >= episodes
 
 
 def read_progress(path: Path) -> list[dict[str, str]]:
@@ -182,13 +186,14 @@ class ProgressLog:
     """Append-only progress.csv that survives being killed: each row is flushed as written.
 
     Opening it repairs the file (drops a torn last line) and returns the rows kept,
-    so a resuming runner knows where to continue.
+    so a resuming runner knows where to continue. ``max_rows`` keeps only the first rows
+    (a rerun asking for fewer episodes gives what an uninterrupted shorter run gives).
     """
 
-    def __init__(self, path: Path, fields: list[str]):
+    def __init__(self, path: Path, fields: list[str], *, max_rows: int | None = None):
         self.path = Path(path)
         self.fields = list(fields)
-        self.rows = read_progress(self.path)
+        self.rows = read_progress(self.path)[:max_rows]   # a run asked for fewer episodes than it has
         if self.rows and list(self.rows[0].keys()) != self.fields:
             raise ValueError(f"{self.path}: columns {list(self.rows[0])} differ from {self.fields}")
         tmp = self.path.with_name(f".{self.path.name}.tmp{os.getpid()}")
@@ -257,7 +262,8 @@ def synthetic_runner(spec: RunSpec, run_dir: Path) -> dict:
     tau = max(1.0, spec.episodes / 4)
     write_json_atomic(run_dir / "config.json", {"runner": "synthetic", **spec.to_dict(), "layout_key": spec.layout_key})
     rates: list[float] = []
-    with ProgressLog(run_dir / "progress.csv", ["episode", "env_steps", "pick_rate", "seed"]) as log:
+    with ProgressLog(run_dir / "progress.csv", ["episode", "env_steps", "pick_rate", "seed"],
+                     max_rows=spec.episodes) as log:
         rates = [float(r["pick_rate"]) for r in log.rows]
         for e in range(len(log.rows), spec.episodes):
             if spec.seed in opts.get("fail_seeds", ()) and e >= spec.episodes // 2:
@@ -331,7 +337,7 @@ def heuristic_runner(spec: RunSpec, run_dir: Path) -> dict:
         "options": spec.options,
     })
     fields = ["episode", "env_steps", "pick_rate", "episode_seed", "episode_steps", "sim_s", "wall_s"]
-    with ProgressLog(run_dir / "progress.csv", fields) as log:
+    with ProgressLog(run_dir / "progress.csv", fields, max_rows=spec.episodes) as log:
         rates = [float(r["pick_rate"]) for r in log.rows]
         env_steps = int(log.rows[-1]["env_steps"]) if log.rows else 0
         for e in range(len(log.rows), spec.episodes):

@@ -27,6 +27,7 @@ import multiprocessing
 import os
 import platform
 import re
+import signal
 import socket
 import subprocess
 import sys
@@ -42,7 +43,7 @@ from warehouse.experiments.runners import (
 )
 
 MANIFEST = "sweep.json"
-STATUSES = ("done", "skipped", "failed")
+STATUSES = ("done", "skipped", "failed", "interrupted")
 # Thread pools inside a run (BLAS, OpenMP, torch) default to one thread when several
 # runs share the cores; a variable already set wins.
 _THREAD_VARS = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
@@ -104,7 +105,7 @@ def parse_seeds(text: str) -> tuple[int, ...]:
 @dataclass
 class Outcome:
     key: str
-    status: str                     # done | skipped | failed
+    status: str                     # done | skipped | failed | interrupted (stopped by a signal; resumes)
     wall_s: float = 0.0
     pick_rate_final: float | None = None
     error: str | None = None        # last line of the traceback
@@ -113,6 +114,8 @@ class Outcome:
     def line(self) -> str:
         if self.status == "failed":
             return f"FAILED  {self.key}: {self.error}  (see {self.error_file})"
+        if self.status == "interrupted":
+            return f"interrupted {self.key}: stopped by a signal; rerun to resume"
         rate = "" if self.pick_rate_final is None else f"  pick_rate_final={self.pick_rate_final:.2f}"
         return f"{self.status:7s} {self.key}{rate}  ({self.wall_s:.1f} s)"
 
@@ -122,7 +125,7 @@ def execute_run(spec_dict: dict[str, Any], run_dir: str) -> dict[str, Any]:
     spec = RunSpec.from_dict(spec_dict)
     folder = Path(run_dir)
     t0 = time.perf_counter()
-    if is_finished(folder):
+    if is_finished(folder, spec.episodes):
         final = read_json(folder / "final.json") or {}
         return asdict(Outcome(spec.key, "skipped", 0.0, final.get("pick_rate_final")))
     folder.mkdir(parents=True, exist_ok=True)
@@ -134,12 +137,13 @@ def execute_run(spec_dict: dict[str, Any], run_dir: str) -> dict[str, Any]:
         with _redirect_output(folder / "log.txt"):
             runner = resolve_runner(spec)
             result = runner(spec, folder)
-        if not is_finished(folder):
+        if not is_finished(folder, spec.episodes):
             if not isinstance(result, dict):
                 raise RuntimeError(f"runner for {spec.key} wrote no final.json and returned {type(result).__name__}")
+            if result.get("status") == "interrupted":
+                return asdict(Outcome(spec.key, "interrupted", time.perf_counter() - t0))
             if result.get("status", "done") != "done":
-                raise RuntimeError(f"run ended with status {result.get('status')!r} (no final.json); "
-                                   "rerun the sweep to resume it")
+                raise RuntimeError(f"run ended with status {result.get('status')!r} and no final.json")
             write_json_atomic(folder / "final.json", {**result, "status": "done"})
     except Exception as exc:  # noqa: BLE001 -- a failed run must not stop the sweep
         error_file.write_text(traceback.format_exc())
@@ -176,6 +180,15 @@ def _redirect_output(path: Path) -> Iterator[None]:
 def _worker_init() -> None:
     for var in _THREAD_VARS:
         os.environ.setdefault(var, "1")
+    # Own process group: a signal to the sweep's group (Ctrl-C, `timeout`) reaches only the
+    # sweep, which then sends each worker exactly one SIGTERM (a second one would make a
+    # learner stop without its checkpoint). And die with the sweep if it is killed outright.
+    with contextlib.suppress(OSError):
+        os.setpgid(0, 0)
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(Exception):
+            import ctypes
+            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
 
 
 # ---------------------------------------------------------------------------
@@ -213,7 +226,12 @@ def _run_pool(jobs: list[Job], workers: int) -> Iterator[dict]:
                         else:
                             broken.append((spec, folder))
             except BaseException:
-                pool.shutdown(wait=False, cancel_futures=True)
+                # Stopping (signal, Ctrl-C): queued runs are dropped; running ones get SIGTERM
+                # (learners then checkpoint) and are waited for.
+                for proc in list(getattr(pool, "_processes", {}).values()):
+                    with contextlib.suppress(OSError):
+                        os.kill(proc.pid, signal.SIGTERM)
+                pool.shutdown(wait=True, cancel_futures=True)
                 raise
         pending = broken
 
@@ -235,13 +253,19 @@ def _run_ray(jobs: list[Job], address: str | None) -> Iterator[dict]:
         remote = ray.remote(num_cpus=1, max_retries=0, runtime_env={"env_vars": env})(execute_run)
         refs = {remote.remote(spec.to_dict(), str(folder)): (spec, folder) for spec, folder in jobs}
         waiting = list(refs)
-        while waiting:
-            ready, waiting = ray.wait(waiting, num_returns=1)
-            spec, folder = refs[ready[0]]
-            try:
-                yield ray.get(ready[0])
-            except Exception as exc:  # noqa: BLE001 -- worker crash, node loss
-                yield _lost(spec, folder, f"ray task failed: {type(exc).__name__}: {exc}")
+        try:
+            while waiting:
+                ready, waiting = ray.wait(waiting, num_returns=1)
+                spec, folder = refs[ready[0]]
+                try:
+                    yield ray.get(ready[0])
+                except Exception as exc:  # noqa: BLE001 -- worker crash, node loss
+                    yield _lost(spec, folder, f"ray task failed: {type(exc).__name__}: {exc}")
+        except BaseException:
+            for ref in waiting:
+                with contextlib.suppress(Exception):
+                    ray.cancel(ref)
+            raise
     finally:
         if started_here:
             ray.shutdown()
@@ -271,7 +295,7 @@ class SweepResult:
 
     @property
     def ok(self) -> bool:
-        return not self.failed
+        return not self.failed and not self.count("interrupted")
 
     def summary(self) -> dict[str, int]:
         return {s: self.count(s) for s in STATUSES}
@@ -279,7 +303,8 @@ class SweepResult:
     def summary_text(self) -> str:
         s = self.summary()
         lines = [f"sweep {self.out_dir}: {len(self.outcomes)} runs: {s['done']} done, "
-                 f"{s['skipped']} skipped (already finished), {s['failed']} failed"]
+                 f"{s['skipped']} skipped (already finished), {s['failed']} failed"
+                 + (f", {s['interrupted']} interrupted" if s["interrupted"] else "")]
         lines += ["  " + o.line() for o in self.failed]
         return "\n".join(lines)
 
@@ -303,7 +328,7 @@ def run_sweep(grid: Grid, out_dir: str | os.PathLike, *, backend: str = "local",
             "grid": grid.to_dict(),
         }
         manifest = _update_manifest(out, grid, invocation)
-        n_done = sum(is_finished(folder) for _, folder in jobs)
+        n_done = sum(is_finished(folder, spec.episodes) for spec, folder in jobs)
         if echo:
             echo(f"sweep {out}: {len(jobs)} runs ({n_done} already finished), backend {backend}"
                  + (f", {workers} worker(s)" if backend == "local" else ""))
@@ -314,11 +339,21 @@ def run_sweep(grid: Grid, out_dir: str | os.PathLike, *, backend: str = "local",
         else:
             stream = _run_pool(jobs, workers)
         by_key: dict[str, Outcome] = {}
-        for i, raw in enumerate(stream, 1):
-            outcome = Outcome(**raw)
-            by_key[outcome.key] = outcome
+        try:
+            with _terminate_as_interrupt():
+                for i, raw in enumerate(stream, 1):
+                    outcome = Outcome(**raw)
+                    by_key[outcome.key] = outcome
+                    if echo:
+                        echo(f"[{i}/{len(jobs)}] {outcome.line()}")
+        except KeyboardInterrupt:
+            result = SweepResult(out, list(by_key.values()))
+            invocation.update(stopped=_now(), summary=result.summary(), interrupted=True)
+            manifest["invocations"][-1] = invocation
+            write_json_atomic(out / MANIFEST, manifest)
             if echo:
-                echo(f"[{i}/{len(jobs)}] {outcome.line()}")
+                echo(f"sweep stopped; {len(by_key)} of {len(jobs)} runs reported; rerun the same command to resume")
+            raise
         outcomes = [by_key[spec.key] for spec in specs]
         result = SweepResult(out, outcomes)
         invocation.update(finished=_now(), summary=result.summary(),
@@ -341,6 +376,24 @@ def _update_manifest(out: Path, grid: Grid, invocation: dict) -> dict:
     manifest["invocations"].append(invocation)
     write_json_atomic(out / MANIFEST, manifest)
     return manifest
+
+
+@contextlib.contextmanager
+def _terminate_as_interrupt() -> Iterator[None]:
+    """SIGTERM (e.g. from ``timeout``) stops the sweep like Ctrl-C: cleanly, manifest written."""
+    import threading
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
 
 
 @contextlib.contextmanager
