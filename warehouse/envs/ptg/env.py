@@ -99,9 +99,12 @@ class PTGEnv:
         feat[:L, 0] = rc[:, 0] / max(rows - 1, 1)
         feat[:L, 1] = rc[:, 1] / max(cols - 1, 1)
         self._loc_feat = feat
-        self.sim.loc_feat = feat
-        self._lut_agv = np.array([[0, 0], [1, 0], [1, 1], [1, 0], [1, 0], [0, 0]], dtype=np.float32)
-        self._lut_pk = np.array([[0, 0], [1, 0], [1, 1], [1, 0]], dtype=np.float32)
+        self.sim.set_loc_feat(feat)
+        # Observation buffers; the sim writes the AGVs' order blocks straight into the AGV one.
+        A, na = O.AGENT_DIM, O.AGENT_DIM * (V + P)
+        self._buf_agv = np.zeros((V, self.obs_dim["agv"]), dtype=np.float32)
+        self._buf_pk = np.zeros((P, self.obs_dim["picker"]), dtype=np.float32)
+        self.sim.order_feat_out = self._buf_agv[:, A + na:]
         self._is_item = np.zeros(L + 1, dtype=bool)
         self._is_item[1 + layout.n_delivery:] = True
         self._rng: np.random.Generator | None = None
@@ -157,22 +160,25 @@ class PTGEnv:
         t0 = sim.t
         new_option = False
         n_del = sim.n_delivery
-        for v in np.flatnonzero(a_agv):
-            v = int(v)
+        n_act = self.n_actions["agv"]
+        for v in a_agv.nonzero()[0].tolist():
+            a = int(a_agv[v])
+            if not 0 < a < n_act:
+                self._bad_action("agv", v, a)
             if sim.agv_state[v] != A_IDLE:
                 continue  # busy: ignored
-            a = int(a_agv[v])
             if not sim.agv_mask[v, a]:
                 raise ValueError(f"agv_{v}: action {a} (location {a - 1}) is masked out")
             loc = a - 1
             if loc >= n_del and sim.loc_agv_count[loc] == 0 and sim.loc_picker[loc] < 0:
                 new_option = True
             sim.agv_go(v, loc)
-        for p in np.flatnonzero(a_pk):
-            p = int(p)
+        for p in a_pk.nonzero()[0].tolist():
+            a = int(a_pk[p])
+            if not 0 < a < n_act:
+                self._bad_action("picker", p, a)
             if sim.pk_state[p] != P_IDLE:
                 continue
-            a = int(a_pk[p])
             if a == 0 or not pk_row0[a]:
                 raise ValueError(f"picker_{p}: action {a} (location {a - 1}) is masked out")
             loc = a - 1
@@ -199,49 +205,40 @@ class PTGEnv:
             a = actions[kind]
         except (KeyError, TypeError):
             raise ValueError(f"actions must map {kind!r} to an int array of shape ({n},)") from None
-        a = np.asarray(a)
-        if a.shape != (n,) or a.dtype.kind not in "iu":
+        if not (type(a) is np.ndarray and a.shape == (n,) and a.dtype.kind in "iu"):
+            a = np.asarray(a)
             if a.shape == (n,) and a.dtype.kind == "f" and np.all(a == np.round(a)):
                 a = a.astype(np.int64)
-            else:
+            elif a.shape != (n,) or a.dtype.kind not in "iu":
                 raise ValueError(f"actions[{kind!r}] must be an int array of shape ({n},), "
                                  f"got dtype {a.dtype} shape {a.shape}")
-        if n and (a.min() < 0 or a.max() >= self.n_actions[kind]):
-            i = int(np.flatnonzero((a < 0) | (a >= self.n_actions[kind]))[0])
-            raise ValueError(f"{kind}_{i}: action {int(a[i])} out of range [0, {self.n_actions[kind]})")
         return a
+
+    def _bad_action(self, kind: str, i: int, a: int) -> None:
+        if not 0 <= a < self.n_actions[kind]:
+            raise ValueError(f"{kind}_{i}: action {a} out of range [0, {self.n_actions[kind]})")
 
     # ---------------------------------------------------------- observations
     def _agent_blocks(self) -> np.ndarray:
-        sim = self.sim
-        N = sim.V + sim.P
-        cur = sim.cur
-        idx = np.concatenate((cur, np.where(sim.tgt < 0, cur, sim.tgt)))
-        f = self._loc_feat[idx]
-        blk = np.empty((N, O.AGENT_DIM), dtype=np.float32)
-        blk[:, 0:2] = f[:N]
-        blk[:, 2:4] = f[N:]
-        blk[: sim.V, 4:6] = self._lut_agv[sim.agv_state]
-        blk[sim.V :, 4:6] = self._lut_pk[sim.pk_state]
-        return blk
+        return self.sim.blk
 
     def _order_blocks(self) -> np.ndarray:
         return self.sim.order_feat
 
-    def _obs(self, blk: np.ndarray, orders: np.ndarray) -> dict[str, np.ndarray]:
-        V, P = self.sim.V, self.sim.P
+    def _obs(self) -> dict[str, np.ndarray]:
+        sim = self.sim
+        V = sim.V
         A = O.AGENT_DIM
-        flat_agents = blk.reshape(-1)
-        na = flat_agents.size
-        agv = np.empty((V, self.obs_dim["agv"]), dtype=np.float32)
+        blk = sim.blk
+        flat = blk.reshape(1, -1)
+        na = flat.shape[1]
+        agv, pk = self._buf_agv, self._buf_pk
         agv[:, :A] = blk[:V]
-        agv[:, A:A + na] = flat_agents
-        agv[:, A + na:] = orders
-        pk = np.empty((P, self.obs_dim["picker"]), dtype=np.float32)
+        agv[:, A:A + na] = flat
         pk[:, :A] = blk[V:]
-        pk[:, A:A + na] = flat_agents
-        pk[:, A + na:] = orders.reshape(-1)
-        return {"agv": agv, "picker": pk}
+        pk[:, A:A + na] = flat
+        pk[:, A + na:] = sim.order_feat.reshape(1, -1)
+        return {"agv": agv.copy(), "picker": pk.copy()}
 
     def manager_obs(self) -> np.ndarray:
         blk = self._agent_blocks()
@@ -274,9 +271,7 @@ class PTGEnv:
     # ----------------------------------------------------------------- output
     def _batch(self, elapsed: float, info: dict[str, Any]) -> StepBatch:
         sim = self.sim
-        blk = self._agent_blocks()
-        orders = self._order_blocks()
-        obs = self._obs(blk, orders)
+        obs = self._obs()
         mask, deciding = self._masks()
         pen = TIME_PENALTY * elapsed / TIMESTEP_S
         reward = {"agv": (sim.rew_agv - pen).astype(np.float32),

@@ -36,6 +36,9 @@ E_AGV_ARRIVE, E_PICKER_ARRIVE, E_PICK_DONE, E_DEPOT_DONE = range(4)
 
 AGV_STATE_NAMES = ("idle", "travel", "queued", "picked", "depot", "retired")
 PICKER_STATE_NAMES = ("idle", "walk", "wait", "pick")
+# (busy, waiting) observation flags by state
+AGV_FLAGS = ((0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (1.0, 0.0), (1.0, 0.0), (0.0, 0.0))
+PICKER_FLAGS = ((0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (1.0, 0.0))
 REWARD_PICK = 0.1      # picker, per item picked onto an AGV
 REWARD_RECEIVE = 0.1   # AGV, per item received
 REWARD_DELIVER = 0.1   # AGV, per order delivered
@@ -55,8 +58,28 @@ class PTGSim:
         self.dist = np.ascontiguousarray(layout.dist_m, dtype=np.float64)
         self.dist_index = np.asarray(layout.location_dist_index, dtype=np.int64)
         self.loc_feat = np.zeros((self.L + 1, 2), dtype=np.float32)  # set by the env
+        self._lf: list = []                      # loc_feat as Python tuples (set_loc_feat)
+        # Agent blocks of the observations (observations.py), one row per agent, AGVs first;
+        # the order blocks live wherever the env points ``order_feat_out`` (its obs buffer).
+        self.blk = np.zeros((self.V + self.P, 6), dtype=np.float32)
+        self.order_feat_out = np.zeros((self.V, 3 + 3 * self.K), dtype=np.float32)
         self._dl = self.dist.tolist()           # Python lists: fast scalar look-ups
         self._di = self.dist_index.tolist()
+
+    def set_loc_feat(self, feat: np.ndarray) -> None:
+        self.loc_feat = feat
+        self._lf = [tuple(r) for r in feat.tolist()]
+
+    def _row(self, i: int) -> None:
+        """Refresh agent ``i``'s observation block from the state arrays."""
+        cur = self.cur[i]
+        tgt = self.tgt[i]
+        lf = self._lf
+        if i < self.V:
+            flags = AGV_FLAGS[self.agv_state[i]]
+        else:
+            flags = PICKER_FLAGS[self.pk_state[i - self.V]]
+        self.blk[i] = (*lf[cur], *lf[cur if tgt < 0 else tgt], *flags)
 
     # ------------------------------------------------------------------ reset
     def reset(self, orders_locs: list[np.ndarray], orders_units: list[np.ndarray],
@@ -105,7 +128,8 @@ class PTGSim:
         self.pk_row = np.zeros(L + 1, dtype=np.int8)   # picker options, column 0 excluded
         self.n_pk_opts = 0
         # Order blocks of the observations (see observations.py), kept up to date too.
-        self.order_feat = np.zeros((V, 3 + 3 * self.K), dtype=np.float32)
+        self.order_feat = self.order_feat_out
+        self.order_feat[:] = 0.0
 
         # Metrics.
         self.agv_wait_s = np.zeros(V)
@@ -122,6 +146,8 @@ class PTGSim:
 
         for v in range(V):
             self._assign_next_order(v)
+        for i in range(V + P):
+            self._row(i)
 
     # ------------------------------------------------------------ primitives
     def travel_m(self, a: int, b: int) -> float:
@@ -204,6 +230,7 @@ class PTGSim:
         if loc >= self.n_delivery:
             self.loc_agv_count[loc] += 1
             self._upd_pk(loc)
+        self._row(v)
         self._push(self.agv_arrive_t[v], E_AGV_ARRIVE, v)
 
     def picker_go(self, p: int, loc: int) -> None:
@@ -218,6 +245,7 @@ class PTGSim:
         self.pk_walk_s[p] += dt
         self.loc_picker[loc] = p
         self._upd_pk(loc)
+        self._row(self.V + p)
         self._push(self.pk_arrive_t[p], E_PICKER_ARRIVE, p)
 
     # ----------------------------------------------------------------- events
@@ -251,6 +279,8 @@ class PTGSim:
         self.agv_wait_s[v] += self.t - self.agv_wait_since[v]
         self.loc_queue_len[loc] -= 1
         self.pk_pick_s[p] += dur
+        self._row(v)
+        self._row(self.V + p)
         self._push(self.t + dur, E_PICK_DONE, p)
 
     def _agv_arrive(self, v: int) -> None:
@@ -258,6 +288,7 @@ class PTGSim:
         self.agv_loc[v] = loc
         if loc < self.n_delivery:
             self.agv_state[v] = A_DEPOT
+            self._row(v)
             self._push(self.t + self.p.depot_s, E_DEPOT_DONE, v)
             return
         q = self.queues.get(loc)
@@ -267,6 +298,7 @@ class PTGSim:
         self.agv_state[v] = A_QUEUED
         self.agv_wait_since[v] = self.t
         self.loc_queue_len[loc] += 1
+        self._row(v)
         p = int(self.loc_picker[loc])
         if len(q) == 1:
             if p >= 0 and self.pk_state[p] == P_WAIT:
@@ -282,6 +314,7 @@ class PTGSim:
             self._start_pick(p, q[0], loc)
         else:
             self.pk_state[p] = P_WAIT
+            self._row(self.V + p)
 
     def _pick_done(self, p: int) -> None:
         v = int(self.pk_serving[p])
@@ -307,6 +340,8 @@ class PTGSim:
         self.pk_serving[p] = -1
         self.loc_picker[loc] = -1
         self._upd_pk(loc)
+        self._row(v)
+        self._row(self.V + p)
         self.fresh = True
 
     def _depot_done(self, v: int) -> None:
@@ -317,6 +352,7 @@ class PTGSim:
         self.agv_tgt[v] = -1
         if self._assign_next_order(v):
             self.fresh = True
+        self._row(v)
 
     # ------------------------------------------------------------------ views
     @property
