@@ -34,7 +34,9 @@ Options
 ``loaded_agv_on_highway``: route loaded AGVs on highways only. Off by default:
 TA-RWARE's planner restricts pickers only (its ``find_path``), and with it off CTA
 reproduces the paper's pick rates and spread (see benchmarks/results/gtp_cta_fidelity.txt).
-``enforce_mask``: see below. ``max_steps`` and GtpParams fields override the layout.
+``path_search``: ``"turn-penalised"`` (default: +1 per turn, first-reached A*, as
+FACTS.md describes TA-RWARE) or ``"optimal"`` (plain A*, the C++ core's replica of
+pyastar2d). ``enforce_mask``: see below. ``max_steps`` and GtpParams fields override the layout.
 
 Invalid input
 -------------
@@ -76,6 +78,7 @@ class GtpEnv:
         observation: str = "partial",
         enforce_mask: bool = True,
         loaded_agv_on_highway: bool = False,
+        path_search: str = "turn-penalised",
         max_steps: int | None = None,
         render_mode: str | None = None,
         **param_overrides: Any,
@@ -104,7 +107,7 @@ class GtpEnv:
         ct = layout.cell_type.ravel()
         if np.any(ct[loc_cell[self.n_delivery:]] != CellType.RACK):
             raise ValueError(f"layout {layout.name!r}: GTP item locations must be rack cells")
-        self.planner = Planner(layout, loaded_agv_on_highway=loaded_agv_on_highway)
+        self.planner = Planner(layout, loaded_agv_on_highway=loaded_agv_on_highway, path_search=path_search)
         traversable = ct != CellType.BLOCKED
         spawn = (np.asarray(layout.highway).ravel() | (ct == CellType.DELIVERY)) & traversable
         self._spawn_cells = np.flatnonzero(spawn)

@@ -26,6 +26,43 @@ except ImportError:  # pragma: no cover - depends on the build
     _GRID_PATHS = None
 
 
+_NEIGHBOURS = ((-1, 0), (0, -1), (0, 1), (1, 0))  # up, left, right, down: the C++ core's order
+
+
+def _astar_optimal_py(passable: np.ndarray, start: int, goal: int, cols: int) -> list[int]:
+    """Plain optimal 4-connected A* (no turn cost), re-relaxing like pyastar2d."""
+    rows = passable.shape[0]
+    flat = passable.ravel()
+    gr, gc = divmod(goal, cols)
+    g = {start: 0}
+    parent = {start: -1}
+    sr, sc = divmod(start, cols)
+    heap = [(abs(sr - gr) + abs(sc - gc), 0, start)]
+    tick = 0
+    while heap:
+        _, _, u = heapq.heappop(heap)
+        if u == goal:
+            path = [u]
+            while parent[path[-1]] != -1:
+                path.append(parent[path[-1]])
+            return path[::-1]
+        ur, uc = divmod(u, cols)
+        for dr, dc in _NEIGHBOURS:
+            vr, vc = ur + dr, uc + dc
+            if not (0 <= vr < rows and 0 <= vc < cols):
+                continue
+            v = vr * cols + vc
+            if not (flat[v] or v == goal):
+                continue
+            gv = g[u] + 1
+            if gv < g.get(v, 1 << 30):
+                g[v] = gv
+                parent[v] = u
+                tick += 1
+                heapq.heappush(heap, (gv + abs(vr - gr) + abs(vc - gc), tick, v))
+    return []
+
+
 def _astar_py(passable: np.ndarray, start: int, goal: int, cols: int) -> list[int]:
     """4-connected A*, +1 per change of direction, a cell's first parent is kept."""
     if start == goal:
@@ -43,7 +80,7 @@ def _astar_py(passable: np.ndarray, start: int, goal: int, cols: int) -> list[in
         _, _, u = heapq.heappop(heap)
         ur, uc = divmod(u, cols)
         du, g = arrive_dir[u], gcost[u]
-        for d, (dr, dc) in enumerate(((-1, 0), (0, 1), (1, 0), (0, -1))):
+        for d, (dr, dc) in enumerate(_NEIGHBOURS):
             vr, vc = ur + dr, uc + dc
             if not (0 <= vr < rows and 0 <= vc < cols):
                 continue
@@ -64,10 +101,20 @@ def _astar_py(passable: np.ndarray, start: int, goal: int, cols: int) -> list[in
     return []
 
 
+PATH_SEARCHES = {"turn-penalised": (True, True), "optimal": (False, False)}
+
+
 class Planner:
     """Plans for the three agent modes on one layout."""
 
-    def __init__(self, layout: CompiledLayout, *, loaded_agv_on_highway: bool = True):
+    def __init__(self, layout: CompiledLayout, *, loaded_agv_on_highway: bool = False,
+                 path_search: str = "turn-penalised"):
+        """``path_search``: ``"turn-penalised"`` (+1 per turn, first-reached; FACTS.md's account of
+        TA-RWARE) or ``"optimal"`` (plain A*, the core's replica of pyastar2d)."""
+        if path_search not in PATH_SEARCHES:
+            raise ValueError(f"path_search must be one of {sorted(PATH_SEARCHES)}, got {path_search!r}")
+        self.path_search = path_search
+        self._flags = PATH_SEARCHES[path_search]
         self.rows, self.cols = layout.grid_shape
         ct = layout.cell_type
         traversable = ct != CellType.BLOCKED
@@ -86,9 +133,11 @@ class Planner:
         if self.use_core:
             s = np.array([divmod(start, self.cols)], dtype=np.int32)
             g = np.array([divmod(goal, self.cols)], dtype=np.int32)
-            cells, offsets = _GRID_PATHS(np.ascontiguousarray(passable, dtype=np.uint8), s, g, True, True)
-            return [int(x) for x in cells[offsets[0]:offsets[1]]]
-        return _astar_py(passable, start, goal, self.cols)
+            cells, offsets = _GRID_PATHS(np.ascontiguousarray(passable, dtype=np.uint8), s, g, *self._flags)
+            return cells[offsets[0]:offsets[1]].tolist()
+        if self._flags[0]:
+            return _astar_py(passable, start, goal, self.cols)
+        return _astar_optimal_py(passable, start, goal, self.cols)
 
     def _plan(self, mode: int, start: int, goal: int, passable: np.ndarray) -> list[int]:
         cols = self.cols

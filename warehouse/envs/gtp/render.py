@@ -56,7 +56,7 @@ def render_rgb(env) -> np.ndarray:
             img[cy - m:cy + m, cx - m:cx + m] = (255, 255, 255)
         else:
             shared = core.agv_at.get(core.pos[i]) is not None
-            k = 3 * m if shared else 2 * m
+            k = 3 * m if shared else m + 1
             img[y + k:y + CELL - k, x + k:x + CELL - k] = _COL["picker"]
     return img
 
