@@ -152,3 +152,14 @@ def test_rgb_array_without_matplotlib_figure():
     L = compile_file(VALID / "gtp_tiny.json")
     img = rgb_array(L, scale=4)
     assert img.shape == (L.grid_shape[0] * 4, L.grid_shape[1] * 4, 3) and img.dtype == np.uint8
+
+
+def test_validate_checks_compiled_npz(tmp_path, capsys):
+    good = tmp_path / "tiny.npz"
+    assert main(["compile", str(VALID / "gtp_tiny.json"), "-o", str(good)]) == 0
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(good.read_bytes()[:500])
+    capsys.readouterr()
+    assert main(["validate", str(good)]) == 0
+    assert main(["validate", str(bad)]) == 1
+    assert f"{bad}::/: not a readable compiled layout" in capsys.readouterr().err

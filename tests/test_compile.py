@@ -288,3 +288,11 @@ def test_every_shipped_and_example_layout_compiles():
         L = compile_file(path)
         assert L.n_items > 0 and L.n_delivery > 0 and np.isfinite(L.dist_m).all(), path
         assert (L.location_zone[L.n_delivery:] < L.n_zones).all()
+
+
+def test_huge_layouts_are_refused_before_allocating():
+    doc = json.loads((VALID / "gtp_tiny.json").read_text())
+    doc["geometry"].update(rack_rows=20, rack_columns=30, column_length=20)   # 24,000 shelves
+    with pytest.raises(WarehouseError) as info:
+        compile_spec(spec_from_dict(doc))
+    assert info.value.problems[0].rule == "grid-too-large"

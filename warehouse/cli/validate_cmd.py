@@ -17,7 +17,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                     "orders.schema.json) is checked against the order schema. Problems print as "
                     "FILE::/json/pointer: message, best match first (--verbose for all). Exit 1 if any file is bad.",
     )
-    p.add_argument("files", nargs="+", metavar="FILE", help="layout or order-profile JSON files")
+    p.add_argument("files", nargs="+", metavar="FILE",
+                   help="layout or order-profile JSON files (a compiled .npz is checked for integrity)")
     p.add_argument("--format", choices=("text", "json"), default="text",
                    help="text (default) or json: one JSON object {file: [problems]} on stdout")
     p.set_defaults(handler=run)
@@ -25,11 +26,17 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def check_file(path: str) -> list[Problem]:
     """Problems of one file ([] if valid)."""
-    from warehouse.compile import compile_spec
+    from pathlib import Path
+
+    from warehouse.compile import compile_spec, load_compiled
+    from warehouse.compile.cache import is_npz
     from warehouse.spec import load_spec, schema_problems
     from warehouse.spec.jsonio import read_json
     from warehouse.spec.schemas import ORDERS_SCHEMA
     try:
+        if Path(path).is_file() and is_npz(Path(path)):
+            load_compiled(path)
+            return []
         doc = read_json(path)
         if isinstance(doc, dict) and "orders.schema" in str(doc.get("$schema", "")):
             return schema_problems(doc, ORDERS_SCHEMA, path)

@@ -10,7 +10,7 @@ from warehouse.compile import graph, gtp, ptg, zones
 from warehouse.compile.compiled import CompiledLayout
 from warehouse.errors import WarehouseError
 from warehouse.spec import where_of
-from warehouse.spec.build import spec_to_dict
+from warehouse.spec.build import MAX_LOCATION_NODES, spec_to_dict
 from warehouse.spec.types import GtpGeometry, LayoutSpec, StepTimeModel
 
 
@@ -55,6 +55,11 @@ def compile_spec(spec: LayoutSpec) -> CompiledLayout:
     n_zones = len(zone_names)
 
     unique_nodes, dist_index = np.unique(location_node, return_inverse=True)
+    if unique_nodes.size > MAX_LOCATION_NODES:
+        gb = unique_nodes.size ** 2 * 4 / 1e9
+        raise WarehouseError([where.at("/geometry", f"{unique_nodes.size} distinct location nodes would need a "
+                                                    f"{gb:.1f} GB distance matrix (limit {MAX_LOCATION_NODES} nodes)",
+                                       "grid-too-large")])
     dist = graph.distance_matrix(indptr, indices, lengths, unique_nodes, unique_nodes).astype(np.float32)
 
     # Every item location must be reachable from some delivery location and back.

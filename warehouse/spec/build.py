@@ -11,7 +11,9 @@ from warehouse.spec import types as T
 
 # Limits that keep a compile cheap; a layout beyond them is almost surely a typo.
 MAX_CELLS = 4_000_000
-MAX_ITEMS = 200_000
+MAX_ITEMS = 50_000
+# Distance-matrix side (distinct location nodes): 10,000 -> 400 MB of float32.
+MAX_LOCATION_NODES = 10_000
 
 
 def _fields(cls, raw: dict, **overrides) -> dict:
