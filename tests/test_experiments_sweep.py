@@ -223,3 +223,29 @@ def test_more_episodes_extend_finished_runs_and_fewer_skip_them(tmp_path):
     assert run_sweep(short, tmp_path / "ext", workers=1, echo=None).summary()["skipped"] == 1
     assert run_sweep(long, tmp_path / "ref", workers=1, echo=None).ok
     assert folder_results(tmp_path / "ext") == folder_results(tmp_path / "ref")
+
+
+def test_learner_runs_through_the_sweep_and_resume_from_their_checkpoint(tmp_path):
+    pytest.importorskip("torch")
+    grid = Grid(algos=("hiac",), layouts=(GTP_TINY,), seeds=(0,), episodes=2, options={"envs": 1, "tensorboard": False})
+    res = run_sweep(grid, tmp_path, workers=1, echo=None)
+    assert res.ok, res.summary_text()
+    run = tmp_path / "gtp_tiny" / "hiac" / "seed_0"
+    assert (run / "checkpoints" / "latest.pt").is_file()
+    assert json.loads((run / "config.json").read_text())["threads"] == 1    # the sweep's default
+    more = Grid(algos=("hiac",), layouts=(GTP_TINY,), seeds=(0,), episodes=3, options={"envs": 1, "tensorboard": False})
+    assert run_sweep(more, tmp_path, workers=1, echo=None).summary()["done"] == 1
+    assert [r["episode"] for r in read_progress(run / "progress.csv")] == ["1", "2", "3"]
+    assert json.loads((run / "final.json").read_text())["episodes"] == 3
+    with pytest.raises(WarehouseError, match="unknown option"):
+        Grid(algos=("hiac",), layouts=(GTP_TINY,), seeds=(0,), episodes=2, options={"learning_rate": 1.0})
+
+
+def test_read_progress_drops_only_a_torn_last_line(tmp_path):
+    p = tmp_path / "progress.csv"
+    p.write_text("episode,pick_rate,loss\n1,10.0,\n2,11.0,0.5\n3,1")
+    assert read_progress(p) == [{"episode": "1", "pick_rate": "10.0", "loss": ""},
+                                {"episode": "2", "pick_rate": "11.0", "loss": "0.5"}]
+    p.write_text("episode,pick_rate\n1,10.0\n2\n")
+    assert read_progress(p) == [{"episode": "1", "pick_rate": "10.0"}]
+    assert read_progress(tmp_path / "missing.csv") == []

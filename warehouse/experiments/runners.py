@@ -177,9 +177,8 @@ def read_progress(path: Path) -> list[dict[str, str]]:
     lines = text.splitlines(keepends=True)
     if not lines[-1].endswith("\n"):
         lines = lines[:-1]
-    rows = list(csv.DictReader(lines))
-    n_fields = len(next(csv.reader(lines[:1]), []))
-    return [r for r in rows if None not in r and len(r) == n_fields and all(v != "" for v in r.values())]
+    # A row with too few fields gets None values, one with too many a None key: both are damage.
+    return [r for r in csv.DictReader(lines) if None not in r and None not in r.values()]
 
 
 class ProgressLog:
