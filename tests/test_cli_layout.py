@@ -57,9 +57,12 @@ def test_validate_many_problems_hint(tmp_path, capsys):
     assert main(["validate", str(path)]) == 1
     err = capsys.readouterr().err
     assert "more problem(s)" in err and "--verbose" in err
-    assert main(["-v", "validate", str(path)]) == 1
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 2 and all(line.startswith(f"{path}::/") for line in err)
+    for argv in (["-v", "validate", str(path)], ["validate", "--verbose", str(path)]):
+        assert main(argv) == 1
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 2 and all(line.startswith(f"{path}::/") for line in err)
+    assert main(["validate", str(path)]) == 1
+    assert "more problem(s)" in capsys.readouterr().err
 
 
 def test_validate_json_format(capsys):
@@ -108,7 +111,7 @@ def test_compile_text_summary_and_default_output(tmp_path, capsys, monkeypatch):
 def test_failed_compile_keeps_existing_output(tmp_path, capsys):
     out = tmp_path / "out.npz"
     out.write_bytes(b"previous contents")
-    assert main(["compile", str(INVALID / "partition_overlap.json"), "-o", str(out)]) == 1
+    assert main(["compile", "-v", str(INVALID / "partition_overlap.json"), "-o", str(out)]) == 1
     assert out.read_bytes() == b"previous contents"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.npz"]
     assert "partition" in capsys.readouterr().err

@@ -21,6 +21,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("-o", "--output", metavar="OUT", default=None,
                    help="output .npz (default: FILE with the suffix .npz, in the current directory)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.add_argument("--verbose", "-v", action="store_true", default=argparse.SUPPRESS,
+                   help="print every problem, not only the best match")
     p.set_defaults(handler=run)
 
 

@@ -15,6 +15,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("-o", "--output", metavar="OUT", required=True, help="image file (.png, .svg, .pdf)")
     p.add_argument("--dpi", type=int, default=150, help="resolution for raster formats (default 150)")
     p.add_argument("--no-labels", action="store_true", help="omit zone labels and the legend")
+    p.add_argument("--verbose", "-v", action="store_true", default=argparse.SUPPRESS,
+                   help="print every problem, not only the best match")
     p.set_defaults(handler=run)
 
 

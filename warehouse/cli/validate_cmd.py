@@ -21,6 +21,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="layout or order-profile JSON files (a compiled .npz is checked for integrity)")
     p.add_argument("--format", choices=("text", "json"), default="text",
                    help="text (default) or json: one JSON object {file: [problems]} on stdout")
+    p.add_argument("--verbose", "-v", action="store_true", default=argparse.SUPPRESS,
+                   help="print every problem, not only the best match")
     p.set_defaults(handler=run)
 
 
