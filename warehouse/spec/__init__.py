@@ -4,6 +4,7 @@ Problems name the file, a JSON pointer and a rule id, best match first."""
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -61,9 +62,11 @@ def _resolve_orders(doc: dict, path: Path | None, label: str) -> tuple[dict, dic
     return raw_orders, raw_orders, Where(layout=label, orders=orders_label, orders_prefix="")
 
 
-def spec_from_dict(doc: Any, *, label: str = "<layout>", path: str | Path | None = None) -> LayoutSpec:
+def spec_from_dict(doc: Any, *, label: str | None = None, path: str | Path | None = None) -> LayoutSpec:
     """Validate a parsed layout document. ``path`` (the file it came from) resolves a
-    relative order-profile path; without it the current directory is used."""
+    relative order-profile path (without it: the current directory) and labels errors."""
+    if label is None:
+        label = str(path) if path is not None else "<layout>"
     problems = schema_problems(doc, LAYOUT_SCHEMA, label)
     if problems:
         raise WarehouseError(problems)
@@ -84,7 +87,6 @@ def spec_from_dict(doc: Any, *, label: str = "<layout>", path: str | Path | None
     problems = check(spec, doc, orders_file_doc, where)
     if problems:
         raise WarehouseError(problems)
-    import dataclasses
     return dataclasses.replace(spec, source_hash=build.canonical_hash(spec.resolved()))
 
 
