@@ -286,41 +286,24 @@ HEURISTIC_OPTIONS = ("policy_kwargs", "env_kwargs")
 
 
 def make_env(layout: str, **env_kwargs: Any):
-    """The array env for a layout name or path (through the env registry when it exists)."""
-    try:
-        from warehouse.envs.registry import make_env as registry_make_env
-    except ImportError:
-        registry_make_env = None
-    if registry_make_env is not None:
-        return registry_make_env(layout, **env_kwargs)
-    from warehouse.compile import load_layout
-    compiled = load_layout(layout)
-    if compiled.paradigm == "gtp":
-        from warehouse.envs.gtp.env import GtpEnv
-        return GtpEnv(compiled, **env_kwargs)
-    from warehouse.envs.ptg.env import PTGEnv
-    return PTGEnv(compiled, **env_kwargs)
+    """The array env for a layout name or path (the env registry dispatches on the paradigm)."""
+    from warehouse.envs.registry import make_env as registry_make_env
+    return registry_make_env(layout, **env_kwargs)
 
 
-def run_episode(env, policy, seed: int) -> dict[str, float]:
-    """One seeded episode of ``policy`` on ``env``: pick rate, steps and simulated seconds."""
-    batch = env.reset(seed=seed)
-    policy.reset(env, seed=seed)
-    steps, sim_s = 0, 0.0
-    while not batch.done:
-        batch = env.step(policy.act(batch.obs, batch.mask))
-        steps += 1
-        sim_s += float(batch.elapsed_s)
-    return {"pick_rate": float(env.pick_rate()), "episode_steps": steps, "sim_s": sim_s}
+PROGRESS_FIELDS = ["episode", "env_steps", "pick_rate", "episode_seed", "episode_steps", "order_lines", "wall_s"]
 
 
 def heuristic_runner(spec: RunSpec, run_dir: Path) -> dict:
     """``spec.episodes`` evaluation episodes of a heuristic; episode e is seeded ``episode_seed(seed, e)``.
 
-    Resumes after the episodes already in progress.csv (each row is flushed as it
-    is written, so a killed run loses at most the episode in flight).
-    Options: ``policy_kwargs``, ``env_kwargs`` (dicts passed to the constructors).
+    Each episode is ``warehouse.experiments.evaluate.run_episode`` (env and policy
+    seeded alike). progress.csv gets one row per episode (flushed as written, so a
+    killed run loses at most the episode in flight and resumes after the rows it
+    has); episodes.jsonl keeps every episode's full stats. Options: ``policy_kwargs``,
+    ``env_kwargs`` (dicts passed to the constructors).
     """
+    from warehouse.experiments.evaluate import run_episode
     from warehouse.heuristics import make_policy
 
     run_dir = Path(run_dir)
@@ -335,22 +318,48 @@ def heuristic_runner(spec: RunSpec, run_dir: Path) -> dict:
         "episode_seeds": "numpy SeedSequence([seed, episode]).generate_state(1, uint32)[0], episode 0-based",
         "options": spec.options,
     })
-    fields = ["episode", "env_steps", "pick_rate", "episode_seed", "episode_steps", "sim_s", "wall_s"]
-    with ProgressLog(run_dir / "progress.csv", fields, max_rows=spec.episodes) as log:
+    with ProgressLog(run_dir / "progress.csv", PROGRESS_FIELDS, max_rows=spec.episodes) as log:
         rates = [float(r["pick_rate"]) for r in log.rows]
         env_steps = int(log.rows[-1]["env_steps"]) if log.rows else 0
-        for e in range(len(log.rows), spec.episodes):
-            t0 = time.perf_counter()
-            seed = episode_seed(spec.seed, e)
-            ep = run_episode(env, policy, seed)
-            env_steps += ep["episode_steps"]
-            log.append({"episode": e + 1, "env_steps": env_steps, "episode_seed": seed,
-                        "wall_s": round(time.perf_counter() - t0, 4), **ep})
-            rates.append(ep["pick_rate"])
+        stats_path = run_dir / "episodes.jsonl"
+        kept = _read_jsonl(stats_path)[:len(log.rows)]
+        _write_lines_atomic(stats_path, [json.dumps(r, default=_json_default) + "\n" for r in kept])
+        with open(stats_path, "a") as stats_fh:
+            for e in range(len(log.rows), spec.episodes):
+                seed = episode_seed(spec.seed, e)
+                stats = run_episode(env, policy, seed)
+                steps = int(stats.get("steps", 0))
+                env_steps += steps
+                rate = float(stats["pick_rate"])
+                stats_fh.write(json.dumps({"episode": e + 1, **stats}, default=_json_default) + "\n")
+                stats_fh.flush()
+                log.append({"episode": e + 1, "env_steps": env_steps, "pick_rate": rate, "episode_seed": seed,
+                            "episode_steps": steps, "order_lines": stats.get("deliveries", stats.get("lines", "")),
+                            "wall_s": round(float(stats.get("wall_seconds", 0.0)), 4)})
+                rates.append(rate)
     final = final_summary(rates, algo=spec.algo, layout=spec.layout_key, seed=spec.seed, env_steps=env_steps,
                           pick_rate_std=float(np.std(rates)))
     write_json_atomic(run_dir / "final.json", final)
     return final
+
+
+def _read_jsonl(path: Path) -> list[dict]:
+    out = []
+    if path.is_file():
+        for line in path.read_text().splitlines(keepends=True):
+            if not line.endswith("\n"):
+                break
+            try:
+                out.append(json.loads(line))
+            except json.JSONDecodeError:
+                break
+    return out
+
+
+def _write_lines_atomic(path: Path, lines: list[str]) -> None:
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    tmp.write_text("".join(lines))
+    os.replace(tmp, path)
 
 
 def learner_options() -> tuple[str, ...]:
