@@ -15,6 +15,8 @@ class Problem:
     rule: str = ""  # short machine-readable rule id, e.g. "schema:required", "partition-overlap"
 
     def __str__(self) -> str:
+        if not self.file and not self.pointer:
+            return self.message  # not tied to a document, e.g. an unknown policy name
         return f"{self.file}::{self.pointer or '/'}: {self.message}"
 
 

@@ -21,7 +21,7 @@ from pathlib import Path
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
-        "run", help="run seeded episodes of a heuristic policy and report pick rate ± 95% CI",
+        "run", help="run seeded episodes of a heuristic policy and report pick rate ± 95%% CI",
         description="Run N seeded episodes (episode i uses seed SEED+i) of a policy on a layout.",
     )
     p.add_argument("layout", metavar="LAYOUT", help="layout JSON, compiled .npz, or a shipped layout name")

@@ -1,0 +1,36 @@
+"""Every subcommand's --help renders (argparse formats help strings lazily, so a
+stray '%' in one of them only fails when a user asks for help)."""
+
+import pytest
+
+from warehouse.cli import COMMANDS, build_parser, main
+
+
+def test_top_level_help_lists_every_built_command(capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--help"])
+    assert exit_info.value.code == 0
+    out = capsys.readouterr().out
+    parser = build_parser()
+    subparsers = next(a for a in parser._actions if a.dest == "command")
+    assert set(subparsers.choices) <= set(COMMANDS)
+    for name in subparsers.choices:
+        assert name in out
+
+
+@pytest.mark.parametrize("name", [c for c in COMMANDS])
+def test_subcommand_help_renders(name, capsys):
+    parser = build_parser()
+    subparsers = next(a for a in parser._actions if a.dest == "command")
+    if name not in subparsers.choices:
+        pytest.skip(f"warehouse {name} is not part of this build")
+    with pytest.raises(SystemExit) as exit_info:
+        main([name, "--help"])
+    assert exit_info.value.code == 0
+    assert f"warehouse {name}" in capsys.readouterr().out
+
+
+def test_unknown_command_is_a_usage_error(capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["no-such-command"])
+    assert exit_info.value.code == 2
