@@ -142,10 +142,10 @@ def test_usage_errors_exit_2(capsys):
 def test_python_dash_m_matches(tmp_path):
     env = dict(os.environ, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     bad = subprocess.run([sys.executable, "-m", "warehouse", "validate", str(INVALID / "depot_aisle_range.json")],
-                         capture_output=True, text=True, env=env)
+                         capture_output=True, text=True, env=env, check=False)
     assert bad.returncode == 1 and "/geometry/depots/0/aisle" in bad.stderr and "Traceback" not in bad.stderr
     good = subprocess.run([sys.executable, "-m", "warehouse", "validate", str(VALID / "ptg_tiny.json")],
-                          capture_output=True, text=True, env=env)
+                          capture_output=True, text=True, env=env, check=False)
     assert good.returncode == 0, good.stderr
 
 

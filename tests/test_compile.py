@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
 import time
 from pathlib import Path
 
@@ -14,7 +13,13 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from warehouse.compile import (
-    CellType, CompiledLayout, compile_file, compile_spec, load_compiled, load_layout, save_compiled,
+    CellType,
+    CompiledLayout,
+    compile_file,
+    compile_spec,
+    load_compiled,
+    load_layout,
+    save_compiled,
 )
 from warehouse.errors import WarehouseError
 from warehouse.spec import spec_from_dict

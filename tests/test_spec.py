@@ -9,7 +9,13 @@ from pathlib import Path
 import pytest
 
 from warehouse.errors import WarehouseError
-from warehouse.spec import GtpGeometry, LayoutSpec, PtgGeometry, load_spec, spec_from_dict
+from warehouse.spec import (
+    GtpGeometry,
+    LayoutSpec,
+    PtgGeometry,
+    load_spec,
+    spec_from_dict,
+)
 
 REPO = Path(__file__).resolve().parents[1]
 VALID = REPO / "tests/data/layouts/valid"

@@ -6,11 +6,25 @@ Use :func:`load_layout` wherever a LAYOUT argument is accepted: it takes a layou
 """
 
 from warehouse.compile.build import compile_spec
-from warehouse.compile.cache import cache_dir, compile_file, load_layout, resolve_layout_path
+from warehouse.compile.cache import (
+    cache_dir,
+    compile_file,
+    load_layout,
+    resolve_layout_path,
+)
 from warehouse.compile.compiled import FORMAT_VERSION, CellType, CompiledLayout
 from warehouse.compile.npz import load_compiled, save_compiled, summary_counts
 
 __all__ = [
-    "CellType", "CompiledLayout", "FORMAT_VERSION", "compile_spec", "compile_file", "load_layout",
-    "load_compiled", "save_compiled", "summary_counts", "cache_dir", "resolve_layout_path",
+    "FORMAT_VERSION",
+    "CellType",
+    "CompiledLayout",
+    "cache_dir",
+    "compile_file",
+    "compile_spec",
+    "load_compiled",
+    "load_layout",
+    "resolve_layout_path",
+    "save_compiled",
+    "summary_counts",
 ]

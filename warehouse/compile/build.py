@@ -48,7 +48,7 @@ def compile_spec(spec: LayoutSpec) -> CompiledLayout:
     delivery = built["delivery_cells"].astype(np.int32)
     items = built["item_cells"].astype(np.int32)
     stand = items if built["item_stand_cells"] is None else built["item_stand_cells"].astype(np.int32)
-    n_delivery, n_items = delivery.shape[0], items.shape[0]
+    n_delivery = delivery.shape[0]
     location_cell = np.concatenate([delivery, items]).reshape(-1, 2)
     stand_cells = np.concatenate([delivery, stand]).reshape(-1, 2)
     location_node = cell_node[stand_cells[:, 0] * cols + stand_cells[:, 1]].astype(np.int32)

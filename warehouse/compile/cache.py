@@ -45,8 +45,7 @@ def resolve_layout_path(name: str | Path) -> Path:
     if path.exists():
         return path
     text = str(name).replace("\\", "/")
-    if text.endswith(".json"):
-        text = text[:-5]
+    text = text.removesuffix(".json")
     root = Path(__file__).resolve().parents[2] / "layouts"
     candidates = [text]
     for sep in ("_", "-"):

@@ -16,14 +16,36 @@ from warehouse.spec.jsonio import pointer, read_json
 from warehouse.spec.schemas import LAYOUT_SCHEMA, ORDERS_SCHEMA, load_schema, validator
 from warehouse.spec.semantic import Where, check, place_sections
 from warehouse.spec.types import (
-    CountDistribution, Depot, EventTimeModel, GtpGeometry, LayoutSpec, OrderProfile, Partitions,
-    PtgGeometry, Section, StepTimeModel, WorkerKind,
+    CountDistribution,
+    Depot,
+    EventTimeModel,
+    GtpGeometry,
+    LayoutSpec,
+    OrderProfile,
+    Partitions,
+    PtgGeometry,
+    Section,
+    StepTimeModel,
+    WorkerKind,
 )
 
 __all__ = [
-    "LayoutSpec", "GtpGeometry", "PtgGeometry", "Section", "Depot", "Partitions", "WorkerKind",
-    "StepTimeModel", "EventTimeModel", "OrderProfile", "CountDistribution",
-    "load_spec", "spec_from_dict", "schema_problems", "load_schema", "place_sections",
+    "CountDistribution",
+    "Depot",
+    "EventTimeModel",
+    "GtpGeometry",
+    "LayoutSpec",
+    "OrderProfile",
+    "Partitions",
+    "PtgGeometry",
+    "Section",
+    "StepTimeModel",
+    "WorkerKind",
+    "load_schema",
+    "load_spec",
+    "place_sections",
+    "schema_problems",
+    "spec_from_dict",
 ]
 
 

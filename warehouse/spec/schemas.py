@@ -28,18 +28,18 @@ def _schema_text(name: str) -> str:
     return source_tree.read_text(encoding="utf-8")
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def load_schema(name: str) -> dict[str, Any]:
     """The parsed schema ``name`` (e.g. ``"layout.schema.json"``). Treat as read-only."""
     return json.loads(_schema_text(name))
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def registry() -> Registry:
     resources_ = [(load_schema(n)["$id"], Resource.from_contents(load_schema(n))) for n in SCHEMA_FILES]
     return Registry().with_resources(resources_)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def validator(name: str) -> Draft202012Validator:
     return Draft202012Validator(load_schema(name), registry=registry())

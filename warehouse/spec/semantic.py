@@ -49,8 +49,8 @@ def place_sections(geom: T.PtgGeometry) -> tuple[Placement, list[tuple[str, str,
             continue
         if j in length_before and not math.isclose(length_before[j], c.length_m):
             issues.append((f"/geometry/connectors/{ci}/length_m",
-                           f"connectors between {geom.sections[i].name!r} and {geom.sections[j].name!r} share one "
-                           f"wall and must have the same length ({length_before[j]} m vs {c.length_m} m)",
+                           (f"connectors between {geom.sections[i].name!r} and {geom.sections[j].name!r} share one "
+                           f"wall and must have the same length ({length_before[j]} m vs {c.length_m} m)"),
                            "connector-length-conflict"))
             continue
         length_before[j] = c.length_m
@@ -64,8 +64,8 @@ def place_sections(geom: T.PtgGeometry) -> tuple[Placement, list[tuple[str, str,
             gap = s.offset_m - cursor
             if i in length_before and not math.isclose(gap, wanted, abs_tol=1e-9):
                 issues.append((f"/geometry/sections/{i}/offset_m",
-                               f"section {s.name!r} at {s.offset_m} m leaves a {gap:g} m gap, but its connector "
-                               f"is {wanted:g} m long", "connector-length-conflict"))
+                               (f"section {s.name!r} at {s.offset_m} m leaves a {gap:g} m gap, but its connector "
+                               f"is {wanted:g} m long"), "connector-length-conflict"))
                 gap = wanted
             elif gap < wanted - 1e-9:
                 prev = geom.sections[i - 1].name if i else None
@@ -98,7 +98,7 @@ def _ptg_geometry(geom: T.PtgGeometry, where: Where) -> list[Problem]:
                                 f"alternating one-way aisles need at least 2 aisles and both a front and a back cross "
                                 f"aisle, or workers cannot get back (section {s.name!r} has {s.aisles} aisle(s), "
                                 f"front={s.cross_aisles.front}, back={s.cross_aisles.back})", "one-way-dead-end"))
-        for j, m in enumerate(s.cross_aisles.middle_after_bays):
+        for m in s.cross_aisles.middle_after_bays:
             if not 1 <= m <= s.bays - 1:
                 out.append(where.at(f"{base}/cross_aisles/middle_after_bays",
                                     f"a middle cross aisle after {m} bays is outside the aisle (it has {s.bays} "
@@ -132,7 +132,7 @@ def _ptg_geometry(geom: T.PtgGeometry, where: Where) -> list[Problem]:
                                       f"at the {c.at}", "duplicate-connector"))
         pairs.setdefault(key, ci)
         spans = [names[n].cross_aisle_span(c.at) for n in c.between]
-        missing = [n for n, sp in zip(c.between, spans) if sp is None]
+        missing = [n for n, sp in zip(c.between, spans, strict=True) if sp is None]
         if missing:
             out.append(where.at(f"{base}/at", f"section {missing[0]!r} has no {c.at} cross aisle for the connector",
                                 "connector-misaligned"))

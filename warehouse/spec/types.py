@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Union
+from typing import Any
 
-KW = dict(frozen=True, kw_only=True)
+KW = {"frozen": True, "kw_only": True}
 
 
 # ---- orders -------------------------------------------------------------------------------
@@ -164,7 +164,7 @@ class PtgGeometry:
     depot_depth_m: float = 1.0
 
 
-Geometry = Union[GtpGeometry, PtgGeometry]
+Geometry = GtpGeometry | PtgGeometry
 
 
 # ---- partitions, workers, time --------------------------------------------------------------
@@ -216,7 +216,7 @@ class EventTimeModel:
     max_time_s: float | None = None
 
 
-TimeModel = Union[StepTimeModel, EventTimeModel]
+TimeModel = StepTimeModel | EventTimeModel
 
 
 @dataclass(**KW)
