@@ -54,3 +54,13 @@ def test_shipped_files_carry_schema_and_validate(path):
     name = "orders.schema.json" if "orders.schema" in doc["$schema"] else "layout.schema.json"
     assert (path.parent / doc["$schema"]).resolve() == (REPO / "schemas" / name).resolve()
     assert not list(validator(name).iter_errors(doc))
+
+
+def test_packaged_schemas_win_over_the_source_tree(tmp_path, monkeypatch):
+    from warehouse.spec import schemas
+    (tmp_path / "schemas").mkdir()
+    (tmp_path / "schemas" / "layout.schema.json").write_text('{"title": "packaged copy"}')
+    monkeypatch.setattr(schemas.resources, "files", lambda package: tmp_path)
+    assert json.loads(schemas._schema_text("layout.schema.json"))["title"] == "packaged copy"
+    # Absent from the package (editable install): the source tree's copy.
+    assert json.loads(schemas._schema_text("orders.schema.json"))["title"] == "Warehouse order profile"
