@@ -30,16 +30,17 @@ PAPER = {"fm": (901.3, 1098.1, 1230.2, 568.4), "pdm": (783.6, 982.2, 1123.9, 677
 
 
 class DecidingRandom:
-    """Uniform over legal actions, drawn only for agents that decide."""
+    """Uniform over legal actions, drawn only for the agents that decide (env.last_deciding)."""
 
     def reset(self, env, seed=None):
+        self.env = env
         self.rng = np.random.default_rng(seed)
 
-    def act(self, obs, mask, deciding=None):
+    def act(self, obs, mask):
         out = {}
         for k, m in mask.items():
             a = np.zeros(m.shape[0], np.int64)
-            rows = (m[:, 1:].any(axis=1)).nonzero()[0].tolist()
+            rows = self.env.last_deciding[k].nonzero()[0].tolist()
             for i in rows:
                 idx = m[i].nonzero()[0]
                 a[i] = idx[self.rng.integers(idx.size)]

@@ -273,6 +273,7 @@ class PTGEnv:
         sim = self.sim
         obs = self._obs()
         mask, deciding = self._masks()
+        self.last_deciding = deciding
         pen = TIME_PENALTY * elapsed / TIMESTEP_S
         reward = {"agv": (sim.rew_agv - pen).astype(np.float32),
                   "picker": (sim.rew_pk - pen).astype(np.float32)}

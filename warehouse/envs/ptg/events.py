@@ -109,6 +109,7 @@ class PTGSim:
         self.agv_need = np.zeros((V, L), dtype=bool)       # remaining lines by location
         self.agv_units = np.zeros((V, L), dtype=np.int32)
         self.agv_slot_loc = np.full((V, self.K), -1, dtype=np.int32)
+        self.agv_slot_list: list[list[int]] = [[] for _ in range(V)]
         self.agv_depart_t = np.zeros(V)
         self.agv_arrive_t = np.zeros(V)
         self.agv_wait_since = np.zeros(V)
@@ -194,6 +195,7 @@ class PTGSim:
         self.agv_remaining[v] = len(locs)
         self.agv_slot_loc[v, :] = -1
         self.agv_slot_loc[v, : len(locs)] = locs
+        self.agv_slot_list[v] = locs.tolist()
         self.agv_state[v] = A_IDLE
         self._agv_idle_mask(v)
         slots = self.order_feat[v, 3:].reshape(self.K, 3)
@@ -327,9 +329,10 @@ class PTGSim:
         self.lines_done += 1
         self.agv_need[v, loc] = False
         self.agv_remaining[v] -= 1
-        slot = self.agv_slot_loc[v] == loc
-        self.agv_slot_loc[v, slot] = -1
-        self.order_feat[v, 3:].reshape(self.K, 3)[slot] = 0.0
+        j = self.agv_slot_list[v].index(loc)
+        self.agv_slot_list[v][j] = -1
+        self.agv_slot_loc[v, j] = -1
+        self.order_feat[v, 3 + 3 * j:6 + 3 * j] = 0.0
         self._order_feat(v)
         self.agv_state[v] = A_IDLE
         self.agv_tgt[v] = -1
