@@ -301,3 +301,14 @@ def test_huge_layouts_are_refused_before_allocating():
     with pytest.raises(WarehouseError) as info:
         compile_spec(spec_from_dict(doc))
     assert info.value.problems[0].rule == "grid-too-large"
+
+
+def test_distances_come_from_the_core_when_built(monkeypatch):
+    pytest.importorskip("warehouse._core")
+    from warehouse.compile import graph
+
+    def no_fallback(*args):
+        raise AssertionError("scipy fallback used although warehouse._core is built")
+
+    monkeypatch.setattr(graph, "_scipy_distances", no_fallback)
+    assert np.isfinite(compile_file(VALID / "ptg_tiny.json").dist_m).all()
