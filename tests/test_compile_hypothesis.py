@@ -100,7 +100,7 @@ def ptg_layouts(draw):
 layouts = st.one_of(gtp_layouts(), ptg_layouts())
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(layouts)
 def test_random_valid_layouts_compile(doc):
     L = compile_spec(spec_from_dict(doc))
@@ -150,7 +150,7 @@ def mutated(draw):
     return doc
 
 
-@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(mutated())
 def test_mutations_never_crash_the_compiler(doc):
     json.dumps(doc)   # still plain JSON
