@@ -44,7 +44,7 @@ class TrainConfig:
     worker_hidden: tuple[int, ...] = _f((64, 64), "hidden layers of each worker actor and critic")
     manager_hidden: tuple[int, ...] = _f((128, 128, 128), "hidden layers of the manager trunk")
     obs_norm: bool = _f(True, "normalise observations with running mean/std (saved with the model)")
-    threads: int = _f(2, "torch intra-op threads (torch.set_num_threads)")
+    threads: int = _f(1, "torch intra-op threads (torch.set_num_threads); 1 is fastest for these tiny networks")
     checkpoint_every: int = _f(100, "updates between checkpoints (written at the next episode boundary)")
     final_window: int = _f(50, "pick_rate_final = mean pick rate of the last this-many episodes")
     tensorboard: bool = _f(True, "write TensorBoard event files into OUT/tb")

@@ -34,6 +34,15 @@ def grouped_forward(module, x: torch.Tensor, member: torch.Tensor, members: int)
     return module(padded)[member, pos]
 
 
+def seac_importance_weights(logp: torch.Tensor, member: torch.Tensor) -> torch.Tensor:
+    """w[i, j] = pi_i(a_j|o_j) / pi_k(a_j|o_j) with k = member[j] (the agent that acted); no gradient.
+
+    logp [M, N]: log pi_i(a_j | o_j) of every network i on every transition j.
+    """
+    own = logp[member, torch.arange(logp.shape[1])]
+    return torch.exp(logp - own.unsqueeze(0)).detach()
+
+
 def worker_loss(
     nets: WorkerNets,
     obs: torch.Tensor,      # float [N, d]
@@ -64,7 +73,7 @@ def worker_loss(
         own_logp = logp[member, rows]
         own_value = values[member, rows]
         other = torch.arange(members).unsqueeze(1) != member.unsqueeze(0)     # [M, N]
-        w = torch.exp(logp - own_logp.unsqueeze(0)).detach()
+        w = seac_importance_weights(logp, member)
         diff = ret.unsqueeze(0) - values
         shared_pg = (other * per * (-w * diff.detach() * logp)).sum()
         shared_v = (other * per * (w * diff.pow(2))).sum()

@@ -1,0 +1,258 @@
+"""Training end to end: every algorithm learns, checkpoints round-trip, resume is bit-exact."""
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+torch.set_num_threads(1)
+
+from toy_env import ToyEnv, random_valid_pick_rate  # noqa: E402
+from warehouse.errors import WarehouseError  # noqa: E402
+from warehouse.learn.checkpoint import load_checkpoint  # noqa: E402
+from warehouse.learn.config import ALGOS, TrainConfig  # noqa: E402
+from warehouse.learn.policy import load_policy  # noqa: E402
+from warehouse.learn.trainer import Trainer, train  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+GTP_TINY = REPO / "tests" / "data" / "layouts" / "valid" / "gtp_tiny.json"
+
+
+def toy_config(algo: str, **kw) -> TrainConfig:
+    base = dict(layout="toy", algo=algo, episodes=8, seed=0, envs=2, update_every=20, lr=1e-2,
+                progress=False, tensorboard=False, threads=1, final_window=20, checkpoint_every=1)
+    return TrainConfig(**{**base, **kw})
+
+
+def run_toy(cfg: TrainConfig, out: Path, **kw) -> dict:
+    return train(cfg, out, env_factory=ToyEnv, **kw)
+
+
+def params(path: Path) -> dict:
+    return load_checkpoint(path)["model"]
+
+
+def assert_same_params(a: dict, b: dict) -> None:
+    assert a.keys() == b.keys()
+    for k in a:
+        assert torch.equal(a[k], b[k]), k
+
+
+def pick_rates(out: Path) -> list[float]:
+    with open(out / "progress.csv", newline="") as fh:
+        return [float(r["pick_rate"]) for r in csv.DictReader(fh)]
+
+
+@pytest.fixture(scope="module")
+def random_rate() -> float:
+    return random_valid_pick_rate(ToyEnv(), episodes=40, seed=0)
+
+
+@pytest.mark.parametrize("algo", ALGOS)
+def test_every_algorithm_beats_random_valid_actions(tmp_path, algo, random_rate):
+    # Toy env (tests/toy_env.py), 60-step episodes: random valid actions make about 275 lines/h;
+    # 80 episodes are enough for every algorithm to reach about 335-355 with seeds 0 and 1.
+    res = run_toy(toy_config(algo, episodes=80, envs=4, checkpoint_every=1000), tmp_path)
+    assert res["status"] == "done"
+    assert res["pick_rate_final"] > 1.1 * random_rate, (res["pick_rate_final"], random_rate)
+
+
+def test_run_folder_contract(tmp_path):
+    res = run_toy(toy_config("hseac", episodes=6, tensorboard=True), tmp_path)
+    final = json.loads((tmp_path / "final.json").read_text())
+    assert final["status"] == "done" and final["episodes"] == 6
+    rates = pick_rates(tmp_path)
+    assert len(rates) == 6
+    assert final["pick_rate_final"] == pytest.approx(np.mean(rates))
+    assert res == final
+    config = json.loads((tmp_path / "config.json").read_text())
+    assert config["algo"] == "hseac" and config["seed"] == 0
+    assert (tmp_path / "checkpoints" / "latest.pt").is_file()
+    assert any((tmp_path / "tb").iterdir())
+    header = (tmp_path / "progress.csv").read_text().splitlines()[0].split(",")
+    for col in ("episode", "env_steps", "pick_rate", "sps", "loss_policy", "loss_value", "entropy",
+                "loss_manager_policy"):
+        assert col in header
+    # a finished run called again returns its final metrics without training
+    assert run_toy(toy_config("hseac", episodes=6), tmp_path) == final
+
+
+def test_checkpoint_round_trip_weights_only(tmp_path):
+    run_toy(toy_config("seac", episodes=4), tmp_path)
+    path = tmp_path / "checkpoints" / "latest.pt"
+    raw = torch.load(path, weights_only=True)   # only tensors and primitive containers
+    assert raw["format"] == "warehouse-learn-checkpoint"
+    assert raw["counters"]["episodes"] == 4
+    assert len(raw["pick_rates"]) == 4
+    policy = load_policy(path)
+    assert_same_params(policy.model.state_dict(), raw["model"])
+    t = Trainer(toy_config("seac", episodes=4), tmp_path, env_factory=ToyEnv)
+    assert_same_params(t.model.state_dict(), raw["model"])
+    assert t.opt.state_dict()["state"].keys() == raw["optimizer"]["state"].keys()
+    assert torch.equal(t.sampler.get_state(), raw["rng"]["sampler"])
+
+
+@pytest.mark.parametrize("algo", ["seac", "hseac"])
+def test_resume_equals_uninterrupted_run(tmp_path, algo):
+    full, part = tmp_path / "full", tmp_path / "part"
+    run_toy(toy_config(algo, episodes=8), full)
+    first = run_toy(toy_config(algo, episodes=4), part)          # stops after 4 episodes ...
+    assert first["episodes"] == 4
+    second = run_toy(toy_config(algo, episodes=8), part)         # ... and resumes to 8
+    assert second["episodes"] == 8
+    assert_same_params(params(full / "checkpoints/latest.pt"), params(part / "checkpoints/latest.pt"))
+    assert pick_rates(full) == pick_rates(part)
+    a, b = load_checkpoint(full / "checkpoints/latest.pt"), load_checkpoint(part / "checkpoints/latest.pt")
+    assert torch.equal(a["rng"]["sampler"], b["rng"]["sampler"])
+    assert a["counters"]["env_steps"] == b["counters"]["env_steps"]
+    assert a["counters"]["updates"] == b["counters"]["updates"]
+
+
+def test_sigterm_saves_a_checkpoint_and_resume_is_exact(tmp_path):
+    full, part = tmp_path / "full", tmp_path / "part"
+    run_toy(toy_config("hiac", episodes=8, checkpoint_every=1000), full)
+
+    def kill_at_4(trainer):
+        if trainer.episodes == 4:
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    t = Trainer(toy_config("hiac", episodes=8, checkpoint_every=1000), part, env_factory=ToyEnv, on_episodes=kill_at_4)
+    res = t.run()
+    assert res["status"] == "interrupted" and res["episodes"] == 4 and res["signal"] == signal.SIGTERM
+    assert not (part / "final.json").exists()
+    assert load_checkpoint(part / "checkpoints/latest.pt")["counters"]["episodes"] == 4
+    res = run_toy(toy_config("hiac", episodes=8, checkpoint_every=1000), part)
+    assert res["status"] == "done"
+    assert_same_params(params(full / "checkpoints/latest.pt"), params(part / "checkpoints/latest.pt"))
+    assert pick_rates(full) == pick_rates(part)
+
+
+def test_progress_rows_after_the_checkpoint_are_replayed_not_duplicated(tmp_path):
+    run_toy(toy_config("iac", episodes=4, checkpoint_every=1000), tmp_path)
+    # simulate a crash after the checkpoint: extra rows exist that the checkpoint does not know
+    ckpt = tmp_path / "checkpoints/latest.pt"
+    data = torch.load(ckpt, weights_only=True)
+    data["counters"]["episodes"] = 2  # pretend the checkpoint was taken after 2 episodes
+    torch.save(data, ckpt)
+    t = Trainer(toy_config("iac", episodes=4), tmp_path, env_factory=ToyEnv)
+    assert t.episodes == 2
+    fh, _ = t._open_progress()
+    fh.close()
+    assert len(pick_rates(tmp_path)) == 2
+
+
+def test_determinism_same_seed_same_run(tmp_path):
+    run_toy(toy_config("hsnac", episodes=4), tmp_path / "a")
+    run_toy(toy_config("hsnac", episodes=4), tmp_path / "b")
+    run_toy(toy_config("hsnac", episodes=4, seed=1), tmp_path / "c")
+    assert_same_params(params(tmp_path / "a/checkpoints/latest.pt"), params(tmp_path / "b/checkpoints/latest.pt"))
+    assert pick_rates(tmp_path / "a") == pick_rates(tmp_path / "b")
+    pa, pc = params(tmp_path / "a/checkpoints/latest.pt"), params(tmp_path / "c/checkpoints/latest.pt")
+    assert any(not torch.equal(pa[k], pc[k]) for k in pa)
+
+
+def test_resume_refuses_a_different_algorithm_or_existing_run(tmp_path):
+    run_toy(toy_config("iac", episodes=2), tmp_path)
+    with pytest.raises(WarehouseError, match="algo"):
+        run_toy(toy_config("seac", episodes=4), tmp_path)
+    with pytest.raises(WarehouseError, match="already holds a run"):
+        run_toy(toy_config("iac", episodes=4), tmp_path, resume=False)
+
+
+def test_corrupt_or_foreign_checkpoints_raise_warehouse_error(tmp_path):
+    run_toy(toy_config("iac", episodes=2), tmp_path / "run")
+    good = (tmp_path / "run/checkpoints/latest.pt").read_bytes()
+    cases = {
+        "garbage.pt": b"this is not a checkpoint",
+        "truncated.pt": good[: len(good) // 2],
+        "empty.pt": b"",
+    }
+    for name, data in cases.items():
+        (tmp_path / name).write_bytes(data)
+    torch.save({"weights": torch.zeros(3)}, tmp_path / "foreign.pt")
+    torch.save({"format": "warehouse-learn-checkpoint", "version": 99}, tmp_path / "future.pt")
+    torch.save({"x": NotATensor()}, tmp_path / "pickle.pt")
+    for name in [*cases, "foreign.pt", "future.pt", "pickle.pt", "missing.pt"]:
+        with pytest.raises(WarehouseError) as err:
+            load_policy(tmp_path / name)
+        assert name in str(err.value)
+
+
+def test_trained_policy_acts_through_the_policy_interface(tmp_path):
+    run_toy(toy_config("hseac", episodes=2), tmp_path)
+    policy = load_policy(tmp_path / "checkpoints/latest.pt")
+    env = ToyEnv()
+    rates = []
+    for seed in (0, 0, 1):
+        b = env.reset(seed=seed)
+        policy.reset(env, seed=seed)
+        while not b.done:
+            actions = policy.act(b.obs, b.mask)
+            for k in env.kinds:
+                assert actions[k].shape == (env.n_agents[k],)
+                assert np.all(b.mask[k][np.arange(env.n_agents[k]), actions[k]] == 1)
+            b = env.step(actions)
+        rates.append(env.pick_rate())
+    assert rates[0] == rates[1]  # seeded: the same episode twice
+    with pytest.raises(WarehouseError, match="different env"):
+        policy.reset(ToyEnv(n_agv=4), seed=0)
+
+
+class NotATensor:  # a pickled object: refused by weights_only loading
+    pass
+
+
+def _cli(capsys, *args):
+    from warehouse.cli import main
+
+    capsys.readouterr()
+    code = main(list(args))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.mark.skipif(not GTP_TINY.exists(), reason="gtp_tiny layout not present")
+def test_cli_train_resume_eval_on_gtp_tiny(tmp_path, capsys):
+    out = tmp_path / "run"
+    code, _, _ = _cli(capsys, "train", str(GTP_TINY), "--algo", "hiac", "--episodes", "4", "--envs", "2",
+                      "--out", str(out), "--no-tensorboard")
+    assert code == 0
+    assert json.loads((out / "final.json").read_text())["episodes"] == 4
+    code, _, err = _cli(capsys, "train", str(GTP_TINY), "--algo", "hiac", "--episodes", "6", "--out", str(out))
+    assert code == 1 and "--resume" in err
+    code, _, err = _cli(capsys, "train", "--out", str(out), "--resume", "--episodes", "6")
+    assert code == 0, err
+    assert "steps/s" in err and "ETA" in err   # the progress bar
+    assert json.loads((out / "final.json").read_text())["episodes"] == 6
+    code, stdout, _ = _cli(capsys, "eval", str(out / "checkpoints/latest.pt"), "--episodes", "3")
+    summary = json.loads(stdout)
+    assert code == 0 and summary["episodes"] == 3 and summary["pick_rate_mean"] >= 0
+    bad = tmp_path / "bad.pt"
+    bad.write_bytes(b"nope")
+    code, _, err = _cli(capsys, "eval", str(bad))
+    assert code == 1 and "bad.pt" in err and "Traceback" not in err
+
+
+@pytest.mark.skipif(not GTP_TINY.exists(), reason="gtp_tiny layout not present")
+@pytest.mark.parametrize("algo", ALGOS)
+def test_every_algorithm_runs_on_the_real_tiny_layout(tmp_path, algo):
+    cfg = TrainConfig(layout=str(GTP_TINY), algo=algo, episodes=4, envs=2, progress=False, tensorboard=False)
+    res = train(cfg, tmp_path)
+    assert res["status"] == "done" and res["env_steps"] > 0 and res["updates"] >= 2
+    row = next(csv.DictReader(open(tmp_path / "progress.csv")))
+    assert np.isfinite(float(row["loss_value"]))
+
+
+def test_env_and_heuristic_code_never_import_torch():
+    code = ("import sys; import warehouse.envs.registry, warehouse.heuristics, warehouse.cli, "
+            "warehouse.learn, warehouse.learn.config; warehouse.cli.build_parser(); "
+            "assert 'torch' not in sys.modules, 'torch imported'")
+    env = {**os.environ, "PYTHONPATH": str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    subprocess.run([sys.executable, "-c", code], check=True, env=env, cwd=REPO)
