@@ -48,7 +48,8 @@ def test_parse_seeds_and_grid_order():
         with pytest.raises(WarehouseError):
             parse_seeds(bad)
     keys = [s.key for s in synthetic_grid(layouts=("layouts/ptg/small.json", "gtp_large")).specs()]
-    assert keys[:2] == ["ptg_small/fm/seed_0", "ptg_small/fm/seed_1"] and keys[-1] == "gtp_large/iac/seed_1"
+    assert keys[:3] == ["ptg_small/fm/seed_0", "ptg_small/iac/seed_0", "gtp_large/fm/seed_0"]
+    assert keys[-1] == "gtp_large/iac/seed_1" and len(keys) == 8
     with pytest.raises(WarehouseError, match="unknown algo"):
         Grid(algos=("dqn",), layouts=("x",), seeds=(0,), episodes=1)
 

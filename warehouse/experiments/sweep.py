@@ -76,10 +76,11 @@ class Grid:
             raise WarehouseError(str(exc)) from None
 
     def specs(self) -> list[RunSpec]:
-        """Runs in a stable order: layout, then algo, then seed."""
+        """Runs in execution order: seed-major (every cell's first seed, then every cell's
+        second, ...), so a sweep stopped early still has a few seeds of every cell."""
         return [RunSpec(algo=a, layout=lay, seed=s, episodes=self.episodes, options=dict(self.options),
                         runner=self.runner)
-                for lay in self.layouts for a in self.algos for s in self.seeds]
+                for s in self.seeds for lay in self.layouts for a in self.algos]
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
