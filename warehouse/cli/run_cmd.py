@@ -101,7 +101,11 @@ def run(args: argparse.Namespace) -> int:
     print(f"{summary['layout']} / {args.policy}: {summary['episodes']} episodes, seeds {args.seed}.."
           f"{args.seed + args.episodes - 1}, {summary['steps']} steps in {summary['wall_seconds']:.1f} s")
     for m, label in (("pick_rate", "pick rate (lines/h)"), ("clashes", "clashes / episode"),
-                     ("stucks", "stucks / episode")):
+                     ("stucks", "stucks / episode"), ("picker_utilisation", "picker utilisation"),
+                     ("agv_wait_s_per_line", "AGV wait s / line"), ("picker_distance_m", "picker m / episode"),
+                     ("agv_distance_m", "AGV m / episode")):
+        if m + "_mean" not in summary:
+            continue  # the paradigm does not report it
         print(f"  {label:22s} {summary[m + '_mean']:8.2f} ± {summary[m + '_ci95']:.2f}  (sd {summary[m + '_std']:.2f})"
               if args.episodes > 1 else f"  {label:22s} {summary[m + '_mean']:8.2f}")
     if args.out:

@@ -14,7 +14,10 @@ from typing import Any, Callable
 
 import numpy as np
 
-SUMMARY_METRICS = ("pick_rate", "deliveries", "clashes", "stucks")
+SUMMARY_METRICS = ("pick_rate", "deliveries", "clashes", "stucks",
+                   # PTG (warehouse.envs.ptg): summarised when the episode stats carry them
+                   "picker_utilisation", "agv_wait_s_per_line", "picker_distance_m", "agv_distance_m",
+                   "duration_s")
 
 
 def t_critical(df: int, ci: float = 0.95) -> float:
