@@ -126,6 +126,11 @@ def test_runs_without_spec_are_identified_by_path_and_duplicates_refused(tmp_pat
     shutil.copytree(run, tmp_path / "b" / "x" / "ptg_small" / "iac" / "seed_7")
     with pytest.raises(ValueError, match="found twice"):
         report.load_results([tmp_path / "a", tmp_path / "b"])
+    # An unfinished copy of a finished run (e.g. a retry in another folder) gives way to it.
+    (tmp_path / "b" / "x" / "ptg_small" / "iac" / "seed_7" / "final.json").unlink()
+    for order in ([tmp_path / "a", tmp_path / "b"], [tmp_path / "b", tmp_path / "a"]):
+        recs = report.load_results(order)
+        assert [(r.status, r.path) for r in recs] == [("done", run)]
 
 
 def test_cli_prints_the_table_and_writes_the_folder(tmp_path, capsys):

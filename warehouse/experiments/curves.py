@@ -19,7 +19,7 @@ import numpy as np
 
 from warehouse.experiments.bootstrap import DEFAULT_CI, bootstrap_curves
 from warehouse.experiments.runners import HEURISTICS, paradigm_of
-from warehouse.experiments.table import ALGO_ORDER, LAYOUT_ORDER, algo_label, cell_seed, layout_label, ordered
+from warehouse.experiments.table import ALGO_ORDER, algo_label, cell_seed, layout_label, ordered, ordered_layouts
 
 DEFAULT_POINTS = 100
 SMOOTH_FRACTION = 0.03
@@ -71,11 +71,13 @@ def learning_curves(records: Iterable[Record], *, points: int = DEFAULT_POINTS, 
                     reps: int = 2_000, ci: float = DEFAULT_CI, seed: int = 0) -> dict[str, dict[str, list[Curve]]]:
     """{paradigm: {layout: [Curve per algo]}} from the runs' progress."""
     groups: dict[tuple[str, str], list[Record]] = {}
+    paradigms: dict[str, str] = {}
     for r in records:
+        paradigms.setdefault(r.layout, getattr(r, "paradigm", None) or paradigm_of(r.layout) or "other")
         if len(r.episodes):
             groups.setdefault((r.layout, r.algo), []).append(r)
     out: dict[str, dict[str, list[Curve]]] = {}
-    layouts = ordered({lay for lay, _ in groups}, LAYOUT_ORDER)
+    layouts = ordered_layouts({lay for lay, _ in groups})
     for layout in layouts:
         algos = ordered({a for lay, a in groups if lay == layout}, ALGO_ORDER)
         learners = [a for a in algos if a not in HEURISTICS]
@@ -100,7 +102,7 @@ def learning_curves(records: Iterable[Record], *, points: int = DEFAULT_POINTS, 
             m, lo, hi = bootstrap_curves(mat, reps=reps, ci=ci, seed=rng_seed)
             keep = np.isfinite(m)
             curves.append(Curve(algo, layout, edges[1:][keep], m[keep], lo[keep], hi[keep], len(runs), flat=False))
-        para = paradigm_of(layout) or "other"
+        para = paradigms[layout]
         out.setdefault(para, {})[layout] = curves
     return out
 

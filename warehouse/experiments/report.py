@@ -28,7 +28,9 @@ import numpy as np
 from warehouse.experiments import curves as curves_mod
 from warehouse.experiments import table as table_mod
 from warehouse.experiments.bootstrap import DEFAULT_CI, DEFAULT_REPS
-from warehouse.experiments.runners import FINAL_WINDOW, HEURISTICS, layout_key, read_json, read_progress
+from warehouse.experiments.runners import (
+    FINAL_WINDOW, PARADIGMS, layout_key, paradigm_of, read_json, read_progress,
+)
 from warehouse.experiments.table import algo_label, layout_label
 
 RUN_FILES = ("final.json", "progress.csv", "spec.json", "config.json")
@@ -47,6 +49,7 @@ class RunRecord:
     pick_rate: np.ndarray = field(default_factory=lambda: np.zeros(0))
     score: float | None = None   # what the table uses
     error: str | None = None
+    paradigm: str | None = None  # from config.json, else from the layout name
 
 
 def _identify(folder: Path) -> tuple[str, str, int] | None:
@@ -76,7 +79,9 @@ def load_run(folder: Path, *, last: int | None = None, include_partial: bool = F
         episodes = rates = np.zeros(0)
     done = final.get("status") == "done"
     status = "done" if done else ("failed" if (folder / "error.txt").exists() else "partial")
-    rec = RunRecord(folder, algo, layout, seed, status, final, episodes, rates)
+    config = read_json(folder / "config.json") or {}
+    paradigm = config.get("paradigm") if config.get("paradigm") in PARADIGMS else paradigm_of(layout)
+    rec = RunRecord(folder, algo, layout, seed, status, final, episodes, rates, paradigm=paradigm)
     if (folder / "error.txt").exists() and not done:
         lines = (folder / "error.txt").read_text().strip().splitlines()
         rec.error = lines[-1] if lines else "error"
@@ -90,7 +95,8 @@ def load_run(folder: Path, *, last: int | None = None, include_partial: bool = F
 
 def load_results(roots: Sequence[str | Path], *, last: int | None = None,
                  include_partial: bool = False) -> list[RunRecord]:
-    """Every run folder under ``roots``; a run found twice (same layout/algo/seed) is an error."""
+    """Every run folder under ``roots``. A run found twice (same layout/algo/seed) is an error
+    when both copies finished; otherwise the finished (or further along) copy is kept."""
     records: dict[tuple[str, str, int], RunRecord] = {}
     for root in map(Path, roots):
         if not root.is_dir():
@@ -103,8 +109,12 @@ def load_results(roots: Sequence[str | Path], *, last: int | None = None,
             if rec is None:
                 continue
             key = (rec.layout, rec.algo, rec.seed)
-            if key in records:
-                raise ValueError(f"run {'/'.join(map(str, key))} found twice: {records[key].path} and {folder}")
+            old = records.get(key)
+            if old is not None:
+                if old.status == "done" and rec.status == "done":
+                    raise ValueError(f"run {'/'.join(map(str, key))} found twice: {old.path} and {folder}")
+                if old.status == "done" or (rec.status != "done" and len(old.pick_rate) >= len(rec.pick_rate)):
+                    continue  # keep the finished (or further along) copy
             records[key] = rec
     return [records[k] for k in sorted(records)]
 

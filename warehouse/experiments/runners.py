@@ -93,24 +93,6 @@ def paradigm_of(key: str) -> str | None:
     return head if head in PARADIGMS else None
 
 
-def resolve_layout_path(layout: str) -> Path:
-    """A layout argument -> an existing file: a path, or a name looked up in the repo's ``layouts/``."""
-    p = Path(layout)
-    if p.is_file():
-        return p
-    key = layout_key(layout)
-    root = Path(__file__).resolve().parents[2] / "layouts"
-    para = paradigm_of(key)
-    candidates = []
-    if para:
-        candidates.append(root / para / f"{key.split('_', 1)[1]}.json")
-    candidates += [root / f"{key}.json", root / "examples" / f"{key}.json"]
-    for c in candidates:
-        if c.is_file():
-            return c
-    raise FileNotFoundError(f"layout {layout!r}: no such file, and not found as {', '.join(map(str, candidates))}")
-
-
 def episode_seed(run_seed: int, episode: int) -> int:
     """Seed of evaluation episode ``episode`` (0-based) of a run seeded ``run_seed``.
 

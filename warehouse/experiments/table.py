@@ -79,6 +79,13 @@ def ordered(values: Iterable[str], order: tuple[str, ...]) -> list[str]:
     return [v for v in order if v in vals] + sorted(vals - set(order))
 
 
+def ordered_layouts(values: Iterable[str]) -> list[str]:
+    """The paper's columns first, then others: PTG before GTP (as in the paper), by name."""
+    known = [v for v in LAYOUT_ORDER if v in set(values)]
+    rest = sorted(set(values) - set(known), key=lambda k: ({"ptg": 0, "gtp": 1}.get(k.split("_", 1)[0], 2), k))
+    return known + rest
+
+
 def cell_seed(seed: int, *parts: str) -> int:
     """A bootstrap seed per cell that depends only on the base seed and the cell's names."""
     return (seed * 1_000_003 + zlib.crc32("/".join(parts).encode())) % 2**32
@@ -112,7 +119,7 @@ def build_table(records: Iterable[Record], *, reps: int = DEFAULT_REPS, ci: floa
             if getattr(r, "status", "done") != "done":
                 partial.add((r.algo, r.layout))
     algos = ordered({a for a, _ in scores}, ALGO_ORDER)
-    layouts = ordered({lay for _, lay in scores}, LAYOUT_ORDER)
+    layouts = ordered_layouts({lay for _, lay in scores})
     cells, seeds = {}, {}
     for (algo, layout), pairs in scores.items():
         pairs.sort()
