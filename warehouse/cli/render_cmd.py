@@ -1,4 +1,8 @@
-"""`warehouse render FILE -o layout.png`: draw a layout with its zones coloured."""
+"""`warehouse render FILE -o layout.png`: draw a layout with its zones coloured.
+
+`warehouse render FILE -o run.gif [--policy fm] [--seed 0]`: record one episode of a
+policy on the layout's env as an animated GIF instead.
+"""
 
 from __future__ import annotations
 
@@ -15,6 +19,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("-o", "--output", metavar="OUT", required=True, help="image file (.png, .svg, .pdf)")
     p.add_argument("--dpi", type=int, default=150, help="resolution for raster formats (default 150)")
     p.add_argument("--no-labels", action="store_true", help="omit zone labels and the legend")
+    p.add_argument("--policy", default=None,
+                   help="for a .gif output: the policy to record (default: fm for ptg, cta for gtp)")
+    p.add_argument("--seed", type=int, default=0, help="for a .gif output: episode seed (default 0)")
+    p.add_argument("--max-frames", type=int, default=400, help="for a .gif output: frame cap (default 400)")
+    p.add_argument("--fps", type=int, default=10, help="for a .gif output: frames per second (default 10)")
     p.add_argument("--verbose", "-v", action="store_true", default=argparse.SUPPRESS,
                    help="print every problem, not only the best match")
     p.set_defaults(handler=run)
@@ -24,6 +33,26 @@ def run(args: argparse.Namespace) -> int:
     from warehouse.compile import load_layout
     from warehouse.render.layout import save_layout_image
     layout = load_layout(args.file)
+    if str(args.output).lower().endswith(".gif"):
+        return _record(layout, args)
     save_layout_image(layout, args.output, dpi=args.dpi, labels=not args.no_labels)
     print(f"{layout.name}: wrote {args.output}")
+    return 0
+
+
+def _record(layout, args: argparse.Namespace) -> int:
+    from warehouse.envs.ptg.render import record_gif
+    from warehouse.envs.registry import make_env
+    from warehouse.errors import WarehouseError
+    from warehouse.heuristics import make_policy
+    name = args.policy or {"ptg": "fm", "gtp": "cta"}.get(layout.paradigm, "random")
+    try:
+        policy = make_policy(name, paradigm=layout.paradigm)
+    except ValueError as exc:
+        raise WarehouseError(str(exc)) from None
+    env = make_env(layout)
+    info = record_gif(env, policy, args.output, seed=args.seed, max_frames=args.max_frames, fps=args.fps)
+    pr = (info.get("episode") or {}).get("pick_rate")
+    print(f"{layout.name}: {name} episode (seed {args.seed}) written to {args.output}"
+          + (f", pick rate {pr:.1f} lines/h" if pr is not None else ""))
     return 0
