@@ -3,8 +3,16 @@
 import numpy as np
 import pytest
 
+from warehouse.envs.gtp import fast
 from warehouse.envs.gtp.env import GtpEnv
 from warehouse.envs.gtp.testing import item_at, layout_from_ascii, set_state
+
+BACKENDS = ["python"] + (["cpp"] if fast.available() else [])
+
+
+@pytest.fixture(params=BACKENDS)
+def backend(request):
+    return request.param
 
 UP, RIGHT, DOWN, LEFT = 0, 1, 2, 3
 
@@ -15,9 +23,9 @@ L1 = ["......",
       "gg...."]
 
 
-def env_l1(n_agvs=1, n_pickers=1, **kw):
+def env_l1(backend, n_agvs=1, n_pickers=1, **kw):
     layout = layout_from_ascii(L1, n_agvs=n_agvs, n_pickers=n_pickers, request_queue=1, max_steps=100)
-    env = GtpEnv(layout, **kw)
+    env = GtpEnv(layout, backend=backend, **kw)
     env.reset(seed=0)
     return env
 
@@ -34,16 +42,16 @@ def rc(env, i):
     return divmod(env.core.pos[i], env.grid_shape[1])
 
 
-def test_location_order_and_items():
-    env = env_l1()
+def test_location_order_and_items(backend):
+    env = env_l1(backend)
     assert env.n_delivery == 2 and env.n_items == 2
     assert item_at(env, 1, 1) == 0 and item_at(env, 1, 2) == 1
     assert env.n_actions == {"agv": 5, "picker": 5}
     assert env.action_zone["agv"].tolist() == [-1, 1, 1, 0, 0]
 
 
-def test_turn_costs_a_step():
-    env = env_l1()
+def test_turn_costs_a_step(backend):
+    env = env_l1(backend)
     set_state(env, agvs=[(1, 4, UP)], pickers=[(3, 5, UP)], requests=[0])
     act(env, agv=[3])                       # go to item 0 at (1,1): first turn left
     assert rc(env, 0) == (1, 4) and env.core.head[0] == LEFT
@@ -54,8 +62,8 @@ def test_turn_costs_a_step():
     assert rc(env, 0) == (1, 1)
 
 
-def test_load_needs_a_picker_on_the_cell():
-    env = env_l1()
+def test_load_needs_a_picker_on_the_cell(backend):
+    env = env_l1(backend)
     set_state(env, agvs=[(1, 5, LEFT)], pickers=[(0, 3, LEFT)], requests=[0])
     b = act(env, agv=[3], picker=[3])       # picker's target not valid yet: no AGV targets it
     assert b.info["invalid_actions"] == 1 and b.deciding["picker"][0]
@@ -75,8 +83,8 @@ def test_load_needs_a_picker_on_the_cell():
     assert b.deciding["agv"][0]
 
 
-def test_adjacent_picker_steps_on_at_once_and_agv_joins_it():
-    env = env_l1()
+def test_adjacent_picker_steps_on_at_once_and_agv_joins_it(backend):
+    env = env_l1(backend)
     set_state(env, agvs=[(1, 4, LEFT)], pickers=[(0, 1, DOWN)], requests=[0])
     act(env, agv=[3])
     act(env, picker=[3])                    # a fresh one-cell path is taken at once
@@ -87,8 +95,8 @@ def test_adjacent_picker_steps_on_at_once_and_agv_joins_it():
     assert env.core.carrying[0] == 0
 
 
-def test_no_picker_no_load():
-    env = env_l1()
+def test_no_picker_no_load(backend):
+    env = env_l1(backend)
     set_state(env, agvs=[(1, 2, LEFT)], pickers=[(3, 5, UP)], requests=[0])
     act(env, agv=[3])
     for _ in range(30):
@@ -96,8 +104,8 @@ def test_no_picker_no_load():
     assert env.core.carrying[0] == -1 and not b.deciding["agv"][0]  # still waiting to load
 
 
-def test_delivery_counts_once_and_refills_queue():
-    env = env_l1()
+def test_delivery_counts_once_and_refills_queue(backend):
+    env = env_l1(backend)
     set_state(env, agvs=[(2, 0, DOWN)], pickers=[(0, 5, UP)], requests=[0], carrying={0: 0})
     b = act(env, agv=[1])                   # onto delivery (3,0)
     assert rc(env, 0) == (3, 0)
@@ -112,9 +120,9 @@ def test_delivery_counts_once_and_refills_queue():
     assert env.pick_rate() == pytest.approx(1 * 3600 / (5 * 6))
 
 
-def test_head_on_swap_does_not_move_and_counts_one_clash():
+def test_head_on_swap_does_not_move_and_counts_one_clash(backend):
     layout = layout_from_ascii(["x......g", "........"], n_agvs=2, n_pickers=0, request_queue=1)
-    env = GtpEnv(layout, enforce_mask=False)
+    env = GtpEnv(layout, enforce_mask=False, backend=backend)
     env.reset(seed=0)
     set_state(env, agvs=[(0, 2, RIGHT), (0, 3, LEFT)], requests=[0])
     b = env.step({"agv": np.array([1, 2]), "picker": np.zeros(0, dtype=np.int64)})
@@ -125,10 +133,10 @@ def test_head_on_swap_does_not_move_and_counts_one_clash():
     assert rc(env, 0) == (0, 7) and rc(env, 1) == (0, 0)    # they got past each other
 
 
-def test_chain_follower_waits_a_step():
+def test_chain_follower_waits_a_step(backend):
     # TA-RWARE never lets an agent enter a cell occupied at the start of the step.
     layout = layout_from_ascii(["x......g"], n_agvs=2, n_pickers=0, request_queue=1)
-    env = GtpEnv(layout, enforce_mask=False)
+    env = GtpEnv(layout, enforce_mask=False, backend=backend)
     env.reset(seed=0)
     set_state(env, agvs=[(0, 3, RIGHT), (0, 2, RIGHT)], requests=[0])
     env.step({"agv": np.array([1, 1]), "picker": np.zeros(0, dtype=np.int64)})
@@ -138,8 +146,9 @@ def test_chain_follower_waits_a_step():
 
 
 def test_cycle_of_four_moves_together():
+    backend = "python"  # pokes the Python core's paths directly
     layout = layout_from_ascii(["....", "....", "...x", "g..."], n_agvs=4, n_pickers=0, request_queue=1)
-    env = GtpEnv(layout, enforce_mask=False)
+    env = GtpEnv(layout, enforce_mask=False, backend=backend)
     env.reset(seed=0)
     core = env.core
     # a 2x2 ring at rows 0-1, cols 0-1, each agent facing the next cell clockwise
@@ -154,9 +163,9 @@ def test_cycle_of_four_moves_together():
     assert [rc(env, i) for i in range(4)] == [(0, 0), (0, 1), (1, 1), (1, 0)]
 
 
-def test_stuck_agent_released_at_threshold():
+def test_stuck_agent_released_at_threshold(backend):
     layout = layout_from_ascii(["g....x"], n_agvs=2, n_pickers=0, request_queue=1, column_length=3)
-    env = GtpEnv(layout, enforce_mask=False)
+    env = GtpEnv(layout, enforce_mask=False, backend=backend)
     release = env.params.stuck_release
     assert release == 5 + 3 + 2
     env.reset(seed=0)
@@ -176,8 +185,8 @@ def test_stuck_agent_released_at_threshold():
     assert rc(env, 0) == (0, 3)
 
 
-def test_masks_follow_the_rules():
-    env = env_l1(n_agvs=2, n_pickers=2)
+def test_masks_follow_the_rules(backend):
+    env = env_l1(backend, n_agvs=2, n_pickers=2)
     b = set_state(env, agvs=[(2, 4, UP), (2, 5, UP)], pickers=[(0, 4, UP), (0, 5, UP)],
                   requests=[0], carrying={1: 1})
     # AGV 0 empty-handed: only the rack holding the requested shelf (item 0 -> action 3)
@@ -194,8 +203,8 @@ def test_masks_follow_the_rules():
     assert b.mask["agv"].dtype == np.int8 and (b.mask["agv"][:, 0] == 1).all()
 
 
-def test_masked_action_is_a_noop():
-    env = env_l1()
+def test_masked_action_is_a_noop(backend):
+    env = env_l1(backend)
     b = set_state(env, agvs=[(2, 4, UP)], pickers=[(0, 4, UP)], requests=[0])
     before = (list(env.core.pos), list(env.core.head))
     b = act(env, agv=[1])                   # a delivery cell while empty-handed: masked
@@ -203,8 +212,8 @@ def test_masked_action_is_a_noop():
     assert (list(env.core.pos), list(env.core.head)) == before and env.core.target[0] == -1
 
 
-def test_bad_actions_raise_clear_errors():
-    env = env_l1()
+def test_bad_actions_raise_clear_errors(backend):
+    env = env_l1(backend)
     with pytest.raises(ValueError, match=r"agv_0: action 9 out of range; valid actions are 0\.\.4"):
         act(env, agv=[9])
     with pytest.raises(ValueError, match=r"picker_0: action -1"):

@@ -56,6 +56,7 @@ import numpy as np
 
 from warehouse.compile.compiled import CellType, CompiledLayout
 from warehouse.envs.api import KINDS, StepBatch
+from warehouse.envs.gtp import fast
 from warehouse.envs.gtp.dynamics import GtpCore
 from warehouse.envs.gtp.masks import build_masks
 from warehouse.envs.gtp.observations import ObsLayout
@@ -79,6 +80,7 @@ class GtpEnv:
         enforce_mask: bool = True,
         loaded_agv_on_highway: bool = False,
         path_search: str = "turn-penalised",
+        backend: str = "auto",
         max_steps: int | None = None,
         render_mode: str | None = None,
         **param_overrides: Any,
@@ -135,6 +137,22 @@ class GtpEnv:
         self._mask: dict[str, np.ndarray] | None = None
         self._steps = 0
         self._totals: dict[str, float] = {}
+        if backend not in ("auto", "cpp", "python"):
+            raise ValueError(f"backend must be 'auto', 'cpp' or 'python', got {backend!r}")
+        if backend == "cpp" and not fast.available():
+            raise ValueError("backend 'cpp' needs warehouse._core with GtpKernel (run scripts/dev_install.sh)")
+        self.backend = "cpp" if backend == "cpp" or (backend == "auto" and fast.available()) else "python"
+        self._kernel = None
+        if self.backend == "cpp":
+            self._kernel = fast.make_kernel(self, self.planner, self._obs)
+            self._core = fast.KernelView(self._kernel, p.n_agvs, p.n_pickers, self._core.item_of_cell)
+            n, A = p.n_agvs + p.n_pickers, n_act
+            self._M = np.zeros((n, A), dtype=np.int8)
+            self._S = np.zeros(self._obs.size, dtype=np.float32)
+            self._rew = np.zeros(n, dtype=np.float32)
+            self._busy = np.zeros(n, dtype=np.uint8)
+            self._empty_buf = np.zeros(self.n_items, dtype=np.uint8)
+        self._arange_n = np.arange(p.n_agvs + p.n_pickers)
 
     # -- ArrayEnv -------------------------------------------------------------------------------
     def reset(self, seed: int | None = None) -> StepBatch:
@@ -147,11 +165,16 @@ class GtpEnv:
         cells = rng.choice(self._spawn_cells, size=n, replace=False)
         headings = rng.integers(0, 4, size=n)
         requests = rng.choice(self.n_items, size=p.request_queue, replace=False)
-        self._core.reset([int(c) for c in cells], [int(h) for h in headings],
-                         [int(s) for s in requests], self.n_items)
+        if self._kernel is not None:
+            self._kernel.reset(cells.astype(np.int32), headings.astype(np.int32), requests.astype(np.int32))
+        else:
+            self._core.reset([int(c) for c in cells], [int(h) for h in headings],
+                             [int(s) for s in requests], self.n_items)
         self._steps = 0
         self._totals = {k: 0 for k in ("deliveries", "clashes", "stucks", "invalid_actions",
                                        "agv_idle", "picker_idle", *_COUNTERS)}
+        if self._kernel is not None:
+            return self._batch_cpp(done=False, info={}, elapsed=0.0)
         zero = {k: np.zeros(v, dtype=np.float32) for k, v in self.n_agents.items()}
         return self._batch(zero, done=False, info={}, elapsed=0.0)
 
@@ -161,6 +184,9 @@ class GtpEnv:
         if self._steps >= self.params.max_steps:
             raise RuntimeError("episode is over; call reset()")
         flat, invalid = self._check_actions(actions)
+        if self._kernel is not None:
+            return self._step_cpp(flat, invalid)
+        flat = flat.tolist()
         core, p = self._core, self.params
         counters = dict.fromkeys(_COUNTERS, 0)
         reward = np.full(core.n, -0.001, dtype=np.float64)
@@ -184,6 +210,48 @@ class GtpEnv:
         na = p.n_agvs
         rew = {"agv": reward[:na].astype(np.float32), "picker": reward[na:].astype(np.float32)}
         return self._batch(rew, done=done, info=info, elapsed=p.step_seconds)
+
+    def _step_cpp(self, flat: np.ndarray, invalid: int) -> StepBatch:
+        k, p = self._kernel, self.params
+        c = k.step(flat)
+        deliverers = k.deliverers()
+        for agv in deliverers:
+            cands = k.free_shelves()
+            k.deliver(agv, int(cands[self._rng.integers(cands.size)]))
+        k.end_step()
+        self._steps += 1
+        na = p.n_agvs
+        req = np.asarray(k.req)
+        stationary = (req == 0) | (req == TOGGLE)
+        info = {"deliveries": len(deliverers), "clashes": c[0], "stucks": c[1], "invalid_actions": invalid,
+                "agv_idle": int(stationary[:na].sum()), "picker_idle": int(stationary[na:].sum()),
+                "agv_dist": c[2], "picker_dist": c[3], "agv_moves": c[4], "picker_moves": c[5],
+                "loads": c[6], "unloads": c[7]}
+        t = self._totals
+        for key, v in info.items():
+            t[key] += v
+        done = self._steps >= p.max_steps
+        if done:
+            info["episode"] = self.episode_stats()
+        return self._batch_cpp(done=done, info=info, elapsed=p.step_seconds)
+
+    def _batch_cpp(self, *, done: bool, info: dict, elapsed: float) -> StepBatch:
+        o, na = self._obs, self.params.n_agvs
+        M = self._M
+        self._kernel.write_outputs(self._S, M[:na], M[na:], self._rew, self._busy, self._empty_buf)
+        S = self._S
+        self._source = S
+        self._empty = self._empty_buf.astype(bool)
+        self._mask = {"agv": M[:na], "picker": M[na:]}
+        idle = self._busy == 0
+        rew = self._rew
+        return StepBatch(
+            obs={"agv": S[o.gather["agv"]], "picker": S[o.gather["picker"]]},
+            mask={"agv": M[:na].copy(), "picker": M[na:].copy()},
+            reward={"agv": rew[:na].copy(), "picker": rew[na:].copy()},
+            deciding={"agv": idle[:na], "picker": idle[na:]},
+            done=done, elapsed_s=elapsed, info=info,
+        )
 
     def manager_obs(self) -> np.ndarray:
         return self._source[self._obs.manager_idx]
@@ -211,6 +279,9 @@ class GtpEnv:
 
     def path_length(self, agent: int, loc: int) -> int:
         """Length of the path agent ``agent`` (global index, AGVs first) would plan to ``loc``."""
+        k = self._kernel
+        if k is not None:
+            return k.plan_length(k.mode(agent), k.pos[agent], self._loc_cell[loc])
         core = self._core
         return len(self.planner.plan(core.mode(agent), core.pos[agent], self._loc_cell[loc]))
 
@@ -237,40 +308,40 @@ class GtpEnv:
         raise ValueError(f"render mode must be 'rgb_array' or 'ansi', got {mode!r}")
 
     # -- internals ------------------------------------------------------------------------------
-    def _check_actions(self, actions: dict[str, np.ndarray]) -> tuple[list[int], int]:
+    def _check_actions(self, actions: dict[str, np.ndarray]) -> tuple[np.ndarray, int]:
+        """Validated flat int64 actions (AGVs first) and the number of masked-out ones zeroed."""
         if not isinstance(actions, dict):
             raise ValueError(f"actions must be a dict kind -> int array, got {type(actions).__name__}")
-        out: list[int] = []
-        invalid = 0
+        parts = []
         for kind in self.kinds:
             n = self.n_agents[kind]
             a = actions.get(kind)
             if a is None:
                 if n:
                     raise ValueError(f"actions lack kind {kind!r} ({n} agents)")
-                continue
+                a = np.zeros(0, dtype=np.int64)
             a = np.asarray(a)
             if a.shape != (n,):
                 raise ValueError(f"actions[{kind!r}] must have shape ({n},), got {a.shape}")
-            if a.size and not np.issubdtype(a.dtype, np.integer):
-                if not np.all(np.mod(a, 1) == 0):
+            if a.dtype.kind not in "iu" and a.size:
+                if a.dtype.kind not in "fb" or not np.all(np.mod(a, 1) == 0):
                     raise ValueError(f"actions[{kind!r}] must be integers, got dtype {a.dtype}")
-            a = a.astype(np.int64)
-            hi = self.n_actions[kind]
-            bad = np.flatnonzero((a < 0) | (a >= hi))
-            if bad.size:
-                j = int(bad[0])
-                raise ValueError(f"{kind}_{j}: action {int(a[j])} out of range; valid actions are 0..{hi - 1}")
-            if self.enforce_mask and self._mask is not None:
-                offset = 0 if kind == "agv" else self.params.n_agvs
-                idle = ~np.array(self._core.busy[offset:offset + n], dtype=bool)
-                allowed = self._mask[kind][np.arange(n), a].astype(bool)
-                reject = idle & ~allowed
-                if reject.any():
-                    invalid += int(reject.sum())
-                    a = np.where(reject, 0, a)
-            out.extend(a.tolist())
-        return out, invalid
+            parts.append(a)
+        flat = np.concatenate(parts).astype(np.int64)
+        hi = self.n_actions["agv"]
+        if flat.size and (flat.min() < 0 or flat.max() >= hi):
+            j = int(np.flatnonzero((flat < 0) | (flat >= hi))[0])
+            kind, idx = ("agv", j) if j < self.params.n_agvs else ("picker", j - self.params.n_agvs)
+            raise ValueError(f"{kind}_{idx}: action {int(flat[j])} out of range; valid actions are 0..{hi - 1}")
+        invalid = 0
+        if self.enforce_mask and self._mask is not None and flat.any():
+            busy = self._busy.astype(bool) if self._kernel is not None else np.array(self._core.busy, dtype=bool)
+            M = self._M if self._kernel is not None else np.concatenate([self._mask["agv"], self._mask["picker"]])
+            reject = ~busy & (M[self._arange_n, flat] == 0)
+            if reject.any():
+                invalid = int(reject.sum())
+                flat[reject] = 0
+        return flat, invalid
 
     def _batch(self, reward: dict[str, np.ndarray], *, done: bool, info: dict, elapsed: float) -> StepBatch:
         core, o = self._core, self._obs

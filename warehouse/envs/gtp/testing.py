@@ -143,6 +143,14 @@ def set_state(env, *, agvs, pickers=(), requests=None, carrying=None):
     agents = list(agvs) + list(pickers)
     if len(agents) != core.n:
         raise ValueError(f"need {core.n} agents, got {len(agents)}")
+    if env._kernel is not None:
+        cells = np.array([r * C + c for r, c, _ in agents], dtype=np.int32)
+        heads = np.array([h for _, _, h in agents], dtype=np.int32)
+        reqs = np.array(core.requests if requests is None else requests, dtype=np.int32)
+        carry = carrying or {}
+        env._kernel.set_state(cells, heads, reqs, np.array(list(carry.keys()), dtype=np.int32),
+                              np.array(list(carry.values()), dtype=np.int32))
+        return env._batch_cpp(done=False, info={}, elapsed=0.0)
     for i, (r, c, h) in enumerate(agents):
         core.pos[i] = r * C + c
         core.head[i] = h

@@ -1,0 +1,111 @@
+// Python face of the GTP step kernel (used by warehouse/envs/gtp/fast.py only).
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <string>
+#include <vector>
+
+#include "warehouse/gtp_step.hpp"
+
+namespace py = pybind11;
+using warehouse::GtpConfig;
+using warehouse::GtpCounters;
+using warehouse::GtpKernel;
+
+namespace {
+
+template <class T>
+std::vector<T> vec(const py::array_t<T, py::array::c_style | py::array::forcecast>& a) {
+    return std::vector<T>(a.data(), a.data() + a.size());
+}
+
+template <class T>
+T* out_buffer(const char* name, py::array& a, py::ssize_t size) {
+    if (!a.dtype().is(py::dtype::of<T>()) || !(a.flags() & py::array::c_style) || !a.writeable() || a.size() != size)
+        throw py::value_error(std::string("GtpKernel.write_outputs: ") + name + " must be a writable C-contiguous " +
+                              py::str(py::dtype::of<T>()).cast<std::string>() + " array of " + std::to_string(size) +
+                              " elements");
+    return static_cast<T*>(a.mutable_data());
+}
+
+template <class T>
+py::array_t<T> to_np(const std::vector<T>& v) {
+    py::array_t<T> a(static_cast<py::ssize_t>(v.size()));
+    std::copy(v.begin(), v.end(), a.mutable_data());
+    return a;
+}
+
+py::tuple counters(const GtpCounters& c) {
+    return py::make_tuple(c.clashes, c.stucks, c.agv_dist, c.picker_dist, c.agv_moves, c.picker_moves, c.loads,
+                          c.unloads);
+}
+
+}  // namespace
+
+void bind_gtp(py::module_& m) {
+    using I32 = py::array_t<std::int32_t, py::array::c_style | py::array::forcecast>;
+    using I64 = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>;
+    using U8 = py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>;
+    py::class_<GtpKernel>(m, "GtpKernel", "TA-RWARE step kernel (see warehouse/envs/gtp/dynamics.py)")
+        .def(py::init([](std::int32_t rows, std::int32_t cols, const U8& free, const U8& loaded, const U8& picker,
+                         const U8& highway, const I32& loc_cell, std::int32_t n_delivery, std::int32_t n_agvs,
+                         std::int32_t n_pickers, std::int32_t stuck_threshold, std::int32_t stuck_release,
+                         std::int32_t fixing_steps, bool turn_penalty, bool first_reached, const I64& status_idx,
+                         const I64& pos_idx, const I64& target_idx, const I64& rack_order, std::int64_t rack_offset,
+                         std::int64_t source_size) {
+                 GtpConfig c;
+                 c.rows = rows; c.cols = cols;
+                 c.passable[0] = vec(free); c.passable[1] = vec(loaded); c.passable[2] = vec(picker);
+                 c.highway = vec(highway);
+                 c.loc_cell = vec(loc_cell);
+                 c.n_delivery = n_delivery; c.n_agvs = n_agvs; c.n_pickers = n_pickers;
+                 c.stuck_threshold = stuck_threshold; c.stuck_release = stuck_release; c.fixing_steps = fixing_steps;
+                 c.turn_penalty = turn_penalty; c.first_reached = first_reached;
+                 c.status_idx = vec(status_idx); c.pos_idx = vec(pos_idx); c.target_idx = vec(target_idx);
+                 c.rack_order = vec(rack_order); c.rack_offset = rack_offset; c.source_size = source_size;
+                 return new GtpKernel(std::move(c));
+             }),
+             py::arg("rows"), py::arg("cols"), py::arg("free"), py::arg("loaded"), py::arg("picker"),
+             py::arg("highway"), py::arg("loc_cell"), py::arg("n_delivery"), py::arg("n_agvs"), py::arg("n_pickers"),
+             py::arg("stuck_threshold"), py::arg("stuck_release"), py::arg("fixing_steps"), py::arg("turn_penalty"),
+             py::arg("first_reached"), py::arg("status_idx"), py::arg("pos_idx"), py::arg("target_idx"),
+             py::arg("rack_order"), py::arg("rack_offset"), py::arg("source_size"))
+        .def("reset", [](GtpKernel& k, const I32& cells, const I32& heads, const I32& reqs) {
+            k.reset(vec(cells), vec(heads), vec(reqs));
+        })
+        .def("set_state", [](GtpKernel& k, const I32& cells, const I32& heads, const I32& reqs, const I32& agvs,
+                             const I32& items) { k.set_state(vec(cells), vec(heads), vec(reqs), vec(agvs), vec(items)); })
+        .def("step", [](GtpKernel& k, const I64& actions) {
+            if (actions.size() != k.n) throw py::value_error("GtpKernel.step: need one action per agent");
+            return counters(k.step(actions.data()));
+        })
+        .def("deliverers", &GtpKernel::deliverers)
+        .def("free_shelves", [](const GtpKernel& k) { return to_np(k.free_shelves()); })
+        .def("deliver", &GtpKernel::deliver)
+        .def("end_step", &GtpKernel::end_step)
+        .def("plan_length", &GtpKernel::plan_length)
+        .def("mode", &GtpKernel::mode)
+        .def("write_outputs", [](const GtpKernel& k, py::array source, py::array mask_agv, py::array mask_picker,
+                                 py::array reward, py::array busy, py::array empty) {
+            k.write_outputs(out_buffer<float>("source", source, k.cfg.source_size),
+                            out_buffer<std::int8_t>("mask_agv", mask_agv, static_cast<py::ssize_t>(k.cfg.n_agvs) * k.n_actions),
+                            out_buffer<std::int8_t>("mask_picker", mask_picker,
+                                                    static_cast<py::ssize_t>(k.cfg.n_pickers) * k.n_actions),
+                            out_buffer<float>("reward", reward, k.n), out_buffer<std::uint8_t>("busy", busy, k.n),
+                            out_buffer<std::uint8_t>("empty", empty, k.n_items));
+        })
+        .def_property_readonly("pos", [](const GtpKernel& k) { return k.pos; })
+        .def_property_readonly("head", [](const GtpKernel& k) { return k.head; })
+        .def_property_readonly("busy", [](const GtpKernel& k) { return k.busy; })
+        .def_property_readonly("target", [](const GtpKernel& k) { return k.target; })
+        .def_property_readonly("carrying", [](const GtpKernel& k) { return k.carrying; })
+        .def_property_readonly("req", [](const GtpKernel& k) { return k.req; })
+        .def_property_readonly("requests", [](const GtpKernel& k) { return k.requests; })
+        .def_property_readonly("requested", [](const GtpKernel& k) { return to_np(k.requested); })
+        .def_property_readonly("shelf_loc", [](const GtpKernel& k) { return to_np(k.shelf_loc); })
+        .def_property_readonly("shelf_at_cell", [](const GtpKernel& k) { return to_np(k.shelf_at_cell); })
+        .def_property_readonly("stuck_count", [](const GtpKernel& k) { return k.stuck_count; })
+        .def_property_readonly("fixing", [](const GtpKernel& k) { return k.fixing; })
+        .def_property_readonly("paths", [](const GtpKernel& k) { return k.path; });
+}
