@@ -160,3 +160,14 @@ def test_learning_curves_rise_for_learners_and_stay_flat_for_heuristics():
     hseac = by_algo["hseac"]
     assert not hseac.flat and hseac.mean[-1] > hseac.mean[0]
     assert np.all(hseac.lo <= hseac.mean + 1e-9) and np.all(hseac.mean <= hseac.hi + 1e-9)
+
+
+def test_single_seed_cells_say_so_instead_of_a_zero_interval(tmp_path):
+    run = tmp_path / "r" / "ptg_small" / "iac" / "seed_0"
+    shutil.copytree(TINY / "ptg_small/iac/seed_0", run)
+    shutil.copytree(TINY / "ptg_small/fm/seed_0", tmp_path / "r" / "ptg_small" / "fm" / "seed_0")
+    t = report.build_report([tmp_path / "r"], reps=100).table
+    md = table.to_markdown(t)
+    assert "(n=1)" in md and "± 0.0" not in md
+    mean, half = table.parse_markdown(md)[("IAC", "PTG Small")]
+    assert mean == pytest.approx(t.cell("iac", "ptg_small").point, abs=0.051) and np.isnan(half)

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 import re
 import zlib
 from dataclasses import dataclass, field
@@ -181,9 +182,12 @@ def relative_gains(records: Iterable[Record], table: Table) -> list[Gain]:
 # ---------------------------------------------------------------------------
 # formats
 
-def fmt_cell(iv: Interval | None, digits: int = 1) -> str:
+def fmt_cell(iv: Interval | None, digits: int = 1, *, single: bool | None = None) -> str:
+    """``mean ± h``; ``mean (n=1)`` when there is one seed per stratum (no interval to speak of)."""
     if iv is None:
         return "–"
+    if single if single is not None else iv.n < 2:
+        return f"{iv.point:.{digits}f} (n=1)"
     return f"{iv.point:.{digits}f} ± {iv.halfwidth:.{digits}f}"
 
 
@@ -199,7 +203,8 @@ def _rows(table: Table, digits: int, aggregates: bool) -> tuple[list[str], list[
             agg = table.aggregates.get(algo)
             partial = agg is not None and len(table.aggregate_layouts[algo]) < len(table.baselines)
             mark = f" ({len(table.aggregate_layouts[algo])}/{len(table.baselines)})" if partial else ""
-            row += [fmt_cell(agg[a], 3) + mark if agg else "–" for a in AGGREGATES]
+            single = agg is not None and max(len(table.seeds[(algo, lay)]) for lay in table.aggregate_layouts[algo]) < 2
+            row += [fmt_cell(agg[a], 3, single=single) + mark if agg else "–" for a in AGGREGATES]
         rows.append(row)
     return header, rows
 
@@ -275,11 +280,12 @@ def to_latex(table: Table, *, digits: int = 1) -> str:
     return "\n".join(out) + "\n"
 
 
-_CELL = re.compile(r"^\s*(-?[\d.]+)\s*±\s*([\d.]+)")
+_CELL = re.compile(r"^\s*(-?[\d.]+)\s*(?:±\s*([\d.]+)|\(n=1\))")
 
 
 def parse_markdown(text: str) -> dict[tuple[str, str], tuple[float, float]]:
-    """The first markdown table in ``text`` back into {(row label, column label): (mean, ±h)}."""
+    """The first markdown table in ``text`` back into {(row label, column label): (mean, ±h)}
+    (h is NaN for single-seed cells)."""
     lines = [ln.strip() for ln in text.splitlines()]
     start = next(i for i, ln in enumerate(lines) if ln.startswith("|"))
     header = [c.strip() for c in lines[start].strip("|").split("|")]
@@ -291,5 +297,5 @@ def parse_markdown(text: str) -> dict[tuple[str, str], tuple[float, float]]:
         for col, value in zip(header[1:], row[1:]):
             m = _CELL.match(value)
             if m:
-                cells[(row[0], col)] = (float(m.group(1)), float(m.group(2)))
+                cells[(row[0], col)] = (float(m.group(1)), float(m.group(2)) if m.group(2) else math.nan)
     return cells
