@@ -75,8 +75,7 @@ def test_manager_reward_is_the_sum_of_its_goals_returns():
 def test_hierarchical_act_gives_valid_zones_and_actions_inside_them():
     env = ToyEnv()
     model = Learner(TrainConfig(algo="hseac"), EnvSpec.of(env))
-    gen = torch.Generator().manual_seed(0)
-    rng = np.random.default_rng(0)
+    gen = np.random.default_rng(0)
     zones_seen = set()
     for ep in range(5):
         b = env.reset(seed=ep)

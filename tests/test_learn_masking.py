@@ -10,34 +10,36 @@ from warehouse.learn.networks import masked_entropy, masked_log_probs, sample_ma
 
 
 def test_masked_actions_are_never_sampled_even_with_huge_logits():
-    g = torch.Generator().manual_seed(0)
+    rng = np.random.default_rng(0)
     rows, A, draws = 6, 9, 4000
-    mask = torch.rand(rows, A, generator=g) > 0.5
+    mask = rng.random((rows, A)) > 0.5
     mask[:, 0] = True
-    logits = torch.where(mask, torch.zeros(rows, A), torch.full((rows, A), 50.0))  # masked ones most attractive
-    counts = torch.zeros(rows, A)
-    for _ in range(draws // 100):
-        a = sample_masked(logits.expand(100, rows, A), mask.expand(100, rows, A), g)   # [100, rows]
-        counts += torch.nn.functional.one_hot(a, A).sum(0).float()
+    logits = np.where(mask, 0.0, 50.0).astype(np.float32)   # the masked actions look best by far
+    a = sample_masked(np.broadcast_to(logits, (draws, rows, A)), np.broadcast_to(mask, (draws, rows, A)), rng)
+    counts = np.stack([np.bincount(a[:, r], minlength=A) for r in range(rows)])
     assert counts[~mask].sum() == 0
-    # valid actions: uniform here (equal logits), within 5 sigma
-    for r in range(rows):
-        valid = mask[r]
-        p = 1.0 / valid.sum()
-        sd = float(torch.sqrt(draws * p * (1 - p)))
-        assert torch.all((counts[r, valid] - draws * p).abs() < 5 * sd + 1)
+    for r in range(rows):   # valid actions: uniform here (equal logits), within 5 sigma
+        p = 1.0 / mask[r].sum()
+        sd = np.sqrt(draws * p * (1 - p))
+        assert np.all(np.abs(counts[r, mask[r]] - draws * p) < 5 * sd + 1)
+
+
+def test_greedy_never_takes_a_masked_action():
+    logits = np.array([[9.0, 1.0, 2.0], [0.0, 5.0, 7.0]])
+    mask = np.array([[True, True, False], [False, True, False]])
+    assert sample_masked(logits, mask, np.random.default_rng(0), greedy=True).tolist() == [0, 1]
 
 
 def test_sampling_follows_the_masked_softmax():
-    g = torch.Generator().manual_seed(1)
-    logits = torch.tensor([[0.0, 1.0, 2.0, 3.0]])
-    mask = torch.tensor([[True, True, False, True]])
-    n = 20000
-    a = sample_masked(logits.expand(n, 4), mask.expand(n, 4), g)
-    freq = torch.bincount(a, minlength=4).float() / n
-    p = torch.softmax(logits.masked_fill(~mask, float("-inf")), -1)[0]
+    rng = np.random.default_rng(1)
+    logits = np.array([0.0, 1.0, 2.0, 3.0])
+    mask = np.array([True, True, False, True])
+    n = 40000
+    a = sample_masked(np.broadcast_to(logits, (n, 4)), np.broadcast_to(mask, (n, 4)), rng)
+    freq = np.bincount(a, minlength=4) / n
+    p = torch.softmax(torch.tensor(logits).masked_fill(~torch.tensor(mask), float("-inf")), -1).numpy()
     assert freq[2] == 0
-    assert torch.allclose(freq, p, atol=0.015)
+    np.testing.assert_allclose(freq, p, atol=0.01)
 
 
 def test_log_probs_and_entropy_ignore_masked_actions():

@@ -96,7 +96,7 @@ def test_checkpoint_round_trip_weights_only(tmp_path):
     t = Trainer(toy_config("seac", episodes=4), tmp_path, env_factory=ToyEnv)
     assert_same_params(t.model.state_dict(), raw["model"])
     assert t.opt.state_dict()["state"].keys() == raw["optimizer"]["state"].keys()
-    assert torch.equal(t.sampler.get_state(), raw["rng"]["sampler"])
+    assert t.sampler.bit_generator.state == raw["rng"]["sampler"]
 
 
 @pytest.mark.parametrize("algo", ["seac", "hseac"])
@@ -110,7 +110,7 @@ def test_resume_equals_uninterrupted_run(tmp_path, algo):
     assert_same_params(params(full / "checkpoints/latest.pt"), params(part / "checkpoints/latest.pt"))
     assert pick_rates(full) == pick_rates(part)
     a, b = load_checkpoint(full / "checkpoints/latest.pt"), load_checkpoint(part / "checkpoints/latest.pt")
-    assert torch.equal(a["rng"]["sampler"], b["rng"]["sampler"])
+    assert a["rng"]["sampler"] == b["rng"]["sampler"]
     assert a["counters"]["env_steps"] == b["counters"]["env_steps"]
     assert a["counters"]["updates"] == b["counters"]["updates"]
 

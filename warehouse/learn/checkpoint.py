@@ -8,7 +8,7 @@ Layout of a checkpoint (``torch.load(path, weights_only=True)`` reads it):
     env_spec    EnvSpec.to_dict()
     model       Learner.state_dict()
     optimizer   Adam state_dict()
-    rng         {"torch": ByteTensor, "sampler": ByteTensor}
+    rng         {"torch": ByteTensor, "sampler": numpy PCG64 state (a dict of ints)}
     counters    {"episodes", "env_steps", "updates", "wall_s", ...}
     pick_rates  [float] one per finished episode (final.json needs the last 50)
 

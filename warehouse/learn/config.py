@@ -32,6 +32,7 @@ class TrainConfig:
     episodes: int = _f(10_000, "training episodes (the paper: 10,000)")
     seed: int = _f(0, "master seed: network init, action sampling and every episode's env seed")
     envs: int = _f(4, "environments stepped in lockstep; every forward pass batches all of them")
+    env_workers: int = _f(0, "worker processes that step the envs (0 = in this process); results are identical")
     update_every: int = _f(0, "env steps between updates (per env); 0 = the paper's 250 on GTP, 100 on PTG")
     gamma: float = _f(0.99, "discount per env step; a k-step macro action is discounted by gamma^k")
     gae_lambda: float = _f(0.96, "GAE lambda, applied once per decision (semi-MDP GAE)")
@@ -58,6 +59,8 @@ class TrainConfig:
         for name in ("episodes", "envs", "threads", "checkpoint_every", "final_window"):
             if getattr(self, name) < 1:
                 raise WarehouseError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.env_workers < 0:
+            raise WarehouseError(f"env_workers must be >= 0, got {self.env_workers}")
         if self.update_every < 0:
             raise WarehouseError(f"update_every must be >= 0, got {self.update_every}")
         if not 0.0 <= self.gamma <= 1.0 or not 0.0 <= self.gae_lambda <= 1.0:

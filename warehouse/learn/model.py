@@ -120,15 +120,19 @@ class Learner(nn.Module):
         return grouped_forward(nets.critic, x, agent, nets.members).squeeze(-1)
 
     # ---- acting ------------------------------------------------------------
-    @torch.no_grad()
+    @torch.inference_mode()
     def act(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray], deciding: dict[str, np.ndarray],
-            manager_obs: Callable[[int], np.ndarray], generator: torch.Generator, greedy: bool = False) -> ActStep:
-        """obs [K, n, d], mask bool [K, n, A], deciding bool [K, n]; manager_obs(env) -> [m_dim]."""
+            manager_obs: Callable[[int], np.ndarray], rng: np.random.Generator, greedy: bool = False) -> ActStep:
+        """obs [K, n, d], mask bool [K, n, A], deciding bool [K, n]; manager_obs(env) -> [m_dim].
+
+        Only agents that choose are sampled; networks run on the envs holding one
+        (one stacked call per kind), so busy agents cost nothing.
+        """
         kinds = self.spec.kinds
         choosers = {k: deciding[k] & mask[k][:, :, 1:].any(-1) for k in kinds}
         step = ActStep(actions={}, choosers=choosers, worker_obs={}, worker_mask={})
         if self.hierarchical:
-            self._assign_zones(step, mask, manager_obs, generator, greedy)
+            self._assign_zones(step, mask, manager_obs, rng, greedy)
         for k in kinds:
             if self.hierarchical:
                 step.worker_obs[k] = np.concatenate([obs[k], one_hot(step.zones[k], self.n_choices)], -1)
@@ -136,20 +140,22 @@ class Learner(nn.Module):
             else:
                 step.worker_obs[k], step.worker_mask[k] = obs[k], mask[k]
             actions = np.zeros(choosers[k].shape, np.int64)
-            rows = np.flatnonzero(choosers[k].any(1))
-            if rows.size:
-                x = torch.from_numpy(self.normalise_worker(k, step.worker_obs[k][rows]))
-                m = torch.from_numpy(step.worker_mask[k][rows])
-                logits = self.worker_forward(k, "actor", x)
-                a = (logits.masked_fill(~m, float("-inf")).argmax(-1) if greedy
-                     else sample_masked(logits, m, generator)).numpy()
-                actions[rows] = np.where(choosers[k][rows], a, 0)
+            e, i = np.nonzero(choosers[k])
+            if e.size:
+                net = self.workers[k].actor
+                if net.members == 1:   # shared network: just the choosing rows
+                    x = self.normalise_worker(k, step.worker_obs[k][e, i])
+                    logits = net(torch.from_numpy(x).unsqueeze(0))[0].numpy()
+                else:                  # one network per agent: dense over the envs that hold a chooser
+                    rows, inv = np.unique(e, return_inverse=True)
+                    x = self.normalise_worker(k, step.worker_obs[k][rows])
+                    logits = self.worker_forward(k, "actor", torch.from_numpy(x)).numpy()[inv, i]
+                actions[e, i] = sample_masked(logits, step.worker_mask[k][e, i], rng, greedy)
             step.actions[k] = actions
         return step
 
-    def _assign_zones(self, step: ActStep, mask, manager_obs, generator, greedy) -> None:
+    def _assign_zones(self, step: ActStep, mask, manager_obs, rng, greedy) -> None:
         kinds = self.spec.kinds
-        K = next(iter(mask.values())).shape[0]
         chooser_all = np.concatenate([step.choosers[k] for k in kinds], 1)          # [K, W]
         envs = np.flatnonzero(chooser_all.any(1))
         for k in kinds:
@@ -158,16 +164,15 @@ class Learner(nn.Module):
             return
         zmask = np.concatenate([zone_mask(mask[k][envs], self.zone_tables[k]) for k in kinds], 1)  # [E, W, Z]
         chosen = chooser_all[envs]
-        zmask = zmask & chosen[..., None]
+        zmask &= chosen[..., None]
         mobs = np.stack([np.asarray(manager_obs(int(e)), np.float32) for e in envs])
         logits, _ = self.manager(torch.from_numpy(self.normalise_manager(mobs)))
-        m = torch.from_numpy(zmask | ~chosen[..., None])
-        z = (logits.masked_fill(~m, float("-inf")).argmax(-1) if greedy
-             else sample_masked(logits, m, generator)).numpy()
-        z = np.where(chosen, z, -1)
+        j, w = np.nonzero(chosen)
+        z = np.full(chosen.shape, -1, np.int64)
+        z[j, w] = sample_masked(logits.numpy()[j, w], zmask[j, w], rng, greedy)
         offset = 0
         for k in kinds:
             n = self.spec.n_agents[k]
             step.zones[k][envs] = z[:, offset:offset + n]
             offset += n
-        step.decisions = [(int(e), mobs[j], z[j], zmask[j]) for j, e in enumerate(envs)]
+        step.decisions = [(int(e), mobs[r], z[r], zmask[r]) for r, e in enumerate(envs)]

@@ -152,12 +152,15 @@ def masked_entropy(logp: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
     return -(safe.exp() * safe * mask).sum(-1)
 
 
-def sample_masked(logits: torch.Tensor, mask: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
-    """Gumbel-max sample; masked entries stay -inf, so they can never win the argmax.
+def sample_masked(logits: np.ndarray, mask: np.ndarray, rng: np.random.Generator,
+                  greedy: bool = False) -> np.ndarray:
+    """Sample rows of a masked categorical by Gumbel-max (numpy: acting batches are tiny).
 
-    Rows whose mask is all False return 0 (callers never ask for those).
+    Masked entries score -inf, so they can never win the argmax, however large
+    their logits. ``greedy`` takes the argmax of the masked logits instead.
     """
-    u = torch.rand(logits.shape, generator=generator).clamp_(min=1e-20, max=1.0 - 1e-7)
-    gumbel = -torch.log(-torch.log(u))
-    scores = (logits + gumbel).masked_fill(~mask, NEG_INF)
+    scores = logits.astype(np.float64)
+    if not greedy:
+        scores = scores + rng.gumbel(size=scores.shape)
+    scores[~mask] = -np.inf
     return scores.argmax(-1)

@@ -32,7 +32,7 @@ class TrainedPolicy:
         self.config = config
         self.greedy = greedy
         self.source = source
-        self.generator = torch.Generator().manual_seed(0)
+        self.rng = np.random.default_rng(0)
         self.env: Any = None
 
     @property
@@ -47,7 +47,7 @@ class TrainedPolicy:
                                  f"actions {self.model.spec.n_actions}); got agents {spec.n_agents}, "
                                  f"obs {spec.obs_dim}, actions {spec.n_actions}")
         self.env = env
-        self.generator.manual_seed(0 if seed is None else int(seed))
+        self.rng = np.random.default_rng(0 if seed is None else int(seed))
 
     def act(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         if self.env is None:
@@ -57,7 +57,7 @@ class TrainedPolicy:
         o = {k: np.asarray(obs[k], np.float32)[None] for k in kinds}
         deciding = {k: np.ones(m[k].shape[:2], bool) for k in kinds}
         with torch.no_grad():
-            step = self.model.act(o, m, deciding, lambda e: self.env.manager_obs(), self.generator,
+            step = self.model.act(o, m, deciding, lambda e: self.env.manager_obs(), self.rng,
                                   greedy=self.greedy)
         return {k: step.actions[k][0] for k in kinds}
 

@@ -47,6 +47,7 @@ from warehouse.errors import WarehouseError
 from warehouse.learn.buffers import KindBuffer
 from warehouse.learn.checkpoint import load_checkpoint, save_checkpoint
 from warehouse.learn.config import TrainConfig
+from warehouse.learn.envpool import EnvPool
 from warehouse.learn.gae import gae, link_chains
 from warehouse.learn.losses import manager_loss, worker_loss
 from warehouse.learn.manager import ManagerBuffer
@@ -54,13 +55,14 @@ from warehouse.learn.model import EnvSpec, Learner
 from warehouse.learn.networks import clip_per_member
 
 # Config fields that may change when a run resumes (they do not change what is learnt).
-RESUMABLE_CHANGES = ("episodes", "progress", "tensorboard", "checkpoint_every", "threads", "final_window")
+RESUMABLE_CHANGES = ("episodes", "progress", "tensorboard", "checkpoint_every", "threads", "final_window", "env_workers")
 
 CSV_FIELDS = ("episode", "env_steps", "pick_rate", "episode_steps", "updates", "sps", "wall_s",
               "loss_policy", "loss_value", "entropy", "loss_seac_policy", "loss_seac_value",
               "seac_importance_weight", "loss_manager_policy", "loss_manager_value", "manager_entropy")
 
 DEFAULT_UPDATE_EVERY = {"gtp": 250, "ptg": 100}
+SAMPLER_STREAM = 0x5A4D  # keeps the action sampler's stream apart from the episode seeds
 
 
 def episode_seed(run_seed: int, episode: int) -> int:
@@ -109,15 +111,15 @@ class Trainer:
         self.on_episodes = on_episodes
         torch.set_num_threads(cfg.threads)
         factory = env_factory or (lambda: make_env_from_layout(cfg.layout))
-        self.envs = [factory() for _ in range(cfg.envs)]
-        self.spec = EnvSpec.of(self.envs[0])
-        paradigm = getattr(self.envs[0], "paradigm", None)
+        self.pool = EnvPool(factory, cfg.envs, EnvSpec.of, workers=cfg.env_workers, manager_obs=cfg.hierarchical)
+        self.spec = self.pool.spec
+        paradigm = getattr(self.pool.first_env, "paradigm", None)
         self.update_every = cfg.update_every or DEFAULT_UPDATE_EVERY.get(paradigm, 100)
 
         torch.manual_seed(cfg.seed)
         self.model = Learner(cfg, self.spec)
         self.opt = torch.optim.Adam(self.model.parameters(), lr=cfg.lr, eps=cfg.adam_eps)
-        self.sampler = torch.Generator().manual_seed(cfg.seed)
+        self.sampler = np.random.default_rng([cfg.seed, SAMPLER_STREAM])   # action sampling (Gumbel-max)
         self.episodes = 0
         self.env_steps = 0
         self.updates = 0
@@ -183,6 +185,7 @@ class Trainer:
             self.save()
         finally:
             self._restore_signal_handlers(old_handlers)
+            self.close()
             bar.close()
             csv_file.close()
             if tb is not None:
@@ -194,22 +197,17 @@ class Trainer:
 
     def _run_episodes(self, n_run: int) -> tuple[np.ndarray, np.ndarray]:
         """Run episodes ``self.episodes .. + n_run`` in lockstep, learning as they go."""
-        cfg, spec, kinds = self.cfg, self.spec, self.spec.kinds
+        cfg, kinds, a = self.cfg, self.spec.kinds, self.pool.a
         K = cfg.envs
-        obs = {k: np.zeros((K, spec.n_agents[k], spec.obs_dim[k]), np.float32) for k in kinds}
-        mask = {k: np.zeros((K, spec.n_agents[k], spec.n_actions[k]), bool) for k in kinds}
-        deciding = {k: np.zeros((K, spec.n_agents[k]), bool) for k in kinds}
-        reward = {k: np.zeros((K, spec.n_agents[k]), np.float32) for k in kinds}
-        active = np.zeros(K, bool)
+        self.pool.reset({e: episode_seed(cfg.seed, self.episodes + e) for e in range(n_run)})
+        active = np.arange(K) < n_run
         rates, lengths = np.zeros(K), np.zeros(K, np.int64)
-        for e in range(n_run):
-            self._store(e, self.envs[e].reset(seed=episode_seed(cfg.seed, self.episodes + e)), obs, mask, deciding, reward)
-            active[e] = True
+        obs = {k: a[f"obs/{k}"] for k in kinds}      # views of the pool's arrays, refreshed by every step
+        mask = {k: a[f"mask/{k}"] for k in kinds}
         t = 0
         while active.any():
-            for k in kinds:
-                deciding[k] &= active[:, None]
-            step = self.model.act(obs, mask, deciding, lambda e: self.envs[e].manager_obs(), self.sampler)
+            deciding = {k: a[f"deciding/{k}"] & active[:, None] for k in kinds}
+            step = self.model.act(obs, mask, deciding, lambda e: a["manager_obs"][e], self.sampler)
             goal_of = self._manager_decisions(step, t)
             for k in kinds:
                 ch = step.choosers[k]
@@ -218,33 +216,21 @@ class Trainer:
                     self.mbuf.add_rewards(ids, rets)
                 self.bufs[k].open_new(ch, step.worker_obs[k], step.worker_mask[k], step.actions[k],
                                       goal_of.get(k))
-            finished = []
-            for e in np.flatnonzero(active).tolist():
-                batch = self.envs[e].step({k: step.actions[k][e] for k in kinds})
-                self._store(e, batch, obs, mask, deciding, reward)
-                if batch.done:
-                    finished.append(e)
+            self.pool.step(step.actions, active)
             for k in kinds:
-                self.bufs[k].accumulate(reward[k], cfg.gamma, active)
+                self.bufs[k].accumulate(a[f"reward/{k}"], cfg.gamma, active)
             lengths[active] += 1
             self.env_steps += int(active.sum())
             t += 1
-            for e in finished:
+            for e in np.flatnonzero(active & a["done"]).tolist():
                 active[e] = False
-                rates[e] = float(self.envs[e].pick_rate())
+                rates[e] = float(a["pick_rate"][e])
                 self._end_episode(e)
             self.rollout_steps += 1
             if self.rollout_steps >= self.update_every and active.any():
                 self._update()
         self._update()
         return rates[:n_run], lengths[:n_run]
-
-    def _store(self, e, batch, obs, mask, deciding, reward) -> None:
-        for k in self.spec.kinds:
-            obs[k][e] = batch.obs[k]
-            mask[k][e] = batch.mask[k] != 0
-            deciding[k][e] = batch.deciding[k]
-            reward[k][e] = batch.reward[k]
 
     def _manager_decisions(self, step, t: int) -> dict[str, np.ndarray]:
         """Record the manager's decisions; returns, per kind, the record id that set each new goal."""
@@ -327,6 +313,10 @@ class Trainer:
         for key, val in stats.items():
             self._stats.setdefault(key, []).append(val)
 
+    def close(self) -> None:
+        """Stop env worker processes (if any)."""
+        self.pool.close()
+
     # ---- checkpoints, resume ---------------------------------------------------------------
     def state(self) -> dict[str, Any]:
         return {
@@ -334,7 +324,7 @@ class Trainer:
             "env_spec": self.spec.to_dict(),
             "model": self.model.state_dict(),
             "optimizer": self.opt.state_dict(),
-            "rng": {"torch": torch.get_rng_state(), "sampler": self.sampler.get_state()},
+            "rng": {"torch": torch.get_rng_state(), "sampler": self.sampler.bit_generator.state},
             "counters": {"episodes": self.episodes, "env_steps": self.env_steps, "updates": self.updates,
                          "wall_s": self.wall_s, "update_every": self.update_every},
             "pick_rates": list(self.pick_rates),
@@ -352,7 +342,7 @@ class Trainer:
         self.model.load_state_dict(ckpt["model"])
         self.opt.load_state_dict(ckpt["optimizer"])
         torch.set_rng_state(ckpt["rng"]["torch"])
-        self.sampler.set_state(ckpt["rng"]["sampler"])
+        self.sampler.bit_generator.state = dict(ckpt["rng"]["sampler"])
         c = ckpt["counters"]
         self.episodes, self.env_steps, self.updates = int(c["episodes"]), int(c["env_steps"]), int(c["updates"])
         self.wall_s = float(c["wall_s"])
@@ -372,13 +362,14 @@ class Trainer:
 
     # ---- run-folder files -------------------------------------------------------------------
     def _config_record(self) -> dict[str, Any]:
-        env = self.envs[0]
+        env = self.pool.first_env
         layout = getattr(env, "layout", None)
         return {**self.cfg.to_dict(), "update_every_resolved": self.update_every,
                 "paradigm": getattr(env, "paradigm", None),
                 "layout_name": getattr(layout, "name", None),
                 "layout_source_hash": getattr(layout, "source_hash", None),
                 "env_spec": {k: v for k, v in self.spec.to_dict().items() if k != "action_zone"},
+                "env_workers_resolved": self.pool.workers,
                 "torch": torch.__version__}
 
     def _open_progress(self):
