@@ -244,7 +244,8 @@ def _run_ray(jobs: list[Job], address: str | None) -> Iterator[dict]:
         raise WarehouseError("the Ray backend needs ray: pip install 'warehouse-picking[distributed]'") from None
     started_here = False
     if not ray.is_initialized():
-        ray.init(address=address, include_dashboard=False, log_to_driver=False)
+        extra = {"include_dashboard": False} if address in (None, "local") else {}
+        ray.init(address=address, log_to_driver=False, **extra)
         started_here = True
     try:
         # Workers started from a source checkout must find the package too.
