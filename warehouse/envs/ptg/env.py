@@ -220,6 +220,7 @@ class PTGEnv:
 
     # ---------------------------------------------------------- observations
     def _agent_blocks(self) -> np.ndarray:
+        self.sim.flush_rows()
         return self.sim.blk
 
     def _order_blocks(self) -> np.ndarray:
@@ -229,6 +230,7 @@ class PTGEnv:
         sim = self.sim
         V = sim.V
         A = O.AGENT_DIM
+        sim.flush_rows()
         blk = sim.blk
         flat = blk.reshape(1, -1)
         na = flat.shape[1]

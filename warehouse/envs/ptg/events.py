@@ -62,6 +62,7 @@ class PTGSim:
         # Agent blocks of the observations (observations.py), one row per agent, AGVs first;
         # the order blocks live wherever the env points ``order_feat_out`` (its obs buffer).
         self.blk = np.zeros((self.V + self.P, 6), dtype=np.float32)
+        self._dirty: set[int] = set()
         self.order_feat_out = np.zeros((self.V, 3 + 3 * self.K), dtype=np.float32)
         self._dl = self.dist.tolist()           # Python lists: fast scalar look-ups
         self._di = self.dist_index.tolist()
@@ -71,15 +72,21 @@ class PTGSim:
         self._lf = [tuple(r) for r in feat.tolist()]
 
     def _row(self, i: int) -> None:
-        """Refresh agent ``i``'s observation block from the state arrays."""
-        cur = self.cur[i]
-        tgt = self.tgt[i]
+        """Mark agent ``i``'s observation block stale (``flush_rows`` refreshes it)."""
+        self._dirty.add(i)
+
+    def flush_rows(self) -> None:
+        """Refresh the stale agent blocks from the state arrays."""
+        if not self._dirty:
+            return
         lf = self._lf
-        if i < self.V:
-            flags = AGV_FLAGS[self.agv_state[i]]
-        else:
-            flags = PICKER_FLAGS[self.pk_state[i - self.V]]
-        self.blk[i] = (*lf[cur], *lf[cur if tgt < 0 else tgt], *flags)
+        V = self.V
+        cur_all, tgt_all = self.cur.tolist(), self.tgt.tolist()
+        for i in self._dirty:
+            cur, tgt = cur_all[i], tgt_all[i]
+            flags = AGV_FLAGS[self.agv_state[i]] if i < V else PICKER_FLAGS[self.pk_state[i - V]]
+            self.blk[i] = (*lf[cur], *lf[cur if tgt < 0 else tgt], *flags)
+        self._dirty.clear()
 
     # ------------------------------------------------------------------ reset
     def reset(self, orders_locs: list[np.ndarray], orders_units: list[np.ndarray],
@@ -147,8 +154,8 @@ class PTGSim:
 
         for v in range(V):
             self._assign_next_order(v)
-        for i in range(V + P):
-            self._row(i)
+        self._dirty = set(range(V + P))
+        self.flush_rows()
 
     # ------------------------------------------------------------ primitives
     def travel_m(self, a: int, b: int) -> float:
