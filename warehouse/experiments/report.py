@@ -51,6 +51,11 @@ class RunRecord:
     error: str | None = None
     paradigm: str | None = None  # from config.json, else from the layout name
 
+    @property
+    def n_episodes(self) -> int:
+        """Episodes the run has: final.json's count when finished, else progress.csv's rows."""
+        return int(self.final.get("episodes", len(self.pick_rate))) if self.status == "done" else len(self.pick_rate)
+
 
 def _identify(folder: Path) -> tuple[str, str, int] | None:
     spec = read_json(folder / "spec.json")
@@ -205,6 +210,14 @@ def render_markdown(rep: Report, roots: Sequence[str | Path], figures: dict[str,
     if t.partial:
         lines.append("\\* = includes unfinished runs, scored on their progress so far.")
     lines.append("")
+    budgets: dict[str, set[int]] = {}
+    for r in rep.records:
+        if r.score is not None:
+            budgets.setdefault(r.algo, set()).add(r.n_episodes)
+    if budgets:
+        lines += ["Episodes per run (heuristics: evaluation episodes; learners: training episodes; the paper "
+                  "trained 10,000): " + ", ".join(f"{algo_label(a)} {'/'.join(map(str, sorted(budgets[a])))}"
+                                                  for a in t.algos if a in budgets), ""]
     seeds = {(a, lay): len(s) for (a, lay), s in t.seeds.items()}
     if len(set(seeds.values())) > 1:
         lines += ["Seeds per cell: " + ", ".join(f"{algo_label(a)}/{layout_label(lay)} {n}"
