@@ -6,6 +6,7 @@
 #include <utility>
 #include <vector>
 
+#include "chains.hpp"
 #include "ids.hpp"
 #include "lengths.hpp"
 #include "parallel.hpp"
@@ -144,32 +145,16 @@ void dijkstra_row(const CsrGraph& g, std::int32_t src, const Targets& tg, Worksp
     }
 }
 
-}  // namespace
-
-RowMatrixXd distance_matrix(const CsrGraph& g, const std::int32_t* sources, std::int64_t n_sources,
-                            const std::int32_t* targets, std::int64_t n_targets, int threads) {
-    validate_csr(g);
-    if (n_sources < 0 || n_targets < 0) throw std::invalid_argument("negative sources/targets count");
-    detail::check_ids("sources", sources, n_sources, g.n);
-    detail::check_ids("targets", targets, n_targets, g.n);
-
-    RowMatrixXd out(n_sources, n_targets);
-    if (n_sources == 0 || n_targets == 0) return out;
-
-    Targets tg{targets, n_targets, std::vector<std::uint8_t>(g.n, 0)};
-    for (std::int64_t j = 0; j < n_targets; ++j) {
-        if (!tg.is_target[targets[j]]) ++tg.distinct;
-        tg.is_target[targets[j]] = 1;
-    }
-
-    const detail::LengthModel lm = detail::length_model(g);
+// Runs one search per node of `from` (count of them) and writes row r of the
+// row-major [count, tg.count] buffer `rows`.
+void search_rows(const CsrGraph& g, const detail::LengthModel& lm, const Targets& tg, const std::int32_t* from,
+                 std::int64_t count, int threads, double* rows) {
     using detail::SearchKind;
     // Rough cost per full search (ns): ~5 per node visit and ~2 per edge scan for
     // BFS, twice that for Dial's buckets, about four times for the binary heap.
     const double factor = lm.kind == SearchKind::Bfs ? 1.0 : lm.kind == SearchKind::Dial ? 2.0 : 4.0;
     const double per_search = (5.0 * g.n + 2.0 * g.m) * factor;
-    const int workers = detail::resolve_workers(threads, n_sources, per_search * n_sources);
-
+    const int workers = detail::resolve_workers(threads, count, per_search * count);
     std::vector<Workspace> spaces(workers);
     for (auto& ws : spaces) {
         if (lm.kind == SearchKind::Bfs) {
@@ -182,12 +167,69 @@ RowMatrixXd distance_matrix(const CsrGraph& g, const std::int32_t* sources, std:
             ws.settled.assign(g.n, 0);
         }
     }
-    detail::parallel_for(n_sources, workers, [&](std::int64_t i, int w) {
-        double* row = out.data() + i * n_targets;
+    detail::parallel_for(count, workers, [&](std::int64_t i, int w) {
+        double* row = rows + i * tg.count;
         switch (lm.kind) {
-            case SearchKind::Bfs: bfs_row(g, sources[i], lm.unit, tg, spaces[w], row); break;
-            case SearchKind::Dial: dial_row(g, lm, sources[i], tg, spaces[w], row); break;
-            case SearchKind::Heap: dijkstra_row(g, sources[i], tg, spaces[w], row); break;
+            case SearchKind::Bfs: bfs_row(g, from[i], lm.unit, tg, spaces[w], row); break;
+            case SearchKind::Dial: dial_row(g, lm, from[i], tg, spaces[w], row); break;
+            case SearchKind::Heap: dijkstra_row(g, from[i], tg, spaces[w], row); break;
+        }
+    });
+}
+
+}  // namespace
+
+RowMatrixXd distance_matrix(const CsrGraph& g, const std::int32_t* sources, std::int64_t n_sources,
+                            const std::int32_t* targets, std::int64_t n_targets, int threads) {
+    validate_csr(g);
+    if (n_sources < 0 || n_targets < 0) throw std::invalid_argument("negative sources/targets count");
+    detail::check_ids("sources", sources, n_sources, g.n);
+    detail::check_ids("targets", targets, n_targets, g.n);
+    if (threads < 0) throw std::invalid_argument("threads must be >= 0 (0 = all hardware threads)");
+
+    RowMatrixXd out(n_sources, n_targets);
+    if (n_sources == 0 || n_targets == 0) return out;
+
+    Targets tg{targets, n_targets, std::vector<std::uint8_t>(g.n, 0)};
+    for (std::int64_t j = 0; j < n_targets; ++j) {
+        if (!tg.is_target[targets[j]]) ++tg.distinct;
+        tg.is_target[targets[j]] = 1;
+    }
+    const detail::LengthModel lm = detail::length_model(g);
+
+    // Aisle graphs: search from the few junctions the sources exit through, then
+    // combine (chains.hpp). Only worth planning for many sources.
+    constexpr std::int64_t kMinChainSources = 32;
+    detail::ChainPlan plan;
+    if (n_sources >= kMinChainSources) plan = detail::plan_chains(g, sources, n_sources);
+    if (!plan.use) {
+        search_rows(g, lm, tg, sources, n_sources, threads, out.data());
+        return out;
+    }
+    const auto n_junctions = static_cast<std::int64_t>(plan.junctions.size());
+    std::vector<double> from_junction(static_cast<std::size_t>(n_junctions) * n_targets);
+    search_rows(g, lm, tg, plan.junctions.data(), n_junctions, threads, from_junction.data());
+
+    // Target slots of each node, for the along-chain hits (targets may repeat).
+    std::vector<std::int64_t> slot_begin(g.n + 1, 0);
+    for (std::int64_t j = 0; j < n_targets; ++j) ++slot_begin[targets[j] + 1];
+    for (std::int64_t v = 0; v < g.n; ++v) slot_begin[v + 1] += slot_begin[v];
+    std::vector<std::int64_t> slots(n_targets), fill(slot_begin.begin(), slot_begin.end() - 1);
+    for (std::int64_t j = 0; j < n_targets; ++j) slots[fill[targets[j]]++] = j;
+
+    const int workers = detail::resolve_workers(threads, n_sources, 1.0 * n_sources * n_targets * 2);
+    detail::parallel_for(n_sources, workers, [&](std::int64_t i, int) {
+        double* row = out.data() + i * n_targets;
+        std::fill(row, row + n_targets, kInf);
+        for (std::int64_t k = plan.exit_begin[i]; k < plan.exit_begin[i + 1]; ++k) {
+            const double c = plan.exit_cost[k];
+            const double* t = from_junction.data() + plan.exit_junction[k] * n_targets;
+            for (std::int64_t j = 0; j < n_targets; ++j) row[j] = std::min(row[j], c + t[j]);
+        }
+        for (std::int64_t k = plan.direct_begin[i]; k < plan.direct_begin[i + 1]; ++k) {
+            const std::int32_t v = plan.direct_node[k];
+            for (std::int64_t q = slot_begin[v]; q < slot_begin[v + 1]; ++q)
+                row[slots[q]] = std::min(row[slots[q]], plan.direct_cost[k]);
         }
     });
     return out;

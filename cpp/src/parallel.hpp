@@ -20,8 +20,9 @@ constexpr double kMinParallelNs = 5e6;
 
 inline int resolve_workers(int requested, std::int64_t items, double estimated_ns) {
     if (requested < 0) throw std::invalid_argument("threads must be >= 0 (0 = all hardware threads)");
-    int hw = requested == 0 ? static_cast<int>(std::thread::hardware_concurrency()) : requested;
-    if (hw < 1) hw = 1;
+    // Never more threads than the hardware has: more would only add switching.
+    const int hardware = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+    const int hw = requested == 0 ? hardware : std::min(requested, hardware);
     if (estimated_ns < kMinParallelNs) return 1;
     return static_cast<int>(std::max<std::int64_t>(1, std::min<std::int64_t>(hw, items)));
 }

@@ -30,7 +30,10 @@ void validate_csr(const CsrGraph& g);
 // dist[i, j] = shortest distance from sources[i] to targets[j]; +inf when
 // unreachable. Breadth-first search when all lengths are equal, binary-heap
 // Dijkstra otherwise. threads: 0 = hardware concurrency; the work is split over
-// sources only when it is estimated to take more than a few milliseconds.
+// sources only when it is estimated to take more than a few milliseconds, and
+// never over more threads than the hardware has. On aisle graphs (mostly
+// two-neighbour chains) it searches from the chain junctions instead of from
+// every source and combines (src/chains.hpp); results agree to rounding.
 RowMatrixXd distance_matrix(const CsrGraph& g, const std::int32_t* sources, std::int64_t n_sources,
                             const std::int32_t* targets, std::int64_t n_targets, int threads = 0);
 
