@@ -171,3 +171,10 @@ def test_single_seed_cells_say_so_instead_of_a_zero_interval(tmp_path):
     assert "(n=1)" in md and "± 0.0" not in md
     mean, half = table.parse_markdown(md)[("IAC", "PTG Small")]
     assert mean == pytest.approx(t.cell("iac", "ptg_small").point, abs=0.051) and np.isnan(half)
+
+
+@pytest.mark.parametrize("fmt, probe", [("csv", "algo,layout,mean"), ("json", '"cells"'), ("latex", r"\pm"),
+                                        ("markdown", "| HSEAC |")])
+def test_cli_formats(fmt, probe, capsys):
+    assert main(["report", str(TINY), "--reps", "200", "--format", fmt]) == 0
+    assert probe in capsys.readouterr().out

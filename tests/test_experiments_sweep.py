@@ -250,3 +250,13 @@ def test_read_progress_drops_only_a_torn_last_line(tmp_path):
     p.write_text("episode,pick_rate\n1,10.0\n2\n")
     assert read_progress(p) == [{"episode": "1", "pick_rate": "10.0"}]
     assert read_progress(tmp_path / "missing.csv") == []
+
+
+def test_a_heuristic_run_refuses_to_resume_under_a_different_config(tmp_path):
+    grid = Grid(algos=("cta",), layouts=(GTP_TINY,), seeds=(0,), episodes=2)
+    assert run_sweep(grid, tmp_path, workers=1, echo=None).ok
+    (tmp_path / "gtp_tiny/cta/seed_0/final.json").unlink()
+    other = Grid(algos=("cta",), layouts=(GTP_TINY,), seeds=(0,), episodes=2,
+                 options={"env_kwargs": {"max_steps": 50}})
+    res = run_sweep(other, tmp_path, workers=1, echo=None)
+    assert res.summary()["failed"] == 1 and "different config (options changed)" in res.failed[0].error

@@ -293,13 +293,15 @@ def heuristic_runner(spec: RunSpec, run_dir: Path) -> dict:
     layout = getattr(env, "layout", None)
     paradigm = getattr(layout, "paradigm", None) or getattr(env, "paradigm", None)
     policy = make_policy(spec.algo, paradigm=paradigm, **spec.options.get("policy_kwargs", {}))
-    write_json_atomic(run_dir / "config.json", {
+    config = {
         "runner": "heuristic", "algo": spec.algo, "policy": spec.algo, "layout": spec.layout,
         "layout_key": spec.layout_key, "layout_name": getattr(layout, "name", None), "paradigm": paradigm,
         "source_hash": getattr(layout, "source_hash", None), "seed": spec.seed, "episodes": spec.episodes,
         "episode_seeds": "numpy SeedSequence([seed, episode]).generate_state(1, uint32)[0], episode 0-based",
         "options": spec.options,
-    })
+    }
+    _check_same_run(run_dir, config, ignore=("episodes",))
+    write_json_atomic(run_dir / "config.json", config)
     with ProgressLog(run_dir / "progress.csv", PROGRESS_FIELDS, max_rows=spec.episodes) as log:
         rates = [float(r["pick_rate"]) for r in log.rows]
         env_steps = int(log.rows[-1]["env_steps"]) if log.rows else 0
@@ -323,6 +325,17 @@ def heuristic_runner(spec: RunSpec, run_dir: Path) -> dict:
                           pick_rate_std=float(np.std(rates)))
     write_json_atomic(run_dir / "final.json", final)
     return final
+
+
+def _check_same_run(run_dir: Path, config: dict, ignore: tuple[str, ...]) -> None:
+    """Refuse to resume a folder whose partial results came from a different config."""
+    old = read_json(run_dir / "config.json")
+    if not old or not (run_dir / "progress.csv").exists():
+        return
+    changed = sorted(k for k in set(old) | set(config) if k not in ignore and old.get(k) != config.get(k))
+    if changed:
+        raise ValueError(f"{run_dir} holds results of a different config ({', '.join(changed)} changed); "
+                         "use another --out or remove the folder")
 
 
 def _read_jsonl(path: Path) -> list[dict]:
