@@ -120,6 +120,55 @@ def test_distance_matrix_hypothesis(n, edges):
     np.testing.assert_allclose(_core.distance_matrix(indptr, indices, lengths, nodes, nodes), ref)
 
 
+def aisle_graph(rng, n_junctions, mode):
+    """Junctions joined by chains (aisles), some one-way, plus a dead-end spur and a loose cycle."""
+    edges = []
+    n = n_junctions
+
+    def link(a, b, how):
+        if how != 2:
+            edges.append((a, b))
+        if how != 1:
+            edges.append((b, a))
+
+    for _ in range(2 * n_junctions):
+        a, b = rng.integers(0, n_junctions, 2)
+        how = rng.choice(3, p=[0.7, 0.15, 0.15])
+        prev = a
+        for _ in range(rng.integers(0, 8)):
+            link(prev, n, how)
+            prev, n = n, n + 1
+        link(prev, b, how)
+    link(0, n, 0)
+    link(n, n + 1, 1)
+    n += 2
+    for k in range(4):
+        link(n + k, n + (k + 1) % 4, 0)
+    n += 4
+    src = np.array([e[0] for e in edges])
+    dst = np.array([e[1] for e in edges], dtype=np.int32)
+    lengths = np.ones(len(edges)) if mode == "unit" else rng.choice(LENGTHS["dyadic"], len(edges))
+    order = np.lexsort((dst, src))
+    src, dst, lengths = src[order], dst[order], lengths[order]
+    indptr = np.searchsorted(src, np.arange(n + 1)).astype(np.int32)
+    return indptr, dst, lengths, csr_matrix((lengths, dst, indptr), shape=(n, n))
+
+
+@pytest.mark.parametrize("mode", ["unit", "dyadic"])
+def test_distance_matrix_aisle_graphs(mode):
+    # Many sources on two-neighbour chains: distance_matrix searches from the chain
+    # junctions and combines; results must still equal scipy's.
+    rng = np.random.default_rng(21)
+    for _ in range(30):
+        indptr, indices, lengths, mat = aisle_graph(rng, int(rng.integers(3, 10)), mode)
+        n = len(indptr) - 1
+        sources = rng.permutation(n).astype(np.int32)
+        targets = rng.integers(0, n, n // 2 + 1).astype(np.int32)
+        got = _core.distance_matrix(indptr, indices, lengths, sources, targets)
+        ref = dijkstra(mat, directed=True, indices=sources)[:, targets]
+        np.testing.assert_allclose(got, ref, rtol=1e-12)
+
+
 # --------------------------------------------------------------------------- shortest_paths
 def test_shortest_paths_valid_and_optimal(graph):
     indptr, indices, lengths, mat = graph

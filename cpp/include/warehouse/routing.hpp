@@ -28,8 +28,9 @@ struct CsrGraph {
 void validate_csr(const CsrGraph& g);
 
 // dist[i, j] = shortest distance from sources[i] to targets[j]; +inf when
-// unreachable. Breadth-first search when all lengths are equal, binary-heap
-// Dijkstra otherwise. threads: 0 = hardware concurrency; the work is split over
+// unreachable. Breadth-first search when all lengths are equal, Dial's bucket
+// queue when they share a small quantum, binary-heap Dijkstra otherwise
+// (src/lengths.hpp). threads: 0 = hardware concurrency; the work is split over
 // sources only when it is estimated to take more than a few milliseconds, and
 // never over more threads than the hardware has. On aisle graphs (mostly
 // two-neighbour chains) it searches from the chain junctions instead of from
