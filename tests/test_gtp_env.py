@@ -118,12 +118,13 @@ def test_render_modes():
 
 
 def test_cta_well_above_random(small):
-    env = GtpEnv(small, max_steps=250)
+    env = GtpEnv(small)
     rates = {}
     for name in ("cta", "random"):
         r = []
-        for seed in range(2):
+        for seed in range(4):
             _rollout(env, make_policy(name), seed=seed)
             r.append(env.pick_rate())
         rates[name] = np.mean(r)
-    assert rates["cta"] > 1.2 * rates["random"] and rates["cta"] > 35
+    # 100-episode means: CTA 53.7, random 36.9 lines/h (benchmarks/results/gtp_cta_fidelity.txt)
+    assert rates["cta"] > rates["random"] + 8 and rates["cta"] > 45

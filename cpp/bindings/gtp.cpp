@@ -38,7 +38,7 @@ py::array_t<T> to_np(const std::vector<T>& v) {
 
 py::tuple counters(const GtpCounters& c) {
     return py::make_tuple(c.clashes, c.stucks, c.agv_dist, c.picker_dist, c.agv_moves, c.picker_moves, c.loads,
-                          c.unloads);
+                          c.unloads, c.agv_idle, c.picker_idle, c.invalid, c.deliverers);
 }
 
 }  // namespace
@@ -76,17 +76,20 @@ void bind_gtp(py::module_& m) {
         })
         .def("set_state", [](GtpKernel& k, const I32& cells, const I32& heads, const I32& reqs, const I32& agvs,
                              const I32& items) { k.set_state(vec(cells), vec(heads), vec(reqs), vec(agvs), vec(items)); })
-        .def("step", [](GtpKernel& k, const I64& actions) {
-            if (actions.size() != k.n) throw py::value_error("GtpKernel.step: need one action per agent");
-            return counters(k.step(actions.data()));
-        })
+        .def("step", [](GtpKernel& k, const I64& agv, const I64& picker, bool enforce_mask) {
+            if (agv.size() != k.cfg.n_agvs || picker.size() != k.cfg.n_pickers)
+                throw py::value_error("GtpKernel.step: need one action per agent of each kind");
+            std::vector<std::int64_t> a(agv.data(), agv.data() + agv.size());
+            a.insert(a.end(), picker.data(), picker.data() + picker.size());
+            return counters(k.step(a.data(), enforce_mask));
+        }, py::arg("agv"), py::arg("picker"), py::arg("enforce_mask") = false)
         .def("deliverers", &GtpKernel::deliverers)
         .def("free_shelves", [](const GtpKernel& k) { return to_np(k.free_shelves()); })
         .def("deliver", &GtpKernel::deliver)
         .def("end_step", &GtpKernel::end_step)
         .def("plan_length", &GtpKernel::plan_length)
         .def("mode", &GtpKernel::mode)
-        .def("write_outputs", [](const GtpKernel& k, py::array source, py::array mask_agv, py::array mask_picker,
+        .def("write_outputs", [](GtpKernel& k, py::array source, py::array mask_agv, py::array mask_picker,
                                  py::array reward, py::array busy, py::array empty) {
             k.write_outputs(out_buffer<float>("source", source, k.cfg.source_size),
                             out_buffer<std::int8_t>("mask_agv", mask_agv, static_cast<py::ssize_t>(k.cfg.n_agvs) * k.n_actions),

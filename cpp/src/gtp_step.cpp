@@ -441,17 +441,37 @@ void GtpKernel::execute(GtpCounters& c) {
     }
 }
 
-GtpCounters GtpKernel::step(const std::int64_t* actions) {
-    for (std::int32_t i = 0; i < n; ++i)
-        if (actions[i] < 0 || actions[i] >= n_actions)
-            throw std::invalid_argument("GtpKernel.step: action " + std::to_string(actions[i]) + " of agent " +
-                                        std::to_string(i) + " out of range");
+GtpCounters GtpKernel::step(const std::int64_t* in, bool enforce_mask) {
     GtpCounters c;
+    std::vector<std::int64_t> actions(in, in + n);
+    for (std::int32_t i = 0; i < n; ++i) {
+        if (actions[i] < 0 || actions[i] >= n_actions) {
+            const bool agv = i < cfg.n_agvs;
+            throw std::invalid_argument(std::string(agv ? "agv_" : "picker_") +
+                                        std::to_string(agv ? i : i - cfg.n_agvs) + ": action " +
+                                        std::to_string(actions[i]) + " out of range; valid actions are 0.." +
+                                        std::to_string(n_actions - 1));
+        }
+        if (enforce_mask && actions[i] && !busy[i] && !last_mask_.empty() &&
+            !last_mask_[static_cast<std::int64_t>(i) * n_actions + actions[i]]) {
+            actions[i] = 0;
+            ++c.invalid;
+        }
+    }
     reward.assign(n, -0.001);
-    assign(actions, c);
+    assign(actions.data(), c);
     resolve_moves(c);
     resolve_stuck(c);
     execute(c);
+    for (std::int32_t i = 0; i < n; ++i) {
+        const bool still = req[i] == NOOP || req[i] == TOGGLE;
+        if (i < cfg.n_agvs) {
+            c.agv_idle += still;
+            if (carrying[i] >= 0 && delivery_order_[pos[i]] >= 0 && requested[carrying[i]]) ++c.deliverers;
+        } else {
+            c.picker_idle += still;
+        }
+    }
     return c;
 }
 
@@ -494,7 +514,7 @@ void GtpKernel::deliver(std::int32_t agv, std::int32_t new_shelf) {
 
 // -- outputs ----------------------------------------------------------------------------------
 void GtpKernel::write_outputs(float* S, std::int8_t* mask_agv, std::int8_t* mask_picker, float* rew,
-                              std::uint8_t* busy_out, std::uint8_t* empty) const {
+                              std::uint8_t* busy_out, std::uint8_t* empty) {
     const std::int32_t C = cfg.cols, nd = cfg.n_delivery, A = n_actions, na = cfg.n_agvs;
     std::fill(S, S + cfg.source_size, 0.0f);
     for (std::int32_t i = 0; i < n; ++i) {
@@ -548,6 +568,10 @@ void GtpKernel::write_outputs(float* S, std::int8_t* mask_agv, std::int8_t* mask
     pick_row[0] = 1;
     for (std::int32_t p = 0; p < cfg.n_pickers; ++p)
         std::copy(pick_row.begin(), pick_row.end(), mask_picker + static_cast<std::int64_t>(p) * A);
+    last_mask_.resize(static_cast<std::size_t>(n) * A);
+    std::copy(mask_agv, mask_agv + static_cast<std::int64_t>(na) * A, last_mask_.begin());
+    std::copy(mask_picker, mask_picker + static_cast<std::int64_t>(cfg.n_pickers) * A,
+              last_mask_.begin() + static_cast<std::int64_t>(na) * A);
 }
 
 }  // namespace warehouse

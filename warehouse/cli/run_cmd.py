@@ -29,6 +29,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--episodes", type=int, default=100, help="number of episodes (default 100)")
     p.add_argument("--seed", type=int, default=0, help="seed of the first episode (default 0)")
     p.add_argument("--max-steps", type=int, default=None, help="override the layout's episode length")
+    p.add_argument("--env", metavar="KEY=VALUE", action="append", default=[],
+                   help="env constructor option (repeatable), VALUE parsed as JSON when it can be, "
+                        "e.g. --env enforce_mask=false --env path_search=optimal")
     p.add_argument("--out", metavar="DIR", default=None, help="write episodes.csv, episodes.json, summary.json")
     p.add_argument("--json", action="store_true", help="print one JSON object (summary) on stdout")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
@@ -74,11 +77,19 @@ def run(args: argparse.Namespace) -> int:
         raise WarehouseError(f"--episodes must be >= 1, got {args.episodes}")
     layout = load_layout(args.layout)
     kw = {} if args.max_steps is None else {"max_steps": args.max_steps}
+    for item in args.env:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise WarehouseError(f"--env expects KEY=VALUE, got {item!r}")
+        try:
+            kw[key] = json.loads(value)
+        except json.JSONDecodeError:
+            kw[key] = value
     try:
         env = make_env(layout, **kw)
         from warehouse.heuristics import make_policy
         policy = make_policy(args.policy, paradigm=layout.paradigm)
-    except ValueError as exc:
+    except (ValueError, TypeError) as exc:
         raise WarehouseError(str(exc)) from None
 
     def progress(done: int, total: int, stats: dict) -> None:
@@ -90,6 +101,7 @@ def run(args: argparse.Namespace) -> int:
     result.policy = args.policy
     summary = result.summary()
     summary["layout_source"] = str(args.layout)
+    summary["env_options"] = kw
     if args.out:
         out = Path(args.out)
         _atomic_write(out / "episodes.csv", _episodes_csv(result.episodes))

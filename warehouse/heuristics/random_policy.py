@@ -18,12 +18,12 @@ class RandomPolicy:
     def act(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         out = {}
         for kind, m in mask.items():
-            m = m.astype(bool)
-            if not self.include_noop and m.shape[1] > 1:
+            if not self.include_noop and m.shape[-1] > 1:
                 m = m.copy()
-                m[:, 0] = ~m[:, 1:].any(axis=1)
-            # Gumbel-free trick: the argmax of uniform keys over allowed actions is uniform.
-            keys = self._rng.random(m.shape)
-            keys[~m] = -1.0
-            out[kind] = keys.argmax(axis=1).astype(np.int64)
+                m[..., 0] = ~m[..., 1:].any(axis=-1)
+            # argmax of uniform keys over the allowed actions is a uniform choice among them
+            # (the no-op is always allowed, so every row has a positive key)
+            keys = self._rng.random(m.shape, dtype=np.float32)
+            keys *= m
+            out[kind] = keys.argmax(axis=-1)
         return out

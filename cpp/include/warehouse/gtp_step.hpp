@@ -33,6 +33,7 @@ struct GtpConfig {
 struct GtpCounters {
     std::int32_t clashes = 0, stucks = 0, agv_dist = 0, picker_dist = 0;
     std::int32_t agv_moves = 0, picker_moves = 0, loads = 0, unloads = 0;
+    std::int32_t agv_idle = 0, picker_idle = 0, invalid = 0, deliverers = 0;
 };
 
 class GtpKernel {
@@ -42,8 +43,10 @@ public:
     // Agents idle at cells with headings; shelf s on item location s; requests = shelf ids.
     void reset(const std::vector<std::int32_t>& cells, const std::vector<std::int32_t>& headings,
                const std::vector<std::int32_t>& requests);
-    // Phases 1-4 (assign, moves, stuck, execute). actions: [n], 0 = no-op.
-    GtpCounters step(const std::int64_t* actions);
+    // Phases 1-4 (assign, moves, stuck, execute). actions: [n], 0 = no-op. Out-of-range
+    // actions throw (naming the agent); with enforce_mask, an idle agent's action that the
+    // last written mask forbids becomes a no-op (counted in `invalid`).
+    GtpCounters step(const std::int64_t* actions, bool enforce_mask = false);
     // AGVs on a delivery cell carrying a requested shelf, in delivery-location order.
     std::vector<std::int32_t> deliverers() const;
     // Shelves neither requested nor carried, ascending.
@@ -54,7 +57,7 @@ public:
     // Observation source vector, masks [n_agvs * A] / [n_pickers * A], rewards, busy flags,
     // empty-rack flags [n_items].
     void write_outputs(float* source, std::int8_t* mask_agv, std::int8_t* mask_picker, float* reward,
-                       std::uint8_t* busy, std::uint8_t* empty) const;
+                       std::uint8_t* busy, std::uint8_t* empty);
     // Test hook: agents idle at cells/headings, the given requests, shelves lifted onto AGVs.
     void set_state(const std::vector<std::int32_t>& cells, const std::vector<std::int32_t>& headings,
                    const std::vector<std::int32_t>& requests, const std::vector<std::int32_t>& carry_agv,
@@ -90,6 +93,7 @@ private:
     void execute(GtpCounters& c);
 
     std::vector<std::int32_t> item_of_cell_, delivery_order_;
+    std::vector<std::int8_t> last_mask_;  // [n * n_actions], empty until outputs are written
     std::vector<std::int32_t> agv_at_, picker_at_, rep_, pos_start_;
     std::unordered_map<std::uint64_t, std::vector<std::int32_t>> cache_;
 };

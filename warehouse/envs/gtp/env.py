@@ -183,9 +183,9 @@ class GtpEnv:
             raise RuntimeError("call reset() before step()")
         if self._steps >= self.params.max_steps:
             raise RuntimeError("episode is over; call reset()")
-        flat, invalid = self._check_actions(actions)
         if self._kernel is not None:
-            return self._step_cpp(flat, invalid)
+            return self._step_cpp(actions)
+        flat, invalid = self._check_actions(actions)
         flat = flat.tolist()
         core, p = self._core, self.params
         counters = dict.fromkeys(_COUNTERS, 0)
@@ -211,22 +211,29 @@ class GtpEnv:
         rew = {"agv": reward[:na].astype(np.float32), "picker": reward[na:].astype(np.float32)}
         return self._batch(rew, done=done, info=info, elapsed=p.step_seconds)
 
-    def _step_cpp(self, flat: np.ndarray, invalid: int) -> StepBatch:
+    def _step_cpp(self, actions: dict[str, np.ndarray]) -> StepBatch:
         k, p = self._kernel, self.params
-        c = k.step(flat)
-        deliverers = k.deliverers()
-        for agv in deliverers:
-            cands = k.free_shelves()
-            k.deliver(agv, int(cands[self._rng.integers(cands.size)]))
+        na = p.n_agvs
+        try:
+            a, b = np.asarray(actions["agv"]), np.asarray(actions["picker"])
+            fast_ok = (a.shape == (na,) and b.shape == (p.n_pickers,)
+                       and a.dtype.kind in "iu" and b.dtype.kind in "iu")
+        except (KeyError, TypeError):
+            fast_ok = False
+        if not fast_ok:  # the careful checker raises the right error or converts integral floats
+            flat, _ = self._check_actions(actions)
+            a, b = flat[:na], flat[na:]
+        c = k.step(a, b, self.enforce_mask)  # range checks and mask enforcement happen in C++
+        n_deliv = c[11]
+        if n_deliv:
+            for agv in k.deliverers():
+                cands = k.free_shelves()
+                k.deliver(agv, int(cands[self._rng.integers(cands.size)]))
         k.end_step()
         self._steps += 1
-        na = p.n_agvs
-        req = np.asarray(k.req)
-        stationary = (req == 0) | (req == TOGGLE)
-        info = {"deliveries": len(deliverers), "clashes": c[0], "stucks": c[1], "invalid_actions": invalid,
-                "agv_idle": int(stationary[:na].sum()), "picker_idle": int(stationary[na:].sum()),
-                "agv_dist": c[2], "picker_dist": c[3], "agv_moves": c[4], "picker_moves": c[5],
-                "loads": c[6], "unloads": c[7]}
+        info = {"deliveries": n_deliv, "clashes": c[0], "stucks": c[1], "invalid_actions": c[10],
+                "agv_idle": c[8], "picker_idle": c[9], "agv_dist": c[2], "picker_dist": c[3],
+                "agv_moves": c[4], "picker_moves": c[5], "loads": c[6], "unloads": c[7]}
         t = self._totals
         for key, v in info.items():
             t[key] += v
@@ -241,7 +248,7 @@ class GtpEnv:
         self._kernel.write_outputs(self._S, M[:na], M[na:], self._rew, self._busy, self._empty_buf)
         S = self._S
         self._source = S
-        self._empty = self._empty_buf.astype(bool)
+        self._empty = None  # built on demand from _empty_buf
         self._mask = {"agv": M[:na], "picker": M[na:]}
         idle = self._busy == 0
         rew = self._rew
@@ -290,6 +297,8 @@ class GtpEnv:
 
     def empty_racks(self) -> np.ndarray:
         """bool [n_items]: rack locations an AGV may return a shelf to (TA-RWARE's rule)."""
+        if self._empty is None:
+            self._empty = self._empty_buf.astype(bool)
         return self._empty
 
     def episode_stats(self) -> dict[str, float]:
