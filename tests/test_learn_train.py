@@ -256,3 +256,10 @@ def test_env_and_heuristic_code_never_import_torch():
             "assert 'torch' not in sys.modules, 'torch imported'")
     env = {**os.environ, "PYTHONPATH": str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", "")}
     subprocess.run([sys.executable, "-c", code], check=True, env=env, cwd=REPO)
+
+
+def test_env_worker_processes_give_the_same_run(tmp_path):
+    run_toy(toy_config("hseac", episodes=4, envs=3), tmp_path / "inproc")
+    run_toy(toy_config("hseac", episodes=4, envs=3, env_workers=2), tmp_path / "workers")
+    assert_same_params(params(tmp_path / "inproc/checkpoints/latest.pt"), params(tmp_path / "workers/checkpoints/latest.pt"))
+    assert pick_rates(tmp_path / "inproc") == pick_rates(tmp_path / "workers")

@@ -21,6 +21,7 @@ import numpy as np
 import torch
 
 from warehouse.errors import WarehouseError
+from warehouse.learn import is_checkpoint_path  # noqa: F401  (re-exported)
 from warehouse.learn.checkpoint import load_checkpoint
 from warehouse.learn.config import TrainConfig
 from warehouse.learn.model import EnvSpec, Learner
@@ -77,8 +78,3 @@ def load_policy(path: str | Path, *, greedy: bool = False, threads: int | None =
     if threads is not None:
         torch.set_num_threads(threads)
     return TrainedPolicy(model, cfg, greedy=greedy, source=str(path))
-
-
-def is_checkpoint_path(value: str) -> bool:
-    """True when a --policy argument names a checkpoint file rather than a heuristic."""
-    return str(value).endswith(".pt")

@@ -1,0 +1,71 @@
+"""End-to-end training throughput: env steps per second with acting and learning included.
+
+    PYTHONPATH=. python benchmarks/bench_train.py --layout gtp/small --algos iac hseac \
+        --envs 16 --env-workers 0 2 --episodes 32 --out benchmarks/results/train_speed.txt
+
+Each cell trains from scratch for ``--episodes`` episodes into a temporary run
+folder (paper hyperparameters; TensorBoard and the progress bar off) and reports
+the trainer's own steps/s (env steps / wall time of the training loop: env
+stepping, acting, buffer bookkeeping, updates, CSV rows and checkpoints).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--layout", default="gtp/small")
+    p.add_argument("--algos", nargs="+", default=["iac", "seac", "hiac", "hseac"])
+    p.add_argument("--envs", nargs="+", type=int, default=[16])
+    p.add_argument("--env-workers", nargs="+", type=int, default=[0, 2])
+    p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--episodes", type=int, default=32)
+    p.add_argument("--out", default=None, help="append the table to this file")
+    args = p.parse_args()
+
+    import numpy as np
+    import torch
+
+    from warehouse.learn.config import TrainConfig
+    from warehouse.learn.trainer import train
+
+    lines = [f"# {' '.join([Path(sys.argv[0]).as_posix(), *sys.argv[1:]])}",
+             f"# {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {platform.machine()}, "
+             f"{os.cpu_count()} cores, python {platform.python_version()}, torch {torch.__version__}, "
+             f"numpy {np.__version__}; load average before: {os.getloadavg()[0]:.1f}",
+             f"{'layout':12} {'algo':6} {'envs':>4} {'workers':>7} {'episodes':>8} {'env steps':>9} "
+             f"{'updates':>7} {'wall s':>7} {'steps/s':>8} {'load':>5}"]
+    print("\n".join(lines), flush=True)
+    for algo in args.algos:
+        for envs in args.envs:
+            for workers in args.env_workers:
+                tmp = Path(tempfile.mkdtemp(prefix="bench_train_"))
+                try:
+                    cfg = TrainConfig(layout=args.layout, algo=algo, episodes=args.episodes, envs=envs,
+                                      env_workers=workers, threads=args.threads, progress=False,
+                                      tensorboard=False, checkpoint_every=10_000)
+                    res = train(cfg, tmp / "run", resume=False)
+                finally:
+                    shutil.rmtree(tmp, ignore_errors=True)
+                line = (f"{args.layout:12} {algo:6} {envs:>4} {workers:>7} {res['episodes']:>8} "
+                        f"{res['env_steps']:>9} {res['updates']:>7} {res['wall_s']:>7.1f} {res['sps']:>8.0f} "
+                        f"{os.getloadavg()[0]:>5.1f}")
+                lines.append(line)
+                print(line, flush=True)
+    if args.out:
+        with open(args.out, "a") as fh:
+            fh.write("\n".join(lines) + "\n\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
