@@ -260,3 +260,16 @@ def test_a_heuristic_run_refuses_to_resume_under_a_different_config(tmp_path):
                  options={"env_kwargs": {"max_steps": 50}})
     res = run_sweep(other, tmp_path, workers=1, echo=None)
     assert res.summary()["failed"] == 1 and "different config (options changed)" in res.failed[0].error
+
+
+def test_a_crashing_worker_fails_only_its_own_run(tmp_path):
+    grid = synthetic_grid(algos=("iac",), seeds=(0, 1, 2), episodes=10, options={"crash_seeds": [1], "sleep_s": 0.01})
+    res = run_sweep(grid, tmp_path, workers=2, echo=None)
+    assert {o.key: o.status for o in res.outcomes} == {
+        "ptg_small/iac/seed_0": "done", "ptg_small/iac/seed_1": "failed", "ptg_small/iac/seed_2": "done"}
+    assert "worker process died (also when retried alone)" in res.failed[0].error
+    assert (tmp_path / "ptg_small/iac/seed_1/error.txt").exists()
+    ref = run_sweep(synthetic_grid(algos=("iac",), seeds=(0, 2), episodes=10), tmp_path / "ref", workers=1, echo=None)
+    assert ref.ok
+    assert {k: v for k, v in folder_results(tmp_path).items() if not k.startswith("ref/")} == \
+        folder_results(tmp_path / "ref")

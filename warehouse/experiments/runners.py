@@ -232,8 +232,9 @@ def synthetic_runner(spec: RunSpec, run_dir: Path) -> dict:
     """Deterministic fake run: pick rate = level * (1 - exp(-e / tau)) + noise, from (seed, episode) only.
 
     Options: ``sleep_s`` (per episode, to make it killable mid-way), ``fail_seeds``
-    (list of seeds that raise after half their episodes), ``scale`` (pick-rate scale,
-    default 1000 for PTG layouts and 60 otherwise).
+    (seeds that raise after half their episodes), ``crash_seeds`` (seeds whose process
+    dies outright after half their episodes; only sensible in a worker pool),
+    ``scale`` (pick-rate scale, default 1000 for PTG layouts and 60 otherwise).
     """
     run_dir = Path(run_dir)
     opts = spec.options
@@ -249,6 +250,8 @@ def synthetic_runner(spec: RunSpec, run_dir: Path) -> dict:
         for e in range(len(log.rows), spec.episodes):
             if spec.seed in opts.get("fail_seeds", ()) and e >= spec.episodes // 2:
                 raise RuntimeError(f"synthetic failure of seed {spec.seed} at episode {e}")
+            if spec.seed in opts.get("crash_seeds", ()) and e >= spec.episodes // 2:
+                os._exit(17)  # a hard crash (segfault, OOM kill) of the process running the run
             rng = np.random.default_rng([episode_seed(spec.seed, e), zlib.crc32(spec.key.encode())])
             trend = 1.0 - math.exp(-(e + 1) / tau) if learns else 1.0
             rate = level * (0.4 + 0.6 * trend) + rng.normal(0.0, 0.02 * scale)
@@ -382,7 +385,7 @@ def learner_runner(spec: RunSpec, run_dir: Path) -> dict:
     return train(TrainConfig.from_dict(config), Path(run_dir), resume=True)
 
 
-SYNTHETIC_OPTIONS = ("sleep_s", "fail_seeds", "scale")
+SYNTHETIC_OPTIONS = ("sleep_s", "fail_seeds", "crash_seeds", "scale")
 
 
 def check_options(options: dict[str, Any], algos: tuple[str, ...], runner: str | None) -> None:

@@ -204,37 +204,58 @@ def _run_serial(jobs: list[Job]) -> Iterator[dict]:
 
 
 def _run_pool(jobs: list[Job], workers: int) -> Iterator[dict]:
-    """Process pool; if a worker dies (segfault, OOM kill) the pool breaks: the runs it
-    took down are retried once in a fresh pool, then reported failed."""
-    attempts = {spec.key: 0 for spec, _ in jobs}
-    pending = list(jobs)
+    """A process pool. If a worker dies (segfault, OOM kill) the whole pool breaks, taking
+    down the runs it held; those are retried, each alone in its own one-process pool, so
+    the crashing run fails by itself and the others finish."""
     ctx = multiprocessing.get_context("spawn")
-    while pending:
-        broken: list[Job] = []
-        with cf.ProcessPoolExecutor(max_workers=min(workers, len(pending)), mp_context=ctx,
-                                    initializer=_worker_init) as pool:
-            futures = {pool.submit(execute_run, spec.to_dict(), str(folder)): (spec, folder)
-                       for spec, folder in pending}
-            try:
-                for fut in cf.as_completed(futures):
-                    spec, folder = futures[fut]
-                    try:
-                        yield fut.result()
-                    except cf.process.BrokenProcessPool:
-                        attempts[spec.key] += 1
-                        if attempts[spec.key] >= 2:
-                            yield _lost(spec, folder, "the worker process died (twice)")
-                        else:
-                            broken.append((spec, folder))
-            except BaseException:
-                # Stopping (signal, Ctrl-C): queued runs are dropped; running ones get SIGTERM
-                # (learners then checkpoint) and are waited for.
-                for proc in list(getattr(pool, "_processes", {}).values()):
-                    with contextlib.suppress(OSError):
-                        os.kill(proc.pid, signal.SIGTERM)
-                pool.shutdown(wait=True, cancel_futures=True)
-                raise
-        pending = broken
+    suspects: list[Job] = []
+    with cf.ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx,
+                                initializer=_worker_init) as pool:
+        futures = {pool.submit(execute_run, spec.to_dict(), str(folder)): (spec, folder) for spec, folder in jobs}
+        try:
+            for fut in cf.as_completed(futures):
+                try:
+                    yield fut.result()
+                except cf.process.BrokenProcessPool:
+                    suspects.append(futures[fut])
+        except BaseException:
+            _stop_pool(pool)
+            raise
+    if suspects:
+        yield from _run_isolated(sorted(suspects, key=lambda j: jobs.index(j)), workers, ctx)
+
+
+def _run_isolated(jobs: list[Job], workers: int, ctx) -> Iterator[dict]:
+    pending = list(jobs)
+    running: dict[cf.Future, tuple[RunSpec, Path, cf.ProcessPoolExecutor]] = {}
+    try:
+        while pending or running:
+            while pending and len(running) < workers:
+                spec, folder = pending.pop(0)
+                pool = cf.ProcessPoolExecutor(max_workers=1, mp_context=ctx, initializer=_worker_init)
+                running[pool.submit(execute_run, spec.to_dict(), str(folder))] = (spec, folder, pool)
+            done, _ = cf.wait(running, return_when=cf.FIRST_COMPLETED)
+            for fut in done:
+                spec, folder, pool = running.pop(fut)
+                pool.shutdown(wait=True)
+                try:
+                    yield fut.result()
+                except cf.process.BrokenProcessPool:
+                    yield _lost(spec, folder, "the worker process died (also when retried alone): "
+                                              "a crash in native code or an out-of-memory kill?")
+    except BaseException:
+        for _, _, pool in running.values():
+            _stop_pool(pool)
+        raise
+
+
+def _stop_pool(pool: cf.ProcessPoolExecutor) -> None:
+    """Stopping (signal, Ctrl-C): queued runs are dropped; running ones get one SIGTERM
+    (learners then checkpoint) and are waited for."""
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        with contextlib.suppress(OSError):
+            os.kill(proc.pid, signal.SIGTERM)
+    pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _run_ray(jobs: list[Job], address: str | None) -> Iterator[dict]:
