@@ -86,8 +86,8 @@ def ci95(x) -> float:
 
 
 def calibrate(args) -> str:
-    rows = ["| layout | policy | pick rate (ours) | paper | deviation | picker util. | AGV wait s/line | "
-            "picker m/episode | AGV m/episode |", "|---|---|---|---|---|---|---|---|---|"]
+    rows = [("| layout | policy | pick rate (ours) | paper | deviation | picker util. | AGV wait s/line | "
+            "picker m/episode | AGV m/episode |"), "|---|---|---|---|---|---|---|---|---|"]
     means = {}
     for li, name in enumerate(LAYOUTS):
         env = PTGEnv(load_layout(f"layouts/ptg/{name}.json"))

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 import pytest
 
@@ -25,6 +23,7 @@ def test_make_env_dispatches_on_paradigm():
 
 def test_parallel_api():
     from pettingzoo.test import parallel_api_test
+
     from warehouse.envs.parallel import ArrayParallelEnv
     parallel_api_test(ArrayParallelEnv(small_env(), name="ptg-test"), num_cycles=1000)
 
@@ -32,7 +31,7 @@ def test_parallel_api():
 def test_parallel_face_state_and_masks():
     from warehouse.envs.parallel import ArrayParallelEnv
     pe = ArrayParallelEnv(small_env(), render_mode="ansi")
-    obs, infos = pe.reset(seed=0)
+    obs, _infos = pe.reset(seed=0)
     assert set(obs) == {f"agv_{i}" for i in range(4)} | {"picker_0", "picker_1"}
     assert obs["agv_0"]["action_mask"].dtype == np.int8 and obs["agv_0"]["action_mask"][0] == 1
     assert pe.state().shape == (pe.env.manager_obs_dim,)

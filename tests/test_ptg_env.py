@@ -61,7 +61,7 @@ def test_one_agv_one_picker_two_lines_exact_timing():
     b = act(env, picker={0: 1})
     assert b.info["time_s"] == pytest.approx(9.0 + 2.0 + 8.0)   # walk 2 m, pick
     assert np.flatnonzero(b.mask["agv"][0]).tolist() == [0, 1]  # complete: depot only
-    assert b.deciding["picker"][0] == False  # noqa: E712  nothing to serve
+    assert not b.deciding["picker"][0]  # nothing to serve
     b = act(env, agv={0: 0})
     # 3 m at 2 m/s + 30 s depot handling.
     total = 1.0 + 8.0 + 2.0 + 8.0 + 1.5 + 30.0

@@ -6,7 +6,12 @@ import numpy as np
 import pytest
 
 from warehouse.envs.ptg.env import PTGEnv
-from warehouse.envs.ptg.orders import OrderSampler, count_cap, draw_counts, popularity_weights
+from warehouse.envs.ptg.orders import (
+    OrderSampler,
+    count_cap,
+    draw_counts,
+    popularity_weights,
+)
 from warehouse.envs.ptg.params import params_from_layout
 from warehouse.envs.ptg.testing import aisle_ascii, ptg_from_ascii
 

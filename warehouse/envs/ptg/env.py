@@ -39,11 +39,14 @@ import numpy as np
 from warehouse.compile.compiled import CompiledLayout
 from warehouse.envs.api import KINDS, StepBatch
 from warehouse.envs.ptg import observations as O
-from warehouse.envs.ptg.events import (
-    A_IDLE, A_QUEUED, A_PICKED, A_RETIRED, A_TRAVEL, P_IDLE, P_WAIT, PTGSim,
-)
+from warehouse.envs.ptg.events import A_IDLE, P_IDLE, PTGSim
 from warehouse.envs.ptg.orders import OrderSampler
-from warehouse.envs.ptg.params import IDLE_TICK_S, TIMESTEP_S, PTGParams, params_from_layout
+from warehouse.envs.ptg.params import (
+    IDLE_TICK_S,
+    TIMESTEP_S,
+    PTGParams,
+    params_from_layout,
+)
 from warehouse.errors import Problem, WarehouseError
 
 TIME_PENALTY = 0.01  # per timestep (TIMESTEP_S simulated seconds), every agent

@@ -63,7 +63,7 @@ def count_cap(dist: dict[str, Any], limit: int | None = None) -> int:
         cap = int(max(dist["values"]))
     else:
         m, sd = _mean_sd(dist)
-        cap = max(2, int(math.ceil(m + 4 * sd)))
+        cap = max(2, math.ceil(m + 4 * sd))
     if limit is not None:
         cap = min(cap, int(limit))
     return max(cap, 1)
@@ -107,7 +107,7 @@ def popularity_weights(layout: CompiledLayout, popularity: dict[str, Any],
         start = 0
         classes = popularity["classes"]
         for k, c in enumerate(classes):
-            size = n - start if k == len(classes) - 1 else int(round(c["share_of_items"] * n))
+            size = n - start if k == len(classes) - 1 else round(c["share_of_items"] * n)
             size = max(0, min(size, n - start))
             if size:
                 by_rank[start:start + size] = float(c["share_of_picks"]) / size

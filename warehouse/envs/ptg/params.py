@@ -61,21 +61,21 @@ def params_from_layout(layout: CompiledLayout, **overrides) -> PTGParams:
     tm = layout.time_model or {}
     noise = _get(pk, "pick_time_noise", {}) or {}
     ep = layout.episode or {}
-    values = dict(
-        n_agvs=int(_get(agv, "count", 0)),
-        n_pickers=int(_get(pk, "count", 0)),
-        agv_speed=float(_get(agv, "speed_m_s", DEFAULTS["agv_speed_m_s"])),
-        picker_speed=float(_get(pk, "speed_m_s", DEFAULTS["picker_speed_m_s"])),
-        pick_s=float(_get(pk, "pick_time_s", _get(agv, "pick_time_s", DEFAULTS["pick_time_s"]))),
-        pick_unit_s=float(_get(pk, "pick_time_per_unit_s", DEFAULTS["pick_time_per_unit_s"])),
-        noise=str(_get(noise, "distribution", "none")),
-        noise_cv=float(_get(noise, "cv", 0.0)),
-        depot_s=float(_get(agv, "depot_time_s", _get(pk, "depot_time_s", DEFAULTS["depot_time_s"]))),
-        episode_orders=int(_get(tm, "episode_orders", _get(ep, "orders", DEFAULTS["episode_orders"]))),
-        max_time_s=float(_get(tm, "max_time_s", _get(ep, "max_time_s", DEFAULT_MAX_TIME_S))),
-        agv_start=str(_get(agv, "start", "depot")),
-        picker_start=str(_get(pk, "start", "depot")),
-    )
+    values = {
+        "n_agvs": int(_get(agv, "count", 0)),
+        "n_pickers": int(_get(pk, "count", 0)),
+        "agv_speed": float(_get(agv, "speed_m_s", DEFAULTS["agv_speed_m_s"])),
+        "picker_speed": float(_get(pk, "speed_m_s", DEFAULTS["picker_speed_m_s"])),
+        "pick_s": float(_get(pk, "pick_time_s", _get(agv, "pick_time_s", DEFAULTS["pick_time_s"]))),
+        "pick_unit_s": float(_get(pk, "pick_time_per_unit_s", DEFAULTS["pick_time_per_unit_s"])),
+        "noise": str(_get(noise, "distribution", "none")),
+        "noise_cv": float(_get(noise, "cv", 0.0)),
+        "depot_s": float(_get(agv, "depot_time_s", _get(pk, "depot_time_s", DEFAULTS["depot_time_s"]))),
+        "episode_orders": int(_get(tm, "episode_orders", _get(ep, "orders", DEFAULTS["episode_orders"]))),
+        "max_time_s": float(_get(tm, "max_time_s", _get(ep, "max_time_s", DEFAULT_MAX_TIME_S))),
+        "agv_start": str(_get(agv, "start", "depot")),
+        "picker_start": str(_get(pk, "start", "depot")),
+    }
     unknown = set(overrides) - set(values)
     if unknown:
         raise TypeError(f"unknown PTG parameter(s): {sorted(unknown)}")
