@@ -31,19 +31,26 @@ def _time_driver(env, policy, steps: int, seed: int = 0) -> tuple[float, int]:
     return time.perf_counter() - t0, done_steps
 
 
-def bench_gtp(layout, steps: int) -> list[dict]:
+def bench_gtp(layout, steps: int, repeats: int = 3, backend: str = "auto") -> list[dict]:
+    """Best of ``repeats`` timed runs of ``steps`` steps (the machine is shared: the best run
+    is the least disturbed one); a fresh env per run, its path cache warmed first."""
     from warehouse.envs.registry import make_env
     from warehouse.heuristics import make_policy
 
     rows = []
     for driver in ("random", "cta"):
-        env = make_env(layout)
-        n_agents = sum(env.n_agents.values())
-        _time_driver(env, make_policy(driver), min(200, steps))  # warm the path cache and imports
-        env = make_env(layout)
-        secs, n = _time_driver(env, make_policy(driver), steps, seed=1)
-        rows.append({"layout": env.layout.name, "driver": driver, "steps": n, "seconds": secs,
-                     "steps_per_s": n / secs, "agent_steps_per_s": n * n_agents / secs, "agents": n_agents})
+        best = None
+        for rep in range(repeats):
+            env = make_env(layout, backend=backend)
+            n_agents = sum(env.n_agents.values())
+            _time_driver(env, make_policy(driver), min(500, steps), seed=100 + rep)  # warm caches
+            secs, n = _time_driver(env, make_policy(driver), steps, seed=rep)
+            if best is None or secs < best[0]:
+                best = (secs, n)
+        secs, n = best
+        rows.append({"layout": env.layout.name, "driver": driver, "backend": env.backend, "steps": n,
+                     "seconds": secs, "steps_per_s": n / secs, "agent_steps_per_s": n * n_agents / secs,
+                     "agents": n_agents})
     return rows
 
 
@@ -54,23 +61,28 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--layouts", nargs="+", default=["gtp/small", "gtp/large"])
     ap.add_argument("--steps", type=int, default=5000)
+    ap.add_argument("--repeats", type=int, default=3, help="timed runs per cell; the best is reported")
+    ap.add_argument("--backend", default="auto", choices=["auto", "cpp", "python"], help="GTP env backend")
     ap.add_argument("--out", default=None, help="also write the table to this file")
     args = ap.parse_args(argv)
-    from warehouse.compile import load_layout
-    from warehouse.envs.gtp.planner import Planner
+    import os
 
-    lines = [f"# {' '.join(['python', 'benchmarks/bench_env.py', *sys.argv[1:]])}",
-             f"# {platform.processor() or platform.machine()}, python {platform.python_version()}, "
-             f"numpy {np.__version__}, C++ planner: {Planner.__module__ and __import__('warehouse.envs.gtp.planner', fromlist=['x'])._GRID_PATHS is not None}",
-             f"{'layout':12s} {'driver':8s} {'agents':>6s} {'steps':>7s} {'steps/s':>9s} {'agent-steps/s':>14s}"]
+    from warehouse.compile import load_layout
+
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    lines = [f"# {' '.join(['python', 'benchmarks/bench_env.py', *(argv if argv is not None else sys.argv[1:])])}",
+             f"# {platform.machine()}, {os.cpu_count()} cpus, load average {load:.1f} at start, python "
+             f"{platform.python_version()}, numpy {np.__version__}; best of {args.repeats} runs per row",
+             f"{'layout':12s} {'driver':8s} {'backend':8s} {'agents':>6s} {'steps':>7s} {'steps/s':>9s} "
+             f"{'agent-steps/s':>14s}"]
     for name in args.layouts:
         layout = load_layout(name)
         bench = PARADIGMS.get(layout.paradigm)
         if bench is None:
             lines.append(f"{layout.name:12s} (no benchmark for paradigm {layout.paradigm})")
             continue
-        for r in bench(layout, args.steps):
-            lines.append(f"{r['layout']:12s} {r['driver']:8s} {r['agents']:6d} {r['steps']:7d} "
+        for r in bench(layout, args.steps, repeats=args.repeats, backend=args.backend):
+            lines.append(f"{r['layout']:12s} {r['driver']:8s} {r['backend']:8s} {r['agents']:6d} {r['steps']:7d} "
                          f"{r['steps_per_s']:9.0f} {r['agent_steps_per_s']:14.0f}")
             print(lines[-1], flush=True)
     text = "\n".join(lines) + "\n"
