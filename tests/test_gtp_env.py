@@ -128,3 +128,23 @@ def test_cta_well_above_random(small):
         rates[name] = np.mean(r)
     # 100-episode means: CTA 53.7, random 36.9 lines/h (benchmarks/results/gtp_cta_fidelity.txt)
     assert rates["cta"] > rates["random"] + 8 and rates["cta"] > 45
+
+
+def test_manager_obs_content(small):
+    env = GtpEnv(small)
+    b = env.reset(seed=2)
+    cta = make_policy("cta")
+    cta.reset(env, seed=2)
+    for _ in range(20):
+        b = env.step(cta.act(b.obs, b.mask))
+    assert env.core.target[0] >= 0
+    m = env.manager_obs()
+    n, na = sum(env.n_agents.values()), env.n_agents["agv"]
+    own = b.obs["agv"][0]
+    assert m[0:4].tolist() == own[3:7].tolist()                 # AGV 0 (row, col, target)
+    assert m[4 * n:4 * n + 3].tolist() == own[0:3].tolist()     # AGV 0 status
+    assert (m[4 * n + 3 * na:] == own[-2 * env.n_items:]).all()  # racks
+    rows = env._obs.field_table(na, n - na, env.n_items)
+    assert sum(r[2] for r in rows if r[0] == "manager") == env.manager_obs_dim
+    assert sum(r[2] for r in rows if r[0] == "agv") == env.obs_dim["agv"]
+    assert sum(r[2] for r in rows if r[0] == "picker") == env.obs_dim["picker"]

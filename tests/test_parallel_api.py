@@ -6,7 +6,8 @@ from pettingzoo.test import parallel_api_test
 
 from warehouse.envs.registry import make_parallel
 
-LAYOUTS = ["gtp/small", "gtp/large", "tests/data/layouts/valid/gtp_tiny.json"]
+LAYOUTS = ["gtp/small", "gtp/large", "layouts/examples/gtp-wide-highways.json",
+           "tests/data/layouts/valid/gtp_tiny.json"]
 
 
 @pytest.mark.parametrize("layout", LAYOUTS)

@@ -65,11 +65,30 @@ class ObsLayout:
         self.manager_idx = np.concatenate([*loc4, *[segs[i][:3] for i in range(n_agvs)], rack])
         self.dim = {k: int(v.shape[1]) for k, v in self.gather.items()}
 
-    def offsets_table(self) -> list[tuple[str, int, int]]:
-        """(field, start, length) rows of the AGV and picker partial vectors, for docs."""
-        return [
-            ("own status + position + target", 0, 7),
-            ("other agents: position + target, 4 each", 7, self.dim["agv"] - 7 - (self.size - self.n_agents_len)),
-            ("racks: (occupied, requested) each", self.dim["agv"] - (self.size - self.n_agents_len),
-             self.size - self.n_agents_len),
-        ]
+    def field_table(self, n_agvs: int, n_pickers: int, n_items: int) -> list[tuple[str, int, int, str]]:
+        """(vector, start, length, content) rows for every observation vector (docs/gtp.md)."""
+        rows = []
+        n = n_agvs + n_pickers
+        agv_own = "own (carrying, carrying_requested, loading, row, col, target_row, target_col)"
+        pick_own = "own (row, col, target_row, target_col)"
+        racks = "per rack location, zone order: (occupied, requested)"
+        d_agv, d_pick = self.dim["agv"], self.dim["picker"]
+        if d_agv == 7 + 4 * (n - 1) + 2 * n_items:  # partial
+            rows += [("agv", 0, 7, agv_own),
+                     ("agv", 7, 4 * (n - 1), "each other agent (AGVs then pickers, self skipped): "
+                                              "(row, col, target_row, target_col)"),
+                     ("agv", 7 + 4 * (n - 1), 2 * n_items, racks),
+                     ("picker", 0, 4, pick_own),
+                     ("picker", 4, d_pick - 4, "each other agent, self skipped: AGV 7 values as own AGV "
+                                               "block, picker 4 values")]
+        else:
+            rows += [(k, 0, 7 if k == "agv" else 4, agv_own if k == "agv" else pick_own) for k in ("agv", "picker")]
+            rows += [(k, 7 if k == "agv" else 4, self.n_agents_len - (7 if k == "agv" else 4),
+                      "each other agent, self skipped (7 per AGV, 4 per picker)") for k in ("agv", "picker")]
+            rows += [(k, self.n_agents_len, 2 * n_items, racks) for k in ("agv", "picker")]
+        rows += [("state", 0, self.n_agents_len, "every agent in order (7 per AGV, 4 per picker)"),
+                 ("state", self.n_agents_len, 2 * n_items, racks),
+                 ("manager", 0, 4 * n, "every agent: (row, col, target_row, target_col)"),
+                 ("manager", 4 * n, 3 * n_agvs, "every AGV: (carrying, carrying_requested, loading)"),
+                 ("manager", 4 * n + 3 * n_agvs, 2 * n_items, racks)]
+        return rows
