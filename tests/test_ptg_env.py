@@ -233,3 +233,13 @@ def test_observation_layout_and_dims():
         assert np.array_equal(own, b.obs["picker"][0, start:start + od])
     assert env.action_zone["agv"][0] == -1 and env.action_zone["picker"][1] == env.n_zones
     assert (env.action_zone["agv"][2:] < env.n_zones).all()
+
+
+def test_max_steps_truncates():
+    env = PTGEnv(_medium_like(), max_steps=5)
+    b = env.reset(seed=0)
+    n = 0
+    while not b.done:
+        b = env.step({"agv": np.zeros(4, np.int64), "picker": np.zeros(2, np.int64)})
+        n += 1
+    assert n == 5 and b.info["truncated"] and b.info["episode"]["truncated"]

@@ -75,12 +75,20 @@ class PTGEnv:
     paradigm = "ptg"
 
     def __init__(self, layout: CompiledLayout, *, n_orders: int | None = None,
-                 order_profile: dict[str, Any] | None = None, **param_overrides):
+                 order_profile: dict[str, Any] | None = None, max_steps: int | None = None,
+                 **param_overrides):
+        """``n_orders``: orders per episode; ``order_profile``: replaces the layout's;
+        ``max_steps``: truncate after this many ``step`` calls (default: no cap; the
+        time cap ``max_time_s`` still applies); other keywords override ``PTGParams``
+        fields (``pick_s=10``, ``agv_speed=1.5``, ...)."""
         check_ptg_layout(layout)
         self.layout = layout
         self.params: PTGParams = params_from_layout(layout, **param_overrides)
         if n_orders is not None:
             self.params = PTGParams(**{**self.params.__dict__, "episode_orders": int(n_orders)})
+        if max_steps is not None and int(max_steps) < 1:
+            raise ValueError(f"max_steps must be >= 1, got {max_steps}")
+        self.max_steps = None if max_steps is None else int(max_steps)
         self.sampler = OrderSampler(layout, order_profile)
         self.max_lines = self.sampler.max_lines
         V, P, L = self.params.n_agvs, self.params.n_pickers, layout.n_locations
@@ -197,7 +205,7 @@ class PTGEnv:
         info: dict[str, Any] = {}
         if sim.all_done:
             self.done = True
-        elif sim.t >= self.params.max_time_s:
+        elif sim.t >= self.params.max_time_s or (self.max_steps is not None and self.steps >= self.max_steps):
             self.done = True
             self.truncated = True
         return self._batch(elapsed, info)
