@@ -71,10 +71,10 @@ def main(argv=None) -> int:
 
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     lines = [f"# {' '.join(['python', 'benchmarks/bench_env.py', *(argv if argv is not None else sys.argv[1:])])}",
-             f"# {platform.machine()}, {os.cpu_count()} cpus, load average {load:.1f} at start, python "
-             f"{platform.python_version()}, numpy {np.__version__}; best of {args.repeats} runs per row",
-             f"{'layout':12s} {'driver':8s} {'backend':8s} {'agents':>6s} {'steps':>7s} {'steps/s':>9s} "
-             f"{'agent-steps/s':>14s}"]
+             (f"# {platform.machine()}, {os.cpu_count()} cpus, load average {load:.1f} at start, python "
+              f"{platform.python_version()}, numpy {np.__version__}; best of {args.repeats} runs per row"),
+             (f"{'layout':12s} {'driver':8s} {'backend':8s} {'agents':>6s} {'steps':>7s} {'steps/s':>9s} "
+              f"{'agent-steps/s':>14s}")]
     for name in args.layouts:
         layout = load_layout(name)
         bench = PARADIGMS.get(layout.paradigm)

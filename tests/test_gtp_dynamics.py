@@ -180,7 +180,7 @@ def test_stuck_agent_released_at_threshold(backend):
         busy.append(not b.deciding["agv"][0])
     # steps are 1-based: busy through step `release`, freed (and counted) at step release + 1
     assert busy[:release] == [True] * release
-    assert busy[release] is False or busy[release] == False  # noqa: E712
+    assert busy[release] is False or busy[release] == False
     assert stucks.index(1) == release and sum(stucks) == 1
     assert rc(env, 0) == (0, 3)
 

@@ -26,7 +26,7 @@ def test_spaces_and_infos():
     assert obs["agv_0"]["observation"].shape == (371,) and obs["picker_0"]["observation"].shape == (72,)
     assert env.state().shape == env.state_space.shape
     for _ in range(3):
-        obs, rew, term, trunc, infos = env.step({})
+        obs, _rew, term, trunc, infos = env.step({})
     assert all(trunc.values()) and not any(term.values()) and env.agents == []
     info = infos["agv_0"]
     for key in ("deliveries", "clashes", "stucks", "agv_dist", "agv_idle", "picker_idle", "pick_rate"):

@@ -16,8 +16,7 @@ out-of-range actions raise ValueError.
 
 from __future__ import annotations
 
-import functools
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from gymnasium import spaces
@@ -25,7 +24,7 @@ from pettingzoo import ParallelEnv
 
 
 class ArrayParallelEnv(ParallelEnv):
-    metadata = {"name": "warehouse", "render_modes": ["rgb_array", "ansi"], "is_parallelizable": True}
+    metadata: ClassVar[dict[str, Any]] = {"name": "warehouse", "render_modes": ["rgb_array", "ansi"], "is_parallelizable": True}
 
     def __init__(self, env, *, render_mode: str | None = None, name: str | None = None):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -53,11 +52,9 @@ class ArrayParallelEnv(ParallelEnv):
             self.state_space = spaces.Box(-np.inf, np.inf, (state_dim,), np.float32)
         self._batch = None
 
-    @functools.lru_cache(maxsize=None)
-    def observation_space(self, agent: str) -> spaces.Space:
+    def observation_space(self, agent: str) -> spaces.Space:  # one shared object per kind
         return self._obs_spaces[self._kind(agent)[0]]
 
-    @functools.lru_cache(maxsize=None)
     def action_space(self, agent: str) -> spaces.Space:
         return self._act_spaces[self._kind(agent)[0]]
 

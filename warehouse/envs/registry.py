@@ -15,7 +15,8 @@ registered id; ``make_parallel`` wraps either in the PettingZoo face.
 from __future__ import annotations
 
 import importlib
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 _PARADIGMS: dict[str, Callable[..., Any] | str] = {
     "gtp": "warehouse.envs.gtp.env:GtpEnv",

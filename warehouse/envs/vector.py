@@ -18,8 +18,9 @@ In-process and subprocess workers give identical results for the same seeds.
 from __future__ import annotations
 
 import multiprocessing as mp
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -73,10 +74,10 @@ def _worker(conn, make_fn, autoreset: bool) -> None:
                 break
     except (EOFError, KeyboardInterrupt):
         pass
-    except Exception as exc:  # report to the parent instead of dying silently
+    except Exception as exc:  # noqa: BLE001 - report any failure to the parent instead of dying silently
         try:
             conn.send(("error", exc))
-        except Exception:
+        except (OSError, EOFError, TypeError):  # pipe gone, or the exception does not pickle
             pass
     finally:
         conn.close()
@@ -190,7 +191,7 @@ class VectorEnv:
     def __del__(self):
         try:
             self.close()
-        except Exception:
+        except Exception:  # noqa: BLE001, S110 - interpreter shutdown: nothing left to report to
             pass
 
     def _stack(self, batches) -> VecBatch:

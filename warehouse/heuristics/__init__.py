@@ -9,7 +9,8 @@ keyword arguments and returns an object with ``reset(env, seed)`` and
 from __future__ import annotations
 
 import importlib
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 _REGISTRY: dict[str, tuple[Callable[..., Any] | str, tuple[str, ...]]] = {
     "cta": ("warehouse.heuristics.cta:ClosestTaskAssignment", ("gtp",)),
@@ -40,4 +41,4 @@ def make_policy(name: str, *, paradigm: str | None = None, **kwargs: Any):
     return factory(**kwargs)
 
 
-__all__ = ["make_policy", "register_policy", "policy_names"]
+__all__ = ["make_policy", "policy_names", "register_policy"]

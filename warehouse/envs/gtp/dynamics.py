@@ -32,7 +32,16 @@ from __future__ import annotations
 import numpy as np
 
 from warehouse.envs.gtp.types import (
-    AGV, FORWARD, LEFT, MODE_AGV_FREE, MODE_AGV_LOADED, MODE_PICKER, NOOP, PICKER, RIGHT, TOGGLE,
+    AGV,
+    FORWARD,
+    LEFT,
+    MODE_AGV_FREE,
+    MODE_AGV_LOADED,
+    MODE_PICKER,
+    NOOP,
+    PICKER,
+    RIGHT,
+    TOGGLE,
     GtpParams,
 )
 
@@ -240,20 +249,18 @@ class GtpCore:
                             continue
                     if a_new == pos[o]:
                         req[a] = NOOP
-                        if (o_new == pos[a] or o_new == a_new) and req[o] not in (LEFT, RIGHT):
-                            if fix[o] == 0:
-                                clashes += 1
-                                fix[a] = self.p.fixing_clash_steps
-                                repaired = self.planner.plan_around(
-                                    self.mode(a), pos[a], path[a][0], self._occupied())
-                                if repaired:
-                                    path[a] = list(reversed(repaired))
-                                else:
-                                    fix[a] = 0
-                    elif a_new == o_new and a_new != pos[a]:
-                        if fix[a] == 0 and fix[o] == 0:
-                            req[a] = NOOP
+                        # a clash: the other comes at us (or stays), and is not already fixing one
+                        if (o_new == pos[a] or o_new == a_new) and req[o] not in (LEFT, RIGHT) and fix[o] == 0:
+                            clashes += 1
                             fix[a] = self.p.fixing_clash_steps
+                            repaired = self.planner.plan_around(self.mode(a), pos[a], path[a][0], self._occupied())
+                            if repaired:
+                                path[a] = list(reversed(repaired))
+                            else:
+                                fix[a] = 0
+                    elif a_new == o_new and a_new != pos[a] and fix[a] == 0 and fix[o] == 0:
+                        req[a] = NOOP  # both head for one free cell: this one waits
+                        fix[a] = self.p.fixing_clash_steps
         for i in range(n):
             if i not in committed:
                 req[i] = NOOP

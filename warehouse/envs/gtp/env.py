@@ -61,7 +61,14 @@ from warehouse.envs.gtp.dynamics import GtpCore
 from warehouse.envs.gtp.masks import build_masks
 from warehouse.envs.gtp.observations import ObsLayout
 from warehouse.envs.gtp.planner import Planner
-from warehouse.envs.gtp.types import AGV, MODE_AGV_FREE, MODE_AGV_LOADED, MODE_PICKER, TOGGLE, gtp_params
+from warehouse.envs.gtp.types import (
+    AGV,
+    MODE_AGV_FREE,
+    MODE_AGV_LOADED,
+    MODE_PICKER,
+    TOGGLE,
+    gtp_params,
+)
 
 _COUNTERS = ("agv_dist", "picker_dist", "agv_moves", "picker_moves", "loads", "unloads")
 
@@ -86,7 +93,7 @@ class GtpEnv:
         **param_overrides: Any,
     ):
         if not isinstance(layout, CompiledLayout):
-            raise ValueError(f"GtpEnv needs a CompiledLayout, got {type(layout).__name__}")
+            raise ValueError(f"GtpEnv needs a CompiledLayout, got {type(layout).__name__}")  # noqa: TRY004
         if max_steps is not None:
             param_overrides["max_steps"] = max_steps
         self.layout = layout
@@ -320,7 +327,7 @@ class GtpEnv:
     def _check_actions(self, actions: dict[str, np.ndarray]) -> tuple[np.ndarray, int]:
         """Validated flat int64 actions (AGVs first) and the number of masked-out ones zeroed."""
         if not isinstance(actions, dict):
-            raise ValueError(f"actions must be a dict kind -> int array, got {type(actions).__name__}")
+            raise ValueError(f"actions must be a dict kind -> int array, got {type(actions).__name__}")  # noqa: TRY004
         parts = []
         for kind in self.kinds:
             n = self.n_agents[kind]
@@ -332,9 +339,8 @@ class GtpEnv:
             a = np.asarray(a)
             if a.shape != (n,):
                 raise ValueError(f"actions[{kind!r}] must have shape ({n},), got {a.shape}")
-            if a.dtype.kind not in "iu" and a.size:
-                if a.dtype.kind not in "fb" or not np.all(np.mod(a, 1) == 0):
-                    raise ValueError(f"actions[{kind!r}] must be integers, got dtype {a.dtype}")
+            if a.dtype.kind not in "iu" and a.size and (a.dtype.kind not in "fb" or not np.all(np.mod(a, 1) == 0)):
+                raise ValueError(f"actions[{kind!r}] must be integers, got dtype {a.dtype}")
             parts.append(a)
         flat = np.concatenate(parts).astype(np.int64)
         hi = self.n_actions["agv"]
@@ -402,4 +408,4 @@ class GtpEnv:
         )
 
 
-__all__ = ["GtpEnv", "MODE_AGV_FREE", "MODE_AGV_LOADED", "MODE_PICKER", "AGV"]
+__all__ = ["AGV", "MODE_AGV_FREE", "MODE_AGV_LOADED", "MODE_PICKER", "GtpEnv"]

@@ -10,7 +10,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from warehouse.envs.gtp.types import AGV, MODE_AGV_FREE, MODE_AGV_LOADED, MODE_PICKER, PICKER
+from warehouse.envs.gtp.types import (
+    AGV,
+    MODE_AGV_FREE,
+    MODE_AGV_LOADED,
+    MODE_PICKER,
+    PICKER,
+)
 
 try:
     from warehouse._core import GtpKernel  # type: ignore[attr-defined]

@@ -75,12 +75,12 @@ class ObsLayout:
         d_agv, d_pick = self.dim["agv"], self.dim["picker"]
         if d_agv == 7 + 4 * (n - 1) + 2 * n_items:  # partial
             rows += [("agv", 0, 7, agv_own),
-                     ("agv", 7, 4 * (n - 1), "each other agent (AGVs then pickers, self skipped): "
-                                              "(row, col, target_row, target_col)"),
+                     ("agv", 7, 4 * (n - 1), ("each other agent (AGVs then pickers, self skipped): "
+                                               "(row, col, target_row, target_col)")),
                      ("agv", 7 + 4 * (n - 1), 2 * n_items, racks),
                      ("picker", 0, 4, pick_own),
-                     ("picker", 4, d_pick - 4, "each other agent, self skipped: AGV 7 values as own AGV "
-                                               "block, picker 4 values")]
+                     ("picker", 4, d_pick - 4, ("each other agent, self skipped: AGV 7 values as own AGV "
+                                                "block, picker 4 values"))]
         else:
             rows += [(k, 0, 7 if k == "agv" else 4, agv_own if k == "agv" else pick_own) for k in ("agv", "picker")]
             rows += [(k, 7 if k == "agv" else 4, self.n_agents_len - (7 if k == "agv" else 4),

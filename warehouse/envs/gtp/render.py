@@ -39,7 +39,7 @@ def _cell_colours(env) -> np.ndarray:
 
 
 def render_rgb(env) -> np.ndarray:
-    R, C = env.grid_shape
+    C = env.grid_shape[1]
     base = _cell_colours(env)
     img = np.repeat(np.repeat(base, CELL, axis=0), CELL, axis=1)
     core = env.core

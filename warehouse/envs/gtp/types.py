@@ -72,17 +72,17 @@ def gtp_params(layout: CompiledLayout, **overrides: Any) -> GtpParams:
             f"layout {layout.name!r} has paradigm {layout.paradigm!r}; the GTP env needs a 'gtp' layout"
         )
     w, e, t, m = layout.workers or {}, layout.episode or {}, layout.time_model or {}, layout.meta or {}
-    values = dict(
-        n_agvs=_first(w, "agv.count", "agvs.count", "n_agvs", "agvs", "agv"),
-        n_pickers=_first(w, "picker.count", "pickers.count", "n_pickers", "pickers", "picker"),
-        request_queue=_first(e, "request_queue", "requested", "concurrent_requests", "request_queue_size",
+    values = {
+        "n_agvs": _first(w, "agv.count", "agvs.count", "n_agvs", "agvs", "agv"),
+        "n_pickers": _first(w, "picker.count", "pickers.count", "n_pickers", "pickers", "picker"),
+        "request_queue": _first(e, "request_queue", "requested", "concurrent_requests", "request_queue_size",
                              "orders.concurrent") or _first(layout.orders or {}, "release.size", "concurrent",
                                                             "request_queue", "concurrent_requests"),
-        max_steps=_first(e, "max_steps", "steps", "episode_steps") or _first(t, "episode_steps", "max_steps"),
-        step_seconds=_first(e, "step_s") or _first(t, "step_s", "step_seconds", "seconds_per_step"),
-        column_length=_first(m, "column_length", "geometry.column_length", "column_height",
+        "max_steps": _first(e, "max_steps", "steps", "episode_steps") or _first(t, "episode_steps", "max_steps"),
+        "step_seconds": _first(e, "step_s") or _first(t, "step_s", "step_seconds", "seconds_per_step"),
+        "column_length": _first(m, "column_length", "geometry.column_length", "column_height",
                              "geometry.column_height"),
-    )
+    }
     values = {k: v for k, v in values.items() if v is not None and not isinstance(v, dict)}
     values.update(overrides)
     missing = [k for k in ("n_agvs", "n_pickers", "request_queue") if k not in values]
