@@ -51,6 +51,8 @@ if(WAREHOUSE_BUILD_PYTHON)
   target_link_libraries(_core PRIVATE warehouse_core)
   install(TARGETS _core LIBRARY DESTINATION warehouse)
   install(DIRECTORY schemas/ DESTINATION warehouse/schemas FILES_MATCHING PATTERN "*.json")
+  # Shipped layouts travel with the package so names like "gtp/small" work after pip install.
+  install(DIRECTORY layouts/ DESTINATION warehouse/layouts FILES_MATCHING PATTERN "*.json")
 endif()
 
 if(WAREHOUSE_BUILD_TESTS)

@@ -57,10 +57,16 @@ def test_shipped_files_carry_schema_and_validate(path):
 
 
 def test_packaged_schemas_win_over_the_source_tree(tmp_path, monkeypatch):
+    from warehouse import data_files
     from warehouse.spec import schemas
-    (tmp_path / "schemas").mkdir()
-    (tmp_path / "schemas" / "layout.schema.json").write_text('{"title": "packaged copy"}')
-    monkeypatch.setattr(schemas.resources, "files", lambda package: tmp_path)
+    package, source = tmp_path / "package", tmp_path / "source"
+    (package / "schemas").mkdir(parents=True)
+    (source / "schemas").mkdir(parents=True)
+    (package / "schemas" / "layout.schema.json").write_text('{"title": "packaged copy"}')
+    (source / "schemas" / "layout.schema.json").write_text('{"title": "source copy"}')
+    (source / "schemas" / "orders.schema.json").write_text('{"title": "source orders"}')
+    monkeypatch.setattr(data_files.resources, "files", lambda package_name: package)
+    monkeypatch.setattr(data_files, "SOURCE_TREE", source)
     assert json.loads(schemas._schema_text("layout.schema.json"))["title"] == "packaged copy"
     # Absent from the package (editable install): the source tree's copy.
-    assert json.loads(schemas._schema_text("orders.schema.json"))["title"] == "Warehouse order profile"
+    assert json.loads(schemas._schema_text("orders.schema.json"))["title"] == "source orders"

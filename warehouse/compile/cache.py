@@ -10,6 +10,7 @@ from pathlib import Path
 from warehouse.compile.build import compile_spec
 from warehouse.compile.compiled import FORMAT_VERSION, CompiledLayout
 from warehouse.compile.npz import load_compiled, save_compiled
+from warehouse.data_files import data_file
 from warehouse.errors import WarehouseError
 from warehouse.spec import load_spec
 
@@ -40,19 +41,19 @@ def compiler_fingerprint() -> str:
 
 def resolve_layout_path(name: str | Path) -> Path:
     """``name`` as given if it exists; else a shipped layout of the source tree named like
-    ``ptg/small``, ``ptg_small``, ``ptg-small`` or ``gtp/large.json``."""
+    ``ptg/small``, ``ptg_small``, ``ptg-small`` or ``gtp/large.json`` (from the installed
+    package, else the source tree)."""
     path = Path(name)
     if path.exists():
         return path
     text = str(name).replace("\\", "/")
     text = text.removesuffix(".json")
-    root = Path(__file__).resolve().parents[2] / "layouts"
     candidates = [text]
     for sep in ("_", "-"):
         if "/" not in text and sep in text:
             candidates.append(text.replace(sep, "/", 1))
     for cand in candidates:
-        shipped = root / f"{cand}.json"
+        shipped = data_file("layouts", f"{cand}.json")
         if shipped.is_file():
             return shipped
     return path

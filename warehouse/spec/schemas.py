@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import functools
 import json
-from importlib import resources
-from pathlib import Path
 from typing import Any
 
 from jsonschema import Draft202012Validator
 from referencing import Registry, Resource
+
+from warehouse.data_files import data_file
 
 LAYOUT_SCHEMA = "layout.schema.json"
 ORDERS_SCHEMA = "orders.schema.json"
@@ -21,11 +21,7 @@ SCHEMA_FILES = (LAYOUT_SCHEMA, ORDERS_SCHEMA)
 
 
 def _schema_text(name: str) -> str:
-    packaged = resources.files("warehouse") / "schemas" / name
-    if packaged.is_file():
-        return packaged.read_text(encoding="utf-8")
-    source_tree = Path(__file__).resolve().parents[2] / "schemas" / name
-    return source_tree.read_text(encoding="utf-8")
+    return data_file("schemas", name).read_text(encoding="utf-8")
 
 
 @functools.cache
