@@ -42,6 +42,7 @@ def check(env, b):
     assert np.array_equal(b.mask["agv"], m_agv)
     assert np.array_equal(b.mask["picker"], m_pk)
     assert np.array_equal(b.deciding["agv"], sim.agv_state == A_IDLE)
+    assert np.all(sim.release_t[sim.agv_order[sim.agv_order >= 0]] <= sim.t)
     assert np.array_equal(b.deciding["picker"], (sim.pk_state == P_IDLE) & bool(m_pk[:, 1:].any()))
     # Queues: FIFO of AGVs at their target, at most one being picked, at the head.
     for loc, q in sim.queues.items():
@@ -72,13 +73,19 @@ def check(env, b):
     assert sim.lines_done + sum(int(r) for r in sim.agv_remaining) <= sim.lines_total
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=20, deadline=None)
 @given(seed=st.integers(0, 10_000), aisles=st.integers(1, 4), bays=st.integers(2, 6),
-       agvs=st.integers(1, 5), pickers=st.integers(1, 3), p_noop=st.floats(0.0, 0.6))
-def test_random_episodes_keep_invariants(seed, aisles, bays, agvs, pickers, p_noop):
+       agvs=st.integers(1, 5), pickers=st.integers(1, 3), p_noop=st.floats(0.0, 0.6),
+       poisson=st.booleans(), replenish=st.booleans())
+def test_random_episodes_keep_invariants(seed, aisles, bays, agvs, pickers, p_noop, poisson, replenish):
     lay = ptg_from_ascii(aisle_ascii(aisles, bays), n_agvs=agvs, n_pickers=pickers, levels=2,
                          episode_orders=6, lines_per_order={"distribution": "fixed", "value": 3})
-    env = PTGEnv(lay)
+    prof = dict(lay.orders)
+    if poisson:
+        prof["release"] = {"mode": "poisson", "rate_per_hour": 120.0, "initial": 2}
+    if replenish:
+        prof["replenishment"] = {"probability_per_pick": 0.3, "duration_s": 20.0}
+    env = PTGEnv(lay, order_profile=prof)
     rng = np.random.default_rng(seed)
     b = env.reset(seed=seed)
     check(env, b)

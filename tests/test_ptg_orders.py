@@ -99,3 +99,42 @@ def test_per_unit_pick_time():
     env = PTGEnv(LAY, pick_unit_s=2.0)
     env.reset(seed=0)
     assert env.sim.pick_duration(1) == 8.0 and env.sim.pick_duration(4) == 14.0
+
+
+def _run(env, seed=0):
+    from warehouse.heuristics.pick_dont_move import PickDontMove
+    pol = PickDontMove()
+    b = env.reset(seed=seed)
+    pol.reset(env, seed)
+    while not b.done:
+        b = env.step(pol.act(b.obs, b.mask))
+    return b.info["episode"]
+
+
+def test_poisson_release():
+    prof = {"lines_per_order": {"distribution": "fixed", "value": 2}, "popularity": {"model": "uniform"},
+            "release": {"mode": "poisson", "rate_per_hour": 60.0, "initial": 1}}
+    env = PTGEnv(LAY, n_orders=8, order_profile=prof)
+    b = env.reset(seed=3)
+    rel = env.sim.release_t
+    assert rel[0] == 0 and np.all(np.diff(rel) > 0) and rel[1:].mean() == pytest.approx(270, rel=0.8)
+    # Only one order at t = 0: the second AGV waits without one (not deciding).
+    assert b.deciding["agv"].tolist() == [True, False] and env.sim.agv_order.tolist() == [0, -1]
+    ep = _run(env, 3)
+    assert ep["orders"] == 8 and ep["duration_s"] > rel[-1]
+    assert np.all(env.sim.order_done_t >= rel)
+
+
+def test_replenishment_blocks_locations():
+    prof = {"lines_per_order": {"distribution": "fixed", "value": 3}, "popularity": {"model": "uniform"},
+            "release": {"mode": "static", "orders": 10},
+            "replenishment": {"probability_per_pick": 1.0, "duration_s": 100.0}}
+    base = _run(PTGEnv(LAY, n_orders=10), 4)
+    env = PTGEnv(LAY, n_orders=10, order_profile=prof)
+    ep = _run(env, 4)
+    assert ep["replenishments"] == ep["lines"] == 30
+    assert base["replenishments"] == 0 and base["replenish_wait_s"] == 0
+    assert ep["orders"] == 10
+    # Every location picked twice waits for the refill in between.
+    twice = sum(np.bincount(np.concatenate(env.sim.orders_locs)) > 1)
+    assert (ep["replenish_wait_s"] > 0) == (twice > 0)

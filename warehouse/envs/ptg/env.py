@@ -26,7 +26,9 @@ Seed contract: ``reset(seed)`` with an int makes a fresh ``np.random.default_rng
 ``reset(None)`` continues the env's generator (a fresh OS-seeded one the first
 time). The generator draws, in this order: random start locations (when the
 layout asks for them), the storage assignment and the orders (see
-``orders.py``), then pick-time noise in event order. Nothing else is random, so
+``orders.py``), Poisson release gaps, then in event order pick-time noise (when a
+pick starts) and the replenishment draw (when a pick ends; only with replenishment
+on). Nothing else is random, so
 a seed and a sequence of actions fix the whole episode.
 """
 
@@ -146,7 +148,9 @@ class PTGEnv:
                 if o.size == 0 or o.size > self.max_lines or len(set(o.tolist())) != o.size \
                         or o.min() < lay.n_delivery or o.max() >= lay.n_locations:
                     raise ValueError(f"bad scripted order {o.tolist()}: 1..{self.max_lines} distinct item locations")
-        self.sim.reset(locs, units, rng, agv_start, pk_start)
+        release = self.sampler.release_times(len(locs), rng)
+        self.sim.reset(locs, units, rng, agv_start, pk_start, release_t=release,
+                       replenish=(self.sampler.replenish_p, self.sampler.replenish_s))
         self.steps = 0
         self.done = False
         self.truncated = False
@@ -321,6 +325,8 @@ class PTGEnv:
             "agv_distance_m": float(sim.agv_dist_m.mean()),
             "picker_distance_m_total": float(sim.pk_dist_m.sum()),
             "agv_distance_m_total": float(sim.agv_dist_m.sum()),
+            "replenishments": int(sim.replenishments),
+            "replenish_wait_s": float(sim.blocked_wait_s),
         }
 
     # ------------------------------------------------------------ rendering

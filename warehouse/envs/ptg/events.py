@@ -32,7 +32,7 @@ A_IDLE, A_TRAVEL, A_QUEUED, A_PICKED, A_DEPOT, A_RETIRED = range(6)
 # Picker states
 P_IDLE, P_WALK, P_WAIT, P_PICK = range(4)
 # Event kinds
-E_AGV_ARRIVE, E_PICKER_ARRIVE, E_PICK_DONE, E_DEPOT_DONE = range(4)
+E_AGV_ARRIVE, E_PICKER_ARRIVE, E_PICK_DONE, E_DEPOT_DONE, E_ORDER_RELEASE = range(5)
 
 AGV_STATE_NAMES = ("idle", "travel", "queued", "picked", "depot", "retired")
 PICKER_STATE_NAMES = ("idle", "walk", "wait", "pick")
@@ -90,7 +90,10 @@ class PTGSim:
 
     # ------------------------------------------------------------------ reset
     def reset(self, orders_locs: list[np.ndarray], orders_units: list[np.ndarray],
-              rng: np.random.Generator, agv_start: np.ndarray, picker_start: np.ndarray) -> None:
+              rng: np.random.Generator, agv_start: np.ndarray, picker_start: np.ndarray,
+              release_t: np.ndarray | None = None, replenish: tuple[float, float] = (0.0, 0.0)) -> None:
+        """Start an episode. ``release_t``: sorted seconds at which each order becomes
+        available (default all 0); ``replenish``: (probability per pick, seconds blocked)."""
         V, P, L = self.V, self.P, self.L
         self.rng = rng
         self.t = 0.0
@@ -104,6 +107,11 @@ class PTGSim:
         self.lines_total = int(sum(len(o) for o in orders_locs))
         self.lines_done = 0
         self.order_done_t = np.full(self.n_orders, np.nan)
+        self.release_t = np.zeros(self.n_orders) if release_t is None else np.asarray(release_t, float)
+        self.replenish_p, self.replenish_s = float(replenish[0]), float(replenish[1])
+        self.loc_blocked_until = np.zeros(L)
+        self.blocked_wait_s = 0.0
+        self.replenishments = 0
 
         # Current / target location of every agent, AGVs first; the per-kind arrays are views.
         self.cur = np.concatenate((agv_start, picker_start)).astype(np.int32)
@@ -152,6 +160,8 @@ class PTGSim:
         self.rew_pk = np.zeros(P)
         self.fresh = False
 
+        for k in np.flatnonzero(self.release_t > 0):
+            self._push(float(self.release_t[k]), E_ORDER_RELEASE, int(k))
         for v in range(V):
             self._assign_next_order(v)
         self._dirty = set(range(V + P))
@@ -187,7 +197,8 @@ class PTGSim:
         self.seq += 1
 
     def _assign_next_order(self, v: int) -> bool:
-        if self.next_order >= self.n_orders:
+        """Give AGV ``v`` the next released order; without one it waits (RETIRED, no order)."""
+        if self.next_order >= self.n_orders or self.release_t[self.next_order] > self.t:
             self.agv_state[v] = A_RETIRED
             self.agv_order[v] = -1
             self.agv_mask[v, 1:] = 0
@@ -275,19 +286,25 @@ class PTGSim:
                     self._picker_arrive(a)
                 elif kind == E_PICK_DONE:
                     self._pick_done(a)
-                else:
+                elif kind == E_DEPOT_DONE:
                     self._depot_done(a)
+                else:
+                    self._order_released()
             if self.fresh or self.t >= self.p.max_time_s:
                 return
 
     def _start_pick(self, p: int, v: int, loc: int) -> None:
         dur = self.pick_duration(int(self.agv_units[v, loc]))
+        blocked = self.loc_blocked_until[loc] - self.t
+        if blocked > 0:  # the location is being replenished: wait for it, then pick
+            self.blocked_wait_s += blocked
+            dur += blocked
         self.pk_state[p] = P_PICK
         self.pk_serving[p] = v
         self.agv_state[v] = A_PICKED
         self.agv_wait_s[v] += self.t - self.agv_wait_since[v]
         self.loc_queue_len[loc] -= 1
-        self.pk_pick_s[p] += dur
+        self.pk_pick_s[p] += dur - max(blocked, 0.0)
         self._row(v)
         self._row(self.V + p)
         self._push(self.t + dur, E_PICK_DONE, p)
@@ -334,6 +351,9 @@ class PTGSim:
         self.rew_agv[v] += REWARD_RECEIVE
         self.picks_by_picker[p] += 1
         self.lines_done += 1
+        if self.replenish_p > 0 and self.rng.random() < self.replenish_p:
+            self.loc_blocked_until[loc] = self.t + self.replenish_s
+            self.replenishments += 1
         self.agv_need[v, loc] = False
         self.agv_remaining[v] -= 1
         j = self.agv_slot_list[v].index(loc)
@@ -363,6 +383,13 @@ class PTGSim:
         if self._assign_next_order(v):
             self.fresh = True
         self._row(v)
+
+    def _order_released(self) -> None:
+        """An order arrived: the lowest-index AGV waiting for one takes it."""
+        waiting = np.flatnonzero((self.agv_state == A_RETIRED) & (self.agv_order < 0))
+        if waiting.size and self._assign_next_order(int(waiting[0])):
+            self._row(int(waiting[0]))
+            self.fresh = True
 
     # ------------------------------------------------------------------ views
     @property

@@ -8,7 +8,12 @@ each. What the episode generator draws, in this order (the seed contract):
    ``nearest_depot`` (ranks follow the distance to the nearest delivery location)
    or ``uniform`` popularity;
 2. the line counts of all orders at once, then for each order in turn its
-   locations (without replacement, weighted by popularity) and its units per line.
+   locations (without replacement, weighted by popularity) and its units per line;
+3. for Poisson release, the gaps between order arrivals (``release_times``).
+
+Release ``static``: every order exists at t = 0 and AGVs take them in index order
+(``queue`` behaves the same, since an AGV holds one order at a time); ``poisson``: the
+first ``initial`` orders at t = 0, the others arrive at ``rate_per_hour``.
 
 Counts are clipped to ``[1, max_lines]``; ``max_lines`` is the profile's ``max``
 when given, otherwise a cap that real draws practically never reach
@@ -147,10 +152,14 @@ class OrderSampler:
         self.popularity = _clean(profile.get("popularity") or {"model": "uniform"})
         self.release = _clean(profile.get("release") or {"mode": "static"})
         mode = self.release.get("mode", "static")
-        if mode not in ("static", "queue"):
-            # Poisson arrivals are not modelled yet: all orders exist at t = 0.
-            mode = "static"
-        self.release_mode = mode
+        if mode not in ("static", "queue", "poisson"):
+            raise ValueError(f"unknown release mode {mode!r}")
+        # An AGV holds one order at a time, so a request queue of any size releases the
+        # next order the moment an AGV is free: the same as static release.
+        self.release_mode = "static" if mode == "queue" else mode
+        repl = _clean(profile.get("replenishment") or {})
+        self.replenish_p = float(repl.get("probability_per_pick", 0.0))
+        self.replenish_s = float(repl.get("duration_s", 0.0))
         self.max_lines = count_cap(self.lines, layout.n_items)
         self.max_units = count_cap(self.units)
 
@@ -169,3 +178,16 @@ class OrderSampler:
             locs.append(np.sort(pick).astype(np.int32) + off)
             units.append(draw_counts(self.units, int(k), rng, self.max_units).astype(np.int32))
         return locs, units
+
+    def release_times(self, n_orders: int, rng: np.random.Generator) -> np.ndarray:
+        """Seconds at which each order becomes available (sorted; all 0 for static release).
+
+        Poisson: the first ``initial`` orders at 0, then exponential gaps of mean
+        ``3600 / rate_per_hour`` (drawn after the orders themselves)."""
+        out = np.zeros(n_orders)
+        if self.release_mode != "poisson":
+            return out
+        initial = min(int(self.release.get("initial", 0)), n_orders)
+        gaps = rng.exponential(3600.0 / float(self.release["rate_per_hour"]), n_orders - initial)
+        out[initial:] = np.cumsum(gaps)
+        return out
