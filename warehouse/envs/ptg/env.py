@@ -292,8 +292,8 @@ class PTGEnv:
         mask, deciding = self._masks()
         self.last_deciding = deciding
         pen = TIME_PENALTY * elapsed / TIMESTEP_S
-        reward = {"agv": (sim.rew_agv - pen).astype(np.float32),
-                  "picker": (sim.rew_pk - pen).astype(np.float32)}
+        reward = {"agv": np.subtract(sim.rew_agv, pen, dtype=np.float32),
+                  "picker": np.subtract(sim.rew_pk, pen, dtype=np.float32)}
         info.update(time_s=sim.t, elapsed_s=elapsed, lines_picked=sim.lines_done,
                     orders_done=sim.orders_done, truncated=self.truncated)
         if self.done:

@@ -76,7 +76,10 @@ class PTGSim:
         self._dirty.add(i)
 
     def flush_rows(self) -> None:
-        """Refresh the stale agent blocks from the state arrays."""
+        """Refresh the stale agent blocks from the state arrays.
+
+        A Python loop over the few stale rows beats fancy-indexed numpy writes here.
+        """
         if not self._dirty:
             return
         lf = self._lf
