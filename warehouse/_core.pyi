@@ -18,8 +18,11 @@ def distance_matrix(
 ) -> npt.NDArray[np.float64]:
     """float64[k, t]: shortest distance sources[i] -> targets[j] on the directed CSR graph.
 
-    ``+inf`` where unreachable. BFS when all edge lengths are equal, Dijkstra otherwise.
-    ``threads=0`` uses every hardware thread, but only when the work is big enough (> ~5 ms).
+    ``+inf`` where unreachable. BFS when all edge lengths are equal, Dial's bucket queue when
+    they are small multiples of a common dyadic or decimal quantum (PTG pitches), binary-heap
+    Dijkstra otherwise. On aisle graphs it searches from the chain junctions only and combines;
+    results agree with a plain search to rounding. ``threads=0`` uses every hardware thread,
+    but only when the work is big enough (> ~5 ms); never more threads than the hardware has.
     """
 
 def shortest_paths(

@@ -74,12 +74,10 @@ void dial_row(const CsrGraph& g, const detail::LengthModel& lm, std::int32_t src
     touched.push_back(src);
     q.push(src, 0);
     std::int64_t found = 0;
-    const std::size_t ring = q.ring.size();
-    for (std::int32_t cur = 0; q.size > 0 && found < tg.distinct; ++cur) {
-        auto& bucket = q.ring[cur % ring];
+    for (std::int32_t cur = q.next(0); cur >= 0 && found < tg.distinct; cur = q.next(cur + 1)) {
+        auto& bucket = q.bucket(cur);
         for (std::size_t i = 0; i < bucket.size() && found < tg.distinct; ++i) {  // grows on zero lengths
             const std::int32_t v = bucket[i];
-            --q.size;
             if (settled[v] || dist[v] != cur) continue;
             settled[v] = 1;
             found += tg.is_target[v];
@@ -93,7 +91,7 @@ void dial_row(const CsrGraph& g, const detail::LengthModel& lm, std::int32_t src
                 }
             }
         }
-        bucket.clear();
+        q.clear(cur);
     }
     for (std::int64_t j = 0; j < tg.count; ++j) {
         const std::int32_t t = tg.ids[j];

@@ -69,21 +69,57 @@ inline LengthModel length_model(const CsrGraph& g) {
     return model;
 }
 
-// Dial's algorithm over a ring of max_w + 1 buckets. Calls relax(v, d, push)
-// for each settled node v at integer distance d; relax calls push(u, du) for
-// candidate improvements. Lazy deletion: stale entries are skipped by the
-// caller-provided `current(v, d)` test.
+// Dial's bucket queue: a ring of R >= max_w + 1 buckets (R a power of two, at
+// least 64), so every pending distance d in [cur, cur + max_w] has its own
+// bucket d & (R - 1). A bitmap of non-empty buckets lets the search jump over
+// empty ones (fine quanta leave most buckets empty). Lazy deletion: callers skip
+// entries whose distance is stale.
 struct DialQueue {
     std::vector<std::vector<std::int32_t>> ring;
-    std::int64_t size = 0;
+    std::vector<std::uint64_t> nonempty;  // one bit per bucket
+    std::uint32_t mask = 0;
+
     void reset(std::int32_t max_w) {
-        if (static_cast<std::int32_t>(ring.size()) != max_w + 1) ring.assign(max_w + 1, {});
-        for (auto& b : ring) b.clear();
-        size = 0;
+        std::size_t size = 64;
+        while (size < static_cast<std::size_t>(max_w) + 1) size *= 2;
+        if (ring.size() != size) {
+            ring.assign(size, {});
+            nonempty.assign(size / 64, 0);
+            mask = static_cast<std::uint32_t>(size - 1);
+        }
+        for (std::size_t w = 0; w < nonempty.size(); ++w) {
+            for (std::uint64_t bits = nonempty[w]; bits; bits &= bits - 1) ring[w * 64 + __builtin_ctzll(bits)].clear();
+            nonempty[w] = 0;
+        }
     }
     void push(std::int32_t v, std::int32_t d) {
-        ring[d % ring.size()].push_back(v);
-        ++size;
+        const std::uint32_t slot = static_cast<std::uint32_t>(d) & mask;
+        ring[slot].push_back(v);
+        nonempty[slot >> 6] |= std::uint64_t{1} << (slot & 63);
+    }
+    std::vector<std::int32_t>& bucket(std::int32_t d) { return ring[static_cast<std::uint32_t>(d) & mask]; }
+    void clear(std::int32_t d) {
+        const std::uint32_t slot = static_cast<std::uint32_t>(d) & mask;
+        ring[slot].clear();
+        nonempty[slot >> 6] &= ~(std::uint64_t{1} << (slot & 63));
+    }
+    // Smallest pending distance >= cur, or -1 when the queue is empty.
+    std::int32_t next(std::int32_t cur) const {
+        const std::uint32_t slot = static_cast<std::uint32_t>(cur) & mask;
+        const std::size_t words = nonempty.size();
+        const std::size_t w0 = slot >> 6;
+        std::uint64_t bits = nonempty[w0] & (~std::uint64_t{0} << (slot & 63));
+        if (bits) return cur + static_cast<std::int32_t>(w0 * 64 + __builtin_ctzll(bits) - slot);
+        for (std::size_t k = 1; k <= words; ++k) {
+            const std::size_t w = (w0 + k) % words;
+            bits = nonempty[w];
+            if (k == words) bits &= (std::uint64_t{1} << (slot & 63)) - 1;  // back in the first word
+            if (bits) {
+                const std::size_t pos = w * 64 + __builtin_ctzll(bits);
+                return cur + static_cast<std::int32_t>((pos + ring.size() - slot) & mask);
+            }
+        }
+        return -1;
     }
 };
 

@@ -104,12 +104,10 @@ void reverse_dial(const Problem& p, std::int32_t goal, std::int64_t n_starts, Wo
     q.push(goal, 0);
     std::int64_t found = 0;
     std::int32_t rank = 0;
-    const std::size_t ring = q.ring.size();
-    for (std::int32_t cur = 0; q.size > 0 && found < n_starts; ++cur) {
-        auto& bucket = q.ring[cur % ring];
+    for (std::int32_t cur = q.next(0); cur >= 0 && found < n_starts; cur = q.next(cur + 1)) {
+        auto& bucket = q.bucket(cur);
         for (std::size_t i = 0; i < bucket.size() && found < n_starts; ++i) {  // grows on zero lengths
             const std::int32_t v = bucket[i];
-            --q.size;
             if (order[v] >= 0 || dist[v] != cur) continue;
             order[v] = rank++;
             found += ws.is_start[v];
@@ -124,7 +122,7 @@ void reverse_dial(const Problem& p, std::int32_t goal, std::int64_t n_starts, Wo
                 }
             }
         }
-        bucket.clear();
+        q.clear(cur);
     }
 }
 
