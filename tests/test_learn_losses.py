@@ -187,3 +187,15 @@ def test_manager_loss_sums_heads_of_deciding_workers_only():
     ref = -(adv * ref_logp).mean() + 0.5 * (ret - value.detach()).pow(2).mean()
     assert loss.item() == pytest.approx(ref.item(), rel=1e-5)
     assert torch.all(logits.grad[zones < 0] == 0)
+
+
+def test_forward_rows_equals_dense_stacked_call():
+    torch.manual_seed(7)
+    nets = WorkerNets(M, D, A, (8, 8))
+    x = torch.randn(M, 4, D)
+    dense = nets.actor(x)                                    # [M, 4, A]
+    member = torch.tensor([2, 0, 1, 2])
+    rows = torch.stack([x[m, j] for j, m in enumerate(member.tolist())])
+    out = nets.actor.forward_rows(rows, member)
+    for j, m in enumerate(member.tolist()):
+        torch.testing.assert_close(out[j], dense[m, j])

@@ -59,7 +59,7 @@ def random_rate() -> float:
 def test_every_algorithm_beats_random_valid_actions(tmp_path, algo, random_rate):
     # Toy env (tests/toy_env.py), 60-step episodes: random valid actions make about 275 lines/h;
     # 80 episodes are enough for every algorithm to reach about 335-355 with seeds 0 and 1.
-    res = run_toy(toy_config(algo, episodes=80, envs=4, checkpoint_every=1000), tmp_path)
+    res = run_toy(toy_config(algo, episodes=80, envs=4, update_every=80, checkpoint_every=1000), tmp_path)
     assert res["status"] == "done"
     assert res["pick_rate_final"] > 1.1 * random_rate, (res["pick_rate_final"], random_rate)
 

@@ -33,7 +33,7 @@ class TrainConfig:
     seed: int = _f(0, "master seed: network init, action sampling and every episode's env seed")
     envs: int = _f(4, "environments stepped in lockstep; every forward pass batches all of them")
     env_workers: int = _f(0, "worker processes that step the envs (0 = in this process); results are identical")
-    update_every: int = _f(0, "env steps between updates (per env); 0 = the paper's 250 on GTP, 100 on PTG")
+    update_every: int = _f(0, "env steps between updates, summed over the lockstep envs (an update every update_every/envs steps of each env); 0 = the paper's 250 on GTP, 100 on PTG")
     gamma: float = _f(0.99, "discount per env step; a k-step macro action is discounted by gamma^k")
     gae_lambda: float = _f(0.96, "GAE lambda, applied once per decision (semi-MDP GAE)")
     lr: float = _f(3e-4, "Adam learning rate (workers and manager)")

@@ -44,6 +44,19 @@ class StackedMLP(nn.Module):
                 x = torch.relu(x)
         return x
 
+    def forward_rows(self, x: torch.Tensor, member: torch.Tensor) -> torch.Tensor:
+        """Row j through member[j]'s network: x [B, in] -> [B, out] (gathers B weight sets).
+
+        Cheaper than the dense call when only a few agents act (the common case: most are busy).
+        """
+        x = x.unsqueeze(1)
+        last = len(self.weights) - 1
+        for layer, (w, b) in enumerate(zip(self.weights, self.biases)):
+            x = torch.baddbmm(b[member], x, w[member])
+            if layer < last:
+                x = torch.relu(x)
+        return x.squeeze(1)
+
 
 def clip_per_member(modules: list[StackedMLP], max_norm: float) -> torch.Tensor:
     """Clip the gradient norm of each member (actor + critic of one agent) to max_norm.
@@ -119,6 +132,7 @@ class RunningNorm(nn.Module):
         """Chan et al.'s parallel update with a batch x [N, dim] (numpy)."""
         if not self.enabled or len(x) == 0:
             return
+        self._cache = None
         x = torch.as_tensor(x, dtype=torch.float64)
         n = float(x.shape[0])
         b_mean, b_var = x.mean(0), x.var(0, unbiased=False)
@@ -129,13 +143,21 @@ class RunningNorm(nn.Module):
         self.var.copy_(m2 / tot)
         self.count.fill_(float(tot))
 
+    def _load_from_state_dict(self, *args, **kwargs):
+        self._cache = None
+        return super()._load_from_state_dict(*args, **kwargs)
+
     def __call__(self, x):
         """Normalise numpy x [..., dim] (float32 out); identity before the first update."""
         if not self.enabled or float(self.count) == 0.0:
             return x
-        mean = self.mean.numpy().astype(np.float32)
-        std = np.sqrt(self.var.numpy() + 1e-8).astype(np.float32)
-        return np.clip((x - mean) / std, -self.clip, self.clip).astype(np.float32)
+        if getattr(self, "_cache", None) is None:
+            self._cache = (self.mean.numpy().astype(np.float32),
+                           (1.0 / np.sqrt(self.var.numpy() + 1e-8)).astype(np.float32))
+        mean, inv_std = self._cache
+        out = (x - mean) * inv_std
+        np.clip(out, -self.clip, self.clip, out=out)
+        return out
 
 
 # ---- masked categorical helpers (logit masking: a masked action has probability 0) ----

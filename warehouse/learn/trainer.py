@@ -14,7 +14,7 @@ the run uses env seed ``episode_seed(config.seed, e)``):
    reward was accumulated, discounted, over its duration: ``buffers.py``) and
    opens a new one. The manager's decision is credited with the returns of the
    goals it set (the paper's eq. 1, ``manager.py``).
-3. Every ``update_every`` env steps (per env), and at the end of the episodes,
+3. Every ``update_every`` env steps (counted over all envs), and at the end of the episodes,
    the closed transitions are turned into advantages (semi-MDP GAE,
    ``gae.py``) and one gradient step is taken on every network
    (``losses.py``); critic values are computed then, in one batch.
@@ -114,7 +114,11 @@ class Trainer:
         self.pool = EnvPool(factory, cfg.envs, EnvSpec.of, workers=cfg.env_workers, manager_obs=cfg.hierarchical)
         self.spec = self.pool.spec
         paradigm = getattr(self.pool.first_env, "paradigm", None)
+        # The paper's "update every 250 (GTP) / 100 (PTG) steps" counts env steps; with K envs in
+        # lockstep an update comes every update_every / K lockstep steps, so that every update sees
+        # about update_every env steps, as with one env.
         self.update_every = cfg.update_every or DEFAULT_UPDATE_EVERY.get(paradigm, 100)
+        self.rollout_len = max(1, round(self.update_every / cfg.envs))
 
         torch.manual_seed(cfg.seed)
         self.model = Learner(cfg, self.spec)
@@ -227,7 +231,7 @@ class Trainer:
                 rates[e] = float(a["pick_rate"][e])
                 self._end_episode(e)
             self.rollout_steps += 1
-            if self.rollout_steps >= self.update_every and active.any():
+            if self.rollout_steps >= self.rollout_len and active.any():
                 self._update()
         self._update()
         return rates[:n_run], lengths[:n_run]
@@ -365,6 +369,7 @@ class Trainer:
         env = self.pool.first_env
         layout = getattr(env, "layout", None)
         return {**self.cfg.to_dict(), "update_every_resolved": self.update_every,
+                "rollout_len": self.rollout_len,
                 "paradigm": getattr(env, "paradigm", None),
                 "layout_name": getattr(layout, "name", None),
                 "layout_source_hash": getattr(layout, "source_hash", None),

@@ -1,0 +1,129 @@
+"""Learning curves and a summary table from learner run folders.
+
+    PYTHONPATH=. python benchmarks/plot_train_curves.py results/learn/gtp_small/*/seed_* \
+        --baseline CTA=53.70 --smooth 100 --png benchmarks/results/train_gtp_small_curves.png \
+        --out benchmarks/results/train_gtp_small.txt
+
+Each run folder needs config.json and progress.csv (final.json when finished).
+Curves: pick rate per episode, smoothed with a trailing mean over --smooth
+episodes, mean over seeds with a min-max band. Table: per algorithm, the final
+pick rate (mean of each run's last 50 episodes, then mean ± sd over seeds),
+episodes trained, and for every algorithm the first episode at which its
+smoothed mean curve reaches each other algorithm's final value ("reach").
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+
+def load_run(folder: Path) -> tuple[str, int, np.ndarray, bool]:
+    cfg = json.loads((folder / "config.json").read_text())
+    with open(folder / "progress.csv", newline="") as fh:
+        rates = np.array([float(r["pick_rate"]) for r in csv.DictReader(fh)])
+    return cfg["algo"], int(cfg["seed"]), rates, (folder / "final.json").exists()
+
+
+def trailing_mean(x: np.ndarray, w: int) -> np.ndarray:
+    c = np.cumsum(np.insert(x, 0, 0.0))
+    idx = np.arange(1, len(x) + 1)
+    lo = np.maximum(0, idx - w)
+    return (c[idx] - c[lo]) / (idx - lo)
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("runs", nargs="+", type=Path)
+    p.add_argument("--smooth", type=int, default=100)
+    p.add_argument("--window", type=int, default=50, help="final pick rate = mean of the last this-many episodes")
+    p.add_argument("--baseline", action="append", default=[], metavar="NAME=VALUE")
+    p.add_argument("--title", default="")
+    p.add_argument("--png", default=None)
+    p.add_argument("--out", default=None)
+    args = p.parse_args()
+
+    runs: dict[str, list[tuple[int, np.ndarray, bool]]] = defaultdict(list)
+    for folder in args.runs:
+        if (folder / "progress.csv").exists() and (folder / "config.json").exists():
+            algo, seed, rates, done = load_run(folder)
+            if len(rates):
+                runs[algo].append((seed, rates, done))
+    if not runs:
+        print("no runs with progress.csv", file=sys.stderr)
+        return 1
+    baselines = {b.split("=")[0]: float(b.split("=")[1]) for b in args.baseline}
+    order = [a for a in ("iac", "snac", "seac", "hiac", "hsnac", "hseac") if a in runs]
+
+    curves, finals = {}, {}
+    for algo in order:
+        n = min(len(r) for _, r, _ in runs[algo])   # common length over seeds
+        sm = np.stack([trailing_mean(r[:n], args.smooth) for _, r, _ in runs[algo]])
+        curves[algo] = sm
+        finals[algo] = np.array([r[-args.window:].mean() for _, r, _ in runs[algo]])
+
+    lines = [f"# {' '.join(sys.argv)}",
+             f"# final = mean pick rate of each run's last {args.window} episodes; mean ± sd over seeds; "
+             f"curves smoothed over {args.smooth} episodes",
+             f"{'algo':6} {'seeds':>5} {'episodes':>15} {'final':>16} {'per seed':40}"]
+    for name, value in baselines.items():
+        lines.append(f"{name:6} {'':>5} {'':>15} {value:>16.2f}")
+    for algo in order:
+        eps = [len(r) for _, r, _ in runs[algo]]
+        f = finals[algo]
+        sd = f.std(ddof=1) if len(f) > 1 else 0.0
+        per = ", ".join(f"s{s}:{v:.1f}{'' if d else '*'}" for (s, _, d), v in zip(runs[algo], f))
+        eps_s = f"{min(eps)}-{max(eps)}" if min(eps) != max(eps) else str(eps[0])
+        lines.append(f"{algo:6} {len(f):>5} {eps_s:>15} {f.mean():>9.2f} ± {sd:5.2f} {per}")
+        for name, value in baselines.items():
+            lines.append(f"{'':6} {'':>5} {'':>15} {'vs ' + name:>9} {100 * (f.mean() / value - 1):+6.1f}%")
+    lines.append("# reach: first episode where the row's smoothed mean curve reaches the column's final value")
+    lines.append(f"{'reach':6} " + " ".join(f"{a:>8}" for a in order))
+    for a in order:
+        mean_curve = curves[a].mean(0)
+        cells = []
+        for b in order:
+            hit = np.flatnonzero(mean_curve >= finals[b].mean())
+            cells.append(f"{int(hit[0]) + 1:>8}" if hit.size else f"{'never':>8}")
+        lines.append(f"{a:6} " + " ".join(cells))
+    lines.append("# (* = run not finished: its budget was cut)")
+    text = "\n".join(lines)
+    print(text)
+    if args.out:
+        Path(args.out).write_text(text + "\n")
+
+    if args.png:
+        import matplotlib
+
+        matplotlib.use("agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(8, 4.5))
+        for algo in order:
+            sm = curves[algo]
+            x = np.arange(1, sm.shape[1] + 1)
+            line, = ax.plot(x, sm.mean(0), label=f"{algo.upper()} ({sm.shape[0]} seed{'s' if sm.shape[0] > 1 else ''})",
+                            ls="-" if algo.startswith("h") else "--")
+            if sm.shape[0] > 1:
+                ax.fill_between(x, sm.min(0), sm.max(0), color=line.get_color(), alpha=0.15)
+        for name, value in baselines.items():
+            ax.axhline(value, color="k", ls=":", lw=1)
+            ax.text(1, value, f" {name} {value:.1f}", va="bottom", fontsize=8)
+        ax.set_xlabel("training episode")
+        ax.set_ylabel(f"pick rate (order-lines/h), trailing mean of {args.smooth}")
+        ax.set_title(args.title)
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
+        fig.tight_layout()
+        fig.savefig(args.png, dpi=110)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
