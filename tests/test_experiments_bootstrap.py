@@ -6,7 +6,12 @@ import numpy as np
 import pytest
 
 from warehouse.experiments.bootstrap import (
-    bootstrap_ci, bootstrap_curves, bootstrap_ratio, pooled_iqm, resample_strata, stratified_bootstrap,
+    bootstrap_ci,
+    bootstrap_curves,
+    bootstrap_ratio,
+    pooled_iqm,
+    resample_strata,
+    stratified_bootstrap,
 )
 
 

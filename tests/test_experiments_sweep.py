@@ -23,7 +23,7 @@ SRC = str(Path(warehouse.__file__).resolve().parents[1])
 
 
 def synthetic_grid(**kw) -> Grid:
-    base = dict(algos=("fm", "iac"), layouts=("ptg/small",), seeds=(0, 1), episodes=12, runner="synthetic")
+    base = {"algos": ("fm", "iac"), "layouts": ("ptg/small",), "seeds": (0, 1), "episodes": 12, "runner": "synthetic"}
     base.update(kw)
     return Grid(**base)
 

@@ -38,7 +38,8 @@ def run(args: argparse.Namespace) -> int:
 
     if not 0 < args.ci < 1:
         raise WarehouseError(f"--ci must be in (0, 1), got {args.ci}")
-    kwargs = dict(reps=args.reps, ci=args.ci, seed=args.seed, last=args.last, include_partial=args.include_partial)
+    kwargs = {"reps": args.reps, "ci": args.ci, "seed": args.seed, "last": args.last,
+              "include_partial": args.include_partial}
     try:
         if args.out:
             rep = report.write_report(args.results, args.out, curves=not args.no_curves,

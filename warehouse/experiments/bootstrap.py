@@ -15,8 +15,8 @@ resamples at once. Results are reproducible for a given ``seed`` (a fresh
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, Sequence
 
 import numpy as np
 

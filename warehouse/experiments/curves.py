@@ -11,15 +11,23 @@ all episodes, with a band over seeds.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Protocol
+from typing import Protocol
 
 import numpy as np
 
 from warehouse.experiments.bootstrap import DEFAULT_CI, bootstrap_curves
 from warehouse.experiments.runners import HEURISTICS, paradigm_of
-from warehouse.experiments.table import ALGO_ORDER, algo_label, cell_seed, layout_label, ordered, ordered_layouts
+from warehouse.experiments.table import (
+    ALGO_ORDER,
+    algo_label,
+    cell_seed,
+    layout_label,
+    ordered,
+    ordered_layouts,
+)
 
 DEFAULT_POINTS = 100
 SMOOTH_FRACTION = 0.03
@@ -83,7 +91,7 @@ def learning_curves(records: Iterable[Record], *, points: int = DEFAULT_POINTS, 
         learners = [a for a in algos if a not in HEURISTICS]
         span_runs = [r for a in (learners or algos) for r in groups[(layout, a)]]
         x_max = max(float(np.max(r.episodes)) for r in span_runs)
-        window = smooth_episodes if smooth_episodes is not None else max(1, int(round(SMOOTH_FRACTION * x_max)))
+        window = smooth_episodes if smooth_episodes is not None else max(1, round(SMOOTH_FRACTION * x_max))
         n_bins = int(max(1, min(points, x_max)))
         edges = np.linspace(0.0, x_max, n_bins + 1)
         curves = []

@@ -19,9 +19,9 @@ import csv
 import io
 import json
 import re
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable, Sequence
 
 import numpy as np
 
@@ -29,7 +29,12 @@ from warehouse.experiments import curves as curves_mod
 from warehouse.experiments import table as table_mod
 from warehouse.experiments.bootstrap import DEFAULT_CI, DEFAULT_REPS
 from warehouse.experiments.runners import (
-    FINAL_WINDOW, PARADIGMS, layout_key, paradigm_of, read_json, read_progress,
+    FINAL_WINDOW,
+    PARADIGMS,
+    layout_key,
+    paradigm_of,
+    read_json,
+    read_progress,
 )
 from warehouse.experiments.table import algo_label, layout_label
 
@@ -199,13 +204,13 @@ def render_markdown(rep: Report, roots: Sequence[str | Path], figures: dict[str,
                 lines.append(f"- `{cmd}` ({inv.get('started')} → {inv.get('finished', 'unfinished')}"
                              + (f"; {summary}" if summary else "") + ")")
     counts = {s: sum(r.status == s for r in rep.records) for s in ("done", "partial", "failed")}
-    lines += ["", f"Runs: {len(rep.records)} ({counts['done']} finished, {counts['partial']} unfinished, "
-                  f"{counts['failed']} failed).", ""]
+    lines += ["", (f"Runs: {len(rep.records)} ({counts['done']} finished, {counts['partial']} unfinished, "
+                   f"{counts['failed']} failed)."), ""]
     lines += ["## Pick rate (order-lines per hour)", "",
-              f"Mean over seeds of each run's final pick rate ± half-width of the {t.ci:.0%} percentile bootstrap "
-              f"CI over seeds ({t.reps} resamples, seed {t.seed}). Norm. columns: scores divided by the layout's "
-              "best heuristic mean, aggregated over layouts with seeds resampled within each layout "
-              "(stratified bootstrap; mean of per-layout means, and IQM of all runs); (k/n) = over k of n layouts.",
+              (f"Mean over seeds of each run's final pick rate ± half-width of the {t.ci:.0%} percentile bootstrap "
+               f"CI over seeds ({t.reps} resamples, seed {t.seed}). Norm. columns: scores divided by the layout's "
+               "best heuristic mean, aggregated over layouts with seeds resampled within each layout "
+               "(stratified bootstrap; mean of per-layout means, and IQM of all runs); (k/n) = over k of n layouts."),
               "", table_mod.to_markdown(t)]
     if t.partial:
         lines.append("\\* = includes unfinished runs, scored on their progress so far.")
@@ -259,8 +264,8 @@ def render_markdown(rep: Report, roots: Sequence[str | Path], figures: dict[str,
         lines.append("")
     if figures:
         lines += ["## Learning curves", "",
-                  "Mean over seeds of the smoothed per-episode pick rate, 95% bootstrap band over seeds; "
-                  "heuristics dashed (mean over all their episodes).", ""]
+                  ("Mean over seeds of the smoothed per-episode pick rate, 95% bootstrap band over seeds; "
+                   "heuristics dashed (mean over all their episodes)."), ""]
         for para, paths in figures.items():
             png = next((p for p in paths if p.suffix == ".png"), paths[0])
             lines.append(f"![{para.upper()} learning curves]({png.relative_to(out).as_posix()})")

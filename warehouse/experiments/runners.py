@@ -30,9 +30,10 @@ import math
 import os
 import time
 import zlib
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -72,7 +73,7 @@ class RunSpec:
         return dataclasses.asdict(self)
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> "RunSpec":
+    def from_dict(cls, data: dict[str, Any]) -> RunSpec:
         names = {f.name for f in dataclasses.fields(cls)}
         return cls(**{k: v for k, v in data.items() if k in names})
 
@@ -183,7 +184,7 @@ class ProgressLog:
             w.writeheader()
             w.writerows(self.rows)
         os.replace(tmp, self.path)
-        self._fh = open(self.path, "a", newline="")
+        self._fh = open(self.path, "a", newline="")  # noqa: SIM115 -- closed by close() / __exit__
         self._writer = csv.DictWriter(self._fh, fieldnames=self.fields, lineterminator="\n")
 
     def append(self, row: dict[str, Any]) -> None:
@@ -194,7 +195,7 @@ class ProgressLog:
     def close(self) -> None:
         self._fh.close()
 
-    def __enter__(self) -> "ProgressLog":
+    def __enter__(self) -> ProgressLog:  # noqa: PYI034
         return self
 
     def __exit__(self, *exc) -> None:

@@ -33,13 +33,20 @@ import subprocess
 import sys
 import time
 import traceback
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterable, Iterator
+from typing import Any
 
 from warehouse.errors import WarehouseError
 from warehouse.experiments.runners import (
-    ALGOS, RunSpec, check_options, is_finished, read_json, resolve_runner, write_json_atomic,
+    ALGOS,
+    RunSpec,
+    check_options,
+    is_finished,
+    read_json,
+    resolve_runner,
+    write_json_atomic,
 )
 
 MANIFEST = "sweep.json"
@@ -437,7 +444,7 @@ def _git_commit() -> str | None:
     try:
         root = Path(__file__).resolve().parents[2]
         return subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True,
-                              timeout=5).stdout.strip() or None
+                              timeout=5, check=False).stdout.strip() or None
     except (OSError, subprocess.SubprocessError):
         return None
 

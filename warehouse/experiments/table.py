@@ -19,12 +19,19 @@ import io
 import math
 import re
 import zlib
+from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import Iterable, Protocol
+from typing import Protocol
 
 import numpy as np
 
-from warehouse.experiments.bootstrap import DEFAULT_CI, DEFAULT_REPS, Interval, bootstrap_ratio, stratified_bootstrap
+from warehouse.experiments.bootstrap import (
+    DEFAULT_CI,
+    DEFAULT_REPS,
+    Interval,
+    bootstrap_ratio,
+    stratified_bootstrap,
+)
 from warehouse.experiments.runners import HEURISTICS, LEARNERS
 
 ALGO_ORDER: tuple[str, ...] = ("fm", "pdm", "cta", "random") + LEARNERS
@@ -224,8 +231,8 @@ def to_terminal(table: Table, *, digits: int = 1, aggregates: bool = True) -> st
     rule = "-" * len(line(header))
     out = [line(header), rule] + [line(r) for r in rows]
     seeds = sorted({len(v) for v in table.seeds.values()})
-    out += [rule, f"pick rate (order-lines/h), mean ± half-width of the {table.ci:.0%} bootstrap CI over seeds "
-                  f"({'/'.join(map(str, seeds))} seeds per cell, {table.reps} resamples)"]
+    out += [rule, (f"pick rate (order-lines/h), mean ± half-width of the {table.ci:.0%} bootstrap CI over seeds "
+                   f"({'/'.join(map(str, seeds))} seeds per cell, {table.reps} resamples)")]
     if table.partial:
         out.append("* = includes unfinished runs, scored on their progress so far")
     if table.aggregates:
