@@ -12,7 +12,11 @@ from warehouse.heuristics.follow_me import FollowMe
 from warehouse.heuristics.pick_dont_move import PickDontMove
 
 LAYOUTS = ["layouts/ptg/small.json", "layouts/ptg/medium.json", "layouts/ptg/large.json",
-           "layouts/ptg/disjoint.json", "tests/data/layouts/valid/ptg_tiny.json"]
+           "layouts/ptg/disjoint.json", "tests/data/layouts/valid/ptg_tiny.json",
+           # one-way aisles (asymmetric distances), ABC + replenishment, queue release:
+           "layouts/examples/ptg-one-way-abc.json",
+           # Zipf popularity, Poisson arrivals:
+           "layouts/examples/ptg-three-zones-building.json"]
 
 
 def run_episode(env, policy, seed):
