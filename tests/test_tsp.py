@@ -114,3 +114,17 @@ def test_route_on_layout_matches_exact_order_length():
             assert length(ar.route(lay, stops, 0, 0, method=m)) >= best - 1e-9
     with pytest.raises(ValueError, match="routing"):
         ar.route(lay, [1, 2], method="zigzag")
+
+
+def test_asymmetric_matrix_heuristic_is_exactly_evaluated():
+    rng = np.random.default_rng(5)
+    for _ in range(15):
+        D = manhattan(rng, 9) + rng.integers(0, 15, size=(9, 9)) * (rng.random((9, 9)) < 0.5)
+        np.fill_diagonal(D, 0)
+        stops = list(range(1, 7))
+        for start, end in ((0, None), (0, 8)):
+            best = brute(D, stops, start, end, False)
+            exact = tsp.route_length(D, tsp.solve(D, stops, start, end), start, end)
+            assert exact == pytest.approx(best)
+            h = tsp.route_length(D, tsp.solve(D, stops, start, end, exact_max=0), start, end)
+            assert best - 1e-9 <= h <= best * 1.25

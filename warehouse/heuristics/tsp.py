@@ -12,9 +12,9 @@ with a layer-vectorised Held-Karp DP; larger ones with nearest neighbour, then
 best-improvement 2-opt and Or-opt (segments of 1-3 stops, both orientations)
 until neither improves, all in numpy.
 
-The 2-opt move assumes a symmetric matrix (a reversed segment costs the same);
-PTG aisles are two-way, so the compiled ``dist_m`` is symmetric. On an
-asymmetric matrix the result is still a valid route, only less tight.
+2-opt and reversed-segment Or-opt moves are exact only on a symmetric matrix (a
+reversed segment costs the same); on an asymmetric one (one-way aisles) the
+heuristic keeps to forward Or-opt moves.
 
 Warehouse-style alternatives (S-shape, largest gap) live in ``aisle_routing``.
 """
@@ -157,9 +157,15 @@ def _move_tables(n_nodes: int):
     return ti, tj, S, L, K
 
 
-def _improve(sub: np.ndarray, path: np.ndarray, max_iter: int = 1000) -> np.ndarray:
-    """Best-improvement 2-opt + Or-opt until a local optimum; returns the path."""
+def _improve(sub: np.ndarray, path: np.ndarray, max_iter: int = 1000, symmetric: bool = True) -> np.ndarray:
+    """Best-improvement 2-opt + Or-opt until a local optimum; returns the path.
+
+    On an asymmetric matrix only forward segment moves are exact, so 2-opt and
+    reversed Or-opt moves are left out there.
+    """
     ti, tj, S, L, K = _move_tables(path.size)
+    if not symmetric:
+        ti = ti[:0]
     for _ in range(max_iter):
         a = path[:-1]
         b = path[1:]
@@ -184,7 +190,7 @@ def _improve(sub: np.ndarray, path: np.ndarray, max_iter: int = 1000) -> np.ndar
             kr = int(gr.argmin())
             if gf[kf] < best_g:
                 best_g, best_mv = gf[kf], ("of", kf)
-            if gr[kr] < best_g:
+            if symmetric and gr[kr] < best_g:
                 best_g, best_mv = gr[kr], ("or", kr)
         if best_mv is None:
             return path
@@ -241,9 +247,11 @@ def _path_cost(sub: np.ndarray, path: np.ndarray) -> float:
 def _heuristic(sub: np.ndarray, n: int) -> np.ndarray:
     """Nearest neighbour and cheapest insertion, each improved by 2-opt + Or-opt; the better wins."""
     best, best_c = None, np.inf
+    core = sub[:n, :n]
+    symmetric = bool(np.allclose(core, core.T))
     for build in (_nearest_neighbour, _cheapest_insertion):
         path = np.concatenate(([n], build(sub, n), [n + 1]))
-        path = _improve(sub, path)
+        path = _improve(sub, path, symmetric=symmetric)
         c = _path_cost(sub, path)
         if c < best_c - 1e-12:
             best, best_c = path, c
