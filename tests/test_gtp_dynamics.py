@@ -104,20 +104,24 @@ def test_no_picker_no_load(backend):
     assert env.core.carrying[0] == -1 and not b.deciding["agv"][0]  # still waiting to load
 
 
-def test_delivery_counts_once_and_refills_queue(backend):
-    env = env_l1(backend)
+@pytest.mark.parametrize("lag", [True, False])
+def test_delivery_counts_once_and_refills_queue(backend, lag):
+    env = env_l1(backend, delivery_lag=lag)
     set_state(env, agvs=[(2, 0, DOWN)], pickers=[(0, 5, UP)], requests=[0], carrying={0: 0})
     b = act(env, agv=[1])                   # onto delivery (3,0)
     assert rc(env, 0) == (3, 0)
+    if lag:                                 # TA-RWARE: registered in the step after arrival
+        assert b.info["deliveries"] == 0
+        b = act(env)
     assert b.info["deliveries"] == 1
     assert b.reward["agv"][0] == pytest.approx(0.999)
     assert env.core.requests == [1]         # the only shelf neither requested nor carried
     total = 1
-    for _ in range(5):
+    for _ in range(5 if lag else 6):
         b = act(env)
         total += b.info["deliveries"]
     assert total == 1 and env.episode_stats()["deliveries"] == 1
-    assert env.pick_rate() == pytest.approx(1 * 3600 / (5 * 6))
+    assert env.pick_rate() == pytest.approx(1 * 3600 / (5 * 7))
 
 
 def test_head_on_swap_does_not_move_and_counts_one_clash(backend):

@@ -51,7 +51,8 @@ void bind_gtp(py::module_& m) {
         .def(py::init([](std::int32_t rows, std::int32_t cols, const U8& free, const U8& loaded, const U8& picker,
                          const U8& highway, const I32& loc_cell, std::int32_t n_delivery, std::int32_t n_agvs,
                          std::int32_t n_pickers, std::int32_t stuck_threshold, std::int32_t stuck_release,
-                         std::int32_t fixing_steps, bool turn_penalty, bool first_reached, const I64& status_idx,
+                         std::int32_t fixing_steps, bool turn_penalty, bool first_reached, bool delivery_lag,
+                         const I64& status_idx,
                          const I64& pos_idx, const I64& target_idx, const I64& rack_order, std::int64_t rack_offset,
                          std::int64_t source_size) {
                  GtpConfig c;
@@ -61,7 +62,7 @@ void bind_gtp(py::module_& m) {
                  c.loc_cell = vec(loc_cell);
                  c.n_delivery = n_delivery; c.n_agvs = n_agvs; c.n_pickers = n_pickers;
                  c.stuck_threshold = stuck_threshold; c.stuck_release = stuck_release; c.fixing_steps = fixing_steps;
-                 c.turn_penalty = turn_penalty; c.first_reached = first_reached;
+                 c.turn_penalty = turn_penalty; c.first_reached = first_reached; c.delivery_lag = delivery_lag;
                  c.status_idx = vec(status_idx); c.pos_idx = vec(pos_idx); c.target_idx = vec(target_idx);
                  c.rack_order = vec(rack_order); c.rack_offset = rack_offset; c.source_size = source_size;
                  return new GtpKernel(std::move(c));
@@ -69,7 +70,7 @@ void bind_gtp(py::module_& m) {
              py::arg("rows"), py::arg("cols"), py::arg("free"), py::arg("loaded"), py::arg("picker"),
              py::arg("highway"), py::arg("loc_cell"), py::arg("n_delivery"), py::arg("n_agvs"), py::arg("n_pickers"),
              py::arg("stuck_threshold"), py::arg("stuck_release"), py::arg("fixing_steps"), py::arg("turn_penalty"),
-             py::arg("first_reached"), py::arg("status_idx"), py::arg("pos_idx"), py::arg("target_idx"),
+             py::arg("first_reached"), py::arg("delivery_lag"), py::arg("status_idx"), py::arg("pos_idx"), py::arg("target_idx"),
              py::arg("rack_order"), py::arg("rack_offset"), py::arg("source_size"))
         .def("reset", [](GtpKernel& k, const I32& cells, const I32& heads, const I32& reqs) {
             k.reset(vec(cells), vec(heads), vec(reqs));

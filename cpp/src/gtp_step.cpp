@@ -467,7 +467,8 @@ GtpCounters GtpKernel::step(const std::int64_t* in, bool enforce_mask) {
         const bool still = req[i] == NOOP || req[i] == TOGGLE;
         if (i < cfg.n_agvs) {
             c.agv_idle += still;
-            if (carrying[i] >= 0 && delivery_order_[pos[i]] >= 0 && requested[carrying[i]]) ++c.deliverers;
+            const std::int32_t at = cfg.delivery_lag ? pos_start_[i] : pos[i];
+            if (carrying[i] >= 0 && delivery_order_[at] >= 0 && requested[carrying[i]]) ++c.deliverers;
         } else {
             c.picker_idle += still;
         }
@@ -478,9 +479,11 @@ GtpCounters GtpKernel::step(const std::int64_t* in, bool enforce_mask) {
 // -- phase 5 ----------------------------------------------------------------------------------
 std::vector<std::int32_t> GtpKernel::deliverers() const {
     std::vector<std::pair<std::int32_t, std::int32_t>> at_goal;
-    for (std::int32_t i = 0; i < cfg.n_agvs; ++i)
-        if (carrying[i] >= 0 && delivery_order_[pos[i]] >= 0 && requested[carrying[i]])
-            at_goal.emplace_back(delivery_order_[pos[i]], i);
+    for (std::int32_t i = 0; i < cfg.n_agvs; ++i) {
+        const std::int32_t at = cfg.delivery_lag ? pos_start_[i] : pos[i];
+        if (carrying[i] >= 0 && delivery_order_[at] >= 0 && requested[carrying[i]])
+            at_goal.emplace_back(delivery_order_[at], i);
+    }
     std::sort(at_goal.begin(), at_goal.end());
     std::vector<std::int32_t> out;
     for (const auto& g : at_goal) out.push_back(g.second);

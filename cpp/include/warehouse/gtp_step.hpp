@@ -21,6 +21,7 @@ struct GtpConfig {
     std::int32_t n_agvs = 0, n_pickers = 0;
     std::int32_t stuck_threshold = 5, stuck_release = 15, fixing_steps = 4;
     bool turn_penalty = true, first_reached = true;
+    bool delivery_lag = true;               // deliver from the start-of-step cells (TA-RWARE)
     // Observation source vector layout (see observations.py): where to write what.
     std::vector<std::int64_t> status_idx;   // [n_agvs * 3]
     std::vector<std::int64_t> pos_idx;      // [n * 2]

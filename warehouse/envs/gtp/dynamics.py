@@ -20,7 +20,9 @@ A step runs:
    on the cell at the start of the step and rewards that picker.
 5. ``deliver``: an AGV on a delivery cell carrying a requested shelf delivers it
    (no picker needed); the request is replaced by a uniformly drawn shelf that is
-   neither requested nor carried.
+   neither requested nor carried. With ``delivery_lag`` (default, TA-RWARE's order
+   of updates) the cells checked are where AGVs stood at the start of the step, so
+   a delivery registers in the step after the AGV arrives.
 
 Per-agent state is kept in Python lists: with 12-21 agents, list indexing beats
 numpy scalar access; the observation and mask builders vectorise over it.
@@ -346,7 +348,8 @@ class GtpCore:
 
     # -- phase 5 --------------------------------------------------------------------------------
     def deliver(self, reward: np.ndarray, rng: np.random.Generator) -> int:
-        pos, carrying = self.pos, self.carrying
+        pos = self.pos_start if self.p.delivery_lag else self.pos
+        carrying = self.carrying
         at_goal = [(self.delivery_order[pos[i]], i) for i in self.agvs
                    if carrying[i] >= 0 and pos[i] in self.delivery_cells and self.requested[carrying[i]]]
         if not at_goal:

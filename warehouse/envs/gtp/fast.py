@@ -40,6 +40,7 @@ def make_kernel(env, planner, obs_layout):
         loc_cell=np.asarray(env._loc_cell, dtype=np.int32), n_delivery=env.n_delivery,
         n_agvs=p.n_agvs, n_pickers=p.n_pickers, stuck_threshold=p.stuck_threshold,
         stuck_release=p.stuck_release, fixing_steps=p.fixing_clash_steps, turn_penalty=tp, first_reached=fr,
+        delivery_lag=p.delivery_lag,
         status_idx=o.status_idx.ravel(), pos_idx=o.pos_idx.ravel(), target_idx=o.target_idx.ravel(),
         rack_order=o.rack_order, rack_offset=o.n_agents_len, source_size=o.size,
     )

@@ -38,6 +38,7 @@ class GtpParams:
     column_length: int = 8      # rack column length: sets the stuck release threshold
     stuck_threshold: int = 5    # steps without moving before a re-plan
     fixing_clash_steps: int = 4  # cool-down after a clash during which no new clash is counted
+    delivery_lag: bool = True    # deliver from where AGVs stood at the step's start (TA-RWARE), not at its end
 
     @property
     def stuck_release(self) -> int:
@@ -90,7 +91,7 @@ def gtp_params(layout: CompiledLayout, **overrides: Any) -> GtpParams:
         raise ValueError(f"layout {layout.name!r} lacks GTP parameters {missing}")
     ints = {"n_agvs", "n_pickers", "request_queue", "max_steps", "column_length",
             "stuck_threshold", "fixing_clash_steps"}
-    values = {k: (int(v) if k in ints else float(v)) for k, v in values.items()}
+    values = {k: (int(v) if k in ints else bool(v) if k == "delivery_lag" else float(v)) for k, v in values.items()}
     p = GtpParams(**values)
     if p.n_agvs < 1 or p.n_pickers < 0 or p.request_queue < 1 or p.max_steps < 1:
         raise ValueError(f"layout {layout.name!r}: bad GTP parameters {p}")
