@@ -380,7 +380,8 @@ def _dm_variants():
     yield "sources range", {**base, "sources": np.array([0, 3], np.int32)}
     yield "targets negative", {**base, "targets": np.array([-1], np.int32)}
     yield "threads negative", {**base, "threads": -1}
-    yield "list input", {**base, "sources": [0, 1]}  # becomes int64 -> wrong dtype
+    yield "list input", {**base, "sources": [0, 1]}
+    yield "byte-swapped", {**base, "indices": indices.astype(">i4")}
 
 
 @pytest.mark.parametrize("case", list(_dm_variants()), ids=lambda c: c[0])
@@ -434,6 +435,14 @@ def test_grid_paths_rejects(case):
     _, kwargs = case
     with pytest.raises(ValueError):
         _core.grid_paths(**kwargs)
+
+
+def test_equivalent_dtype_accepted():
+    indptr, indices, lengths, ids = _valid_graph()
+    tagged = indices.astype(np.dtype("int32", metadata={"unit": "node"}))
+    np.testing.assert_array_equal(
+        _core.distance_matrix(indptr, tagged, lengths, ids, ids), _core.distance_matrix(indptr, indices, lengths, ids, ids)
+    )
 
 
 def test_error_message_names_argument():

@@ -38,9 +38,20 @@ py::array as_array(const char* fn, const char* name, const py::object& obj) {
     return obj.cast<py::array>();
 }
 
+// Same numpy type number and native byte order: a native int32 carrying metadata
+// is fine, a byte-swapped one is not (the core reads native memory).
+template <class T>
+bool same_dtype(const py::dtype& d) {
+    if (d.num() != py::dtype::of<T>().num()) return false;
+    const char order = d.byteorder();
+    const std::uint16_t probe = 1;
+    const bool little = *reinterpret_cast<const unsigned char*>(&probe) == 1;
+    return order == '=' || order == '|' || order == (little ? '<' : '>');
+}
+
 template <class T>
 const T* checked(const char* fn, const char* name, const py::array& a, py::ssize_t ndim, bool bool_ok = false) {
-    const bool dtype_ok = a.dtype().is(py::dtype::of<T>()) || (bool_ok && a.dtype().is(py::dtype::of<bool>()));
+    const bool dtype_ok = same_dtype<T>(a.dtype()) || (bool_ok && same_dtype<bool>(a.dtype()));
     if (!dtype_ok)
         throw py::value_error(std::string(fn) + ": " + name + " must have dtype " +
                               py::str(py::dtype::of<T>()).cast<std::string>() + ", got " + dtype_name(a));
