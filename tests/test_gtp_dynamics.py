@@ -214,6 +214,10 @@ def test_masked_action_is_a_noop(backend):
     b = act(env, agv=[1])                   # a delivery cell while empty-handed: masked
     assert b.info["invalid_actions"] == 1
     assert (list(env.core.pos), list(env.core.head)) == before and env.core.target[0] == -1
+    b = env.step({"agv": np.array([1.0]), "picker": np.array([0.0])})  # integral floats take the careful path
+    assert b.info["invalid_actions"] == 1 and env.core.target[0] == -1
+    with pytest.raises(ValueError, match="integers"):
+        env.step({"agv": np.array([1.5]), "picker": np.array([0])})
 
 
 def test_bad_actions_raise_clear_errors(backend):

@@ -54,7 +54,8 @@ void bind_gtp(py::module_& m) {
                          std::int32_t fixing_steps, bool turn_penalty, bool first_reached, bool delivery_lag,
                          const I64& status_idx,
                          const I64& pos_idx, const I64& target_idx, const I64& rack_order, std::int64_t rack_offset,
-                         std::int64_t source_size) {
+                         std::int64_t source_size, const I64& gather_agv, const I64& gather_picker,
+                         std::int64_t obs_dim_agv, std::int64_t obs_dim_picker) {
                  GtpConfig c;
                  c.rows = rows; c.cols = cols;
                  c.passable[0] = vec(free); c.passable[1] = vec(loaded); c.passable[2] = vec(picker);
@@ -65,13 +66,16 @@ void bind_gtp(py::module_& m) {
                  c.turn_penalty = turn_penalty; c.first_reached = first_reached; c.delivery_lag = delivery_lag;
                  c.status_idx = vec(status_idx); c.pos_idx = vec(pos_idx); c.target_idx = vec(target_idx);
                  c.rack_order = vec(rack_order); c.rack_offset = rack_offset; c.source_size = source_size;
+                 c.gather_agv = vec(gather_agv); c.gather_picker = vec(gather_picker);
+                 c.obs_dim_agv = obs_dim_agv; c.obs_dim_picker = obs_dim_picker;
                  return new GtpKernel(std::move(c));
              }),
              py::arg("rows"), py::arg("cols"), py::arg("free"), py::arg("loaded"), py::arg("picker"),
              py::arg("highway"), py::arg("loc_cell"), py::arg("n_delivery"), py::arg("n_agvs"), py::arg("n_pickers"),
              py::arg("stuck_threshold"), py::arg("stuck_release"), py::arg("fixing_steps"), py::arg("turn_penalty"),
              py::arg("first_reached"), py::arg("delivery_lag"), py::arg("status_idx"), py::arg("pos_idx"), py::arg("target_idx"),
-             py::arg("rack_order"), py::arg("rack_offset"), py::arg("source_size"))
+             py::arg("rack_order"), py::arg("rack_offset"), py::arg("source_size"), py::arg("gather_agv"),
+             py::arg("gather_picker"), py::arg("obs_dim_agv"), py::arg("obs_dim_picker"))
         .def("reset", [](GtpKernel& k, const I32& cells, const I32& heads, const I32& reqs) {
             k.reset(vec(cells), vec(heads), vec(reqs));
         })
@@ -90,12 +94,12 @@ void bind_gtp(py::module_& m) {
         .def("end_step", &GtpKernel::end_step)
         .def("plan_length", &GtpKernel::plan_length)
         .def("mode", &GtpKernel::mode)
-        .def("write_outputs", [](GtpKernel& k, py::array source, py::array mask_agv, py::array mask_picker,
-                                 py::array reward, py::array busy, py::array empty) {
+        .def("write_outputs", [](GtpKernel& k, py::array source, py::array obs_agv, py::array obs_picker,
+                                 py::array mask, py::array reward, py::array busy, py::array empty) {
             k.write_outputs(out_buffer<float>("source", source, k.cfg.source_size),
-                            out_buffer<std::int8_t>("mask_agv", mask_agv, static_cast<py::ssize_t>(k.cfg.n_agvs) * k.n_actions),
-                            out_buffer<std::int8_t>("mask_picker", mask_picker,
-                                                    static_cast<py::ssize_t>(k.cfg.n_pickers) * k.n_actions),
+                            out_buffer<float>("obs_agv", obs_agv, k.cfg.n_agvs * k.cfg.obs_dim_agv),
+                            out_buffer<float>("obs_picker", obs_picker, k.cfg.n_pickers * k.cfg.obs_dim_picker),
+                            out_buffer<std::int8_t>("mask", mask, static_cast<py::ssize_t>(k.n) * k.n_actions),
                             out_buffer<float>("reward", reward, k.n), out_buffer<std::uint8_t>("busy", busy, k.n),
                             out_buffer<std::uint8_t>("empty", empty, k.n_items));
         })

@@ -47,6 +47,11 @@ GtpKernel::GtpKernel(GtpConfig c)
     if (cfg.rack_offset < 0 || cfg.rack_offset + 2LL * n_items > cfg.source_size)
         throw std::invalid_argument("GtpKernel: rack slots exceed the source vector");
     for (auto it : cfg.rack_order) if (it < 0 || it >= n_items) throw std::invalid_argument("GtpKernel: rack_order out of range");
+    if (static_cast<std::int64_t>(cfg.gather_agv.size()) != cfg.n_agvs * cfg.obs_dim_agv ||
+        static_cast<std::int64_t>(cfg.gather_picker.size()) != cfg.n_pickers * cfg.obs_dim_picker)
+        throw std::invalid_argument("GtpKernel: gather arrays do not match n_agents * obs_dim");
+    for (auto k : cfg.gather_agv) if (!in_source(k)) throw std::invalid_argument("GtpKernel: gather_agv out of range");
+    for (auto k : cfg.gather_picker) if (!in_source(k)) throw std::invalid_argument("GtpKernel: gather_picker out of range");
     item_of_cell_.assign(n_cells, -1);
     for (std::int32_t i = 0; i < n_items; ++i) item_of_cell_[cfg.loc_cell[cfg.n_delivery + i]] = i;
     delivery_order_.assign(n_cells, -1);
@@ -516,9 +521,11 @@ void GtpKernel::deliver(std::int32_t agv, std::int32_t new_shelf) {
 }
 
 // -- outputs ----------------------------------------------------------------------------------
-void GtpKernel::write_outputs(float* S, std::int8_t* mask_agv, std::int8_t* mask_picker, float* rew,
+void GtpKernel::write_outputs(float* S, float* obs_agv, float* obs_picker, std::int8_t* mask, float* rew,
                               std::uint8_t* busy_out, std::uint8_t* empty) {
     const std::int32_t C = cfg.cols, nd = cfg.n_delivery, A = n_actions, na = cfg.n_agvs;
+    std::int8_t* mask_agv = mask;
+    std::int8_t* mask_picker = mask + static_cast<std::int64_t>(na) * A;
     std::fill(S, S + cfg.source_size, 0.0f);
     for (std::int32_t i = 0; i < n; ++i) {
         S[cfg.pos_idx[2 * i]] = static_cast<float>(pos[i] / C);
@@ -571,10 +578,10 @@ void GtpKernel::write_outputs(float* S, std::int8_t* mask_agv, std::int8_t* mask
     pick_row[0] = 1;
     for (std::int32_t p = 0; p < cfg.n_pickers; ++p)
         std::copy(pick_row.begin(), pick_row.end(), mask_picker + static_cast<std::int64_t>(p) * A);
-    last_mask_.resize(static_cast<std::size_t>(n) * A);
-    std::copy(mask_agv, mask_agv + static_cast<std::int64_t>(na) * A, last_mask_.begin());
-    std::copy(mask_picker, mask_picker + static_cast<std::int64_t>(cfg.n_pickers) * A,
-              last_mask_.begin() + static_cast<std::int64_t>(na) * A);
+    last_mask_.assign(mask, mask + static_cast<std::int64_t>(n) * A);
+    const std::size_t ga = cfg.gather_agv.size(), gp = cfg.gather_picker.size();
+    for (std::size_t j = 0; j < ga; ++j) obs_agv[j] = S[cfg.gather_agv[j]];
+    for (std::size_t j = 0; j < gp; ++j) obs_picker[j] = S[cfg.gather_picker[j]];
 }
 
 }  // namespace warehouse

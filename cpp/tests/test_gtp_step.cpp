@@ -65,14 +65,14 @@ int main() {
         GtpKernel k(corridor(1, 1));
         k.reset({3, 5}, {1, 3}, {0});
         std::vector<std::int8_t> m(2 * 3);
-        std::vector<float> src(k.cfg.source_size), rew(2);
+        std::vector<float> src(k.cfg.source_size), rew(2), obs(1);
         std::vector<std::uint8_t> busy(2), empty(1);
-        k.write_outputs(src.data(), m.data(), m.data() + 3, rew.data(), busy.data(), empty.data());
+        k.write_outputs(src.data(), obs.data(), obs.data(), m.data(), rew.data(), busy.data(), empty.data());
         CHECK(m[0] == 1 && m[1] == 0 && m[2] == 1);  // AGV: no-op, not the goal, the requested rack
         CHECK(m[3] == 1 && m[5] == 0);               // picker: no AGV targets the rack yet
         const std::int64_t a1[2] = {2, 0}, a2[2] = {0, 2}, none[2] = {0, 0};
         k.step(a1, true); k.end_step();              // AGV onto the rack cell
-        k.write_outputs(src.data(), m.data(), m.data() + 3, rew.data(), busy.data(), empty.data());
+        k.write_outputs(src.data(), obs.data(), obs.data(), m.data(), rew.data(), busy.data(), empty.data());
         CHECK(m[5] == 1);
         k.step(a2, true); k.end_step();              // picker joins it (AGV toggles: no picker yet)
         CHECK(k.pos[1] == 4 && k.carrying[0] == -1);

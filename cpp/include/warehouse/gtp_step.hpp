@@ -29,6 +29,9 @@ struct GtpConfig {
     std::vector<std::int64_t> rack_order;   // [n_items]: item at each rack slot
     std::int64_t rack_offset = 0;           // first rack slot in the source vector
     std::int64_t source_size = 0;
+    // Observation vectors as gathers from the source vector: [n_agvs * obs_dim_agv], [n_pickers * obs_dim_picker].
+    std::vector<std::int64_t> gather_agv, gather_picker;
+    std::int64_t obs_dim_agv = 0, obs_dim_picker = 0;
 };
 
 struct GtpCounters {
@@ -55,9 +58,9 @@ public:
     // AGV `agv` delivers its shelf; `new_shelf` takes its place in the request queue.
     void deliver(std::int32_t agv, std::int32_t new_shelf);
     void end_step();
-    // Observation source vector, masks [n_agvs * A] / [n_pickers * A], rewards, busy flags,
-    // empty-rack flags [n_items].
-    void write_outputs(float* source, std::int8_t* mask_agv, std::int8_t* mask_picker, float* reward,
+    // Observation source vector, observations [n_agvs * obs_dim_agv] / [n_pickers * obs_dim_picker],
+    // masks [n * A] (AGVs first), rewards [n], busy flags [n], empty-rack flags [n_items].
+    void write_outputs(float* source, float* obs_agv, float* obs_picker, std::int8_t* mask, float* reward,
                        std::uint8_t* busy, std::uint8_t* empty);
     // Test hook: agents idle at cells/headings, the given requests, shelves lifted onto AGVs.
     void set_state(const std::vector<std::int32_t>& cells, const std::vector<std::int32_t>& headings,

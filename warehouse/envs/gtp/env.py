@@ -228,7 +228,7 @@ class GtpEnv:
         except (KeyError, TypeError):
             fast_ok = False
         if not fast_ok:  # the careful checker raises the right error or converts integral floats
-            flat, _ = self._check_actions(actions)
+            flat, _ = self._check_actions(actions, enforce=False)  # the kernel enforces masks
             a, b = flat[:na], flat[na:]
         c = k.step(a, b, self.enforce_mask)  # range checks and mask enforcement happen in C++
         n_deliv = c[11]
@@ -250,19 +250,22 @@ class GtpEnv:
         return self._batch_cpp(done=done, info=info, elapsed=p.step_seconds)
 
     def _batch_cpp(self, *, done: bool, info: dict, elapsed: float) -> StepBatch:
-        o, na = self._obs, self.params.n_agvs
-        M = self._M
-        self._kernel.write_outputs(self._S, M[:na], M[na:], self._rew, self._busy, self._empty_buf)
-        S = self._S
-        self._source = S
+        # Fresh arrays every step (the caller owns them); the kernel fills them in one call.
+        na, npk = self.params.n_agvs, self.params.n_pickers
+        obs_a = np.empty((na, self.obs_dim["agv"]), dtype=np.float32)
+        obs_p = np.empty((npk, self.obs_dim["picker"]), dtype=np.float32)
+        M = np.empty((na + npk, self.n_actions["agv"]), dtype=np.int8)
+        rew = np.empty(na + npk, dtype=np.float32)
+        self._kernel.write_outputs(self._S, obs_a, obs_p, M, rew, self._busy, self._empty_buf)
+        self._source = self._S
         self._empty = None  # built on demand from _empty_buf
+        self._M = M
         self._mask = {"agv": M[:na], "picker": M[na:]}
         idle = self._busy == 0
-        rew = self._rew
         return StepBatch(
-            obs={"agv": S[o.gather["agv"]], "picker": S[o.gather["picker"]]},
-            mask={"agv": M[:na].copy(), "picker": M[na:].copy()},
-            reward={"agv": rew[:na].copy(), "picker": rew[na:].copy()},
+            obs={"agv": obs_a, "picker": obs_p},
+            mask=dict(self._mask),
+            reward={"agv": rew[:na], "picker": rew[na:]},
             deciding={"agv": idle[:na], "picker": idle[na:]},
             done=done, elapsed_s=elapsed, info=info,
         )
@@ -324,7 +327,7 @@ class GtpEnv:
         raise ValueError(f"render mode must be 'rgb_array' or 'ansi', got {mode!r}")
 
     # -- internals ------------------------------------------------------------------------------
-    def _check_actions(self, actions: dict[str, np.ndarray]) -> tuple[np.ndarray, int]:
+    def _check_actions(self, actions: dict[str, np.ndarray], enforce: bool = True) -> tuple[np.ndarray, int]:
         """Validated flat int64 actions (AGVs first) and the number of masked-out ones zeroed."""
         if not isinstance(actions, dict):
             raise ValueError(f"actions must be a dict kind -> int array, got {type(actions).__name__}")  # noqa: TRY004
@@ -349,7 +352,7 @@ class GtpEnv:
             kind, idx = ("agv", j) if j < self.params.n_agvs else ("picker", j - self.params.n_agvs)
             raise ValueError(f"{kind}_{idx}: action {int(flat[j])} out of range; valid actions are 0..{hi - 1}")
         invalid = 0
-        if self.enforce_mask and self._mask is not None and flat.any():
+        if enforce and self.enforce_mask and self._mask is not None and flat.any():
             busy = self._busy.astype(bool) if self._kernel is not None else np.array(self._core.busy, dtype=bool)
             M = self._M if self._kernel is not None else np.concatenate([self._mask["agv"], self._mask["picker"]])
             reject = ~busy & (M[self._arange_n, flat] == 0)

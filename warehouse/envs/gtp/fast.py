@@ -43,6 +43,8 @@ def make_kernel(env, planner, obs_layout):
         delivery_lag=p.delivery_lag,
         status_idx=o.status_idx.ravel(), pos_idx=o.pos_idx.ravel(), target_idx=o.target_idx.ravel(),
         rack_order=o.rack_order, rack_offset=o.n_agents_len, source_size=o.size,
+        gather_agv=o.gather["agv"].ravel(), gather_picker=o.gather["picker"].ravel(),
+        obs_dim_agv=o.dim["agv"], obs_dim_picker=o.dim["picker"],
     )
 
 
