@@ -122,7 +122,7 @@ class Trainer:
 
         torch.manual_seed(cfg.seed)
         self.model = Learner(cfg, self.spec)
-        self.opt = torch.optim.Adam(self.model.parameters(), lr=cfg.lr, eps=cfg.adam_eps)
+        self.opt = torch.optim.Adam(self.model.parameters(), lr=cfg.lr, eps=cfg.adam_eps, foreach=True)  # foreach: ~7x faster step here
         self.sampler = np.random.default_rng([cfg.seed, SAMPLER_STREAM])   # action sampling (Gumbel-max)
         self.episodes = 0
         self.env_steps = 0
@@ -272,12 +272,13 @@ class Trainer:
             if data is None:
                 continue
             seen_obs[k] = data["obs"]
-            obs = torch.from_numpy(self.model.normalise_worker(k, data["obs"]))
-            next_obs = torch.from_numpy(self.model.normalise_worker(k, data["next_obs"]))
+            n = len(data["act"])
+            both = torch.from_numpy(self.model.normalise_worker(k, np.concatenate([data["obs"], data["next_obs"]])))
+            obs = both[:n]
             agent = torch.from_numpy(data["agent"])
-            with torch.no_grad():
-                v = self.model.own_values(k, obs, agent).double().numpy()
-                nv = self.model.own_values(k, next_obs, agent).double().numpy()
+            with torch.no_grad():   # V(o) and V(o_next) in one batched pass
+                values = self.model.own_values(k, both, torch.cat([agent, agent])).double().numpy()
+            v, nv = values[:n], values[n:]
             adv, ret = gae(data["reward"], data["discount"], v, nv, link_chains(data["stream"], data["seq"]),
                            cfg.gae_lambda)
             loss, st = worker_loss(self.model.workers[k], obs, torch.from_numpy(data["act"]),
