@@ -72,3 +72,13 @@ def test_final_info_on_autoreset():
         assert b.done.all()
         assert b.info[0]["final"]["episode"]["steps"] == 25
         assert (b.deciding["agv"]).all()
+
+
+def test_make_vector_from_id():
+    from warehouse.envs.registry import make_vector
+    with make_vector("gtp-small-v0", 2, workers="subprocess", max_steps=5) as venv:
+        b = venv.reset(seed=1)
+        assert b.obs["agv"].shape == (2, 8, 371) and b.mask["picker"].shape == (2, 4, 171)
+        zero = {k: np.zeros((2, venv.n_agents[k]), dtype=np.int64) for k in venv.kinds}
+        b = venv.step(zero)
+        assert b.reward["agv"].shape == (2, 8) and not b.done.any()

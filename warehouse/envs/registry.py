@@ -3,7 +3,8 @@
 ``make_env(layout, **kw)`` builds the array env for any layout (path, shipped name,
 .npz or CompiledLayout), dispatching on ``layout.paradigm``; other paradigms plug
 in with ``register_paradigm("ptg", factory)``. ``make("gtp-small-v0")`` builds a
-registered id; ``make_parallel`` wraps either in the PettingZoo face.
+registered id; ``make_parallel`` wraps either in the PettingZoo face; ``make_vector``
+steps N copies in lockstep (``workers="inproc"`` or ``"subprocess"``).
 
 | id | layout |
 |---|---|
@@ -70,6 +71,19 @@ def make(env_id: str, **kwargs: Any):
         raise ValueError(f"unknown env id {env_id!r}; known: {', '.join(env_ids())}")
     layout, defaults = _IDS[env_id]
     return make_env(layout, **{**defaults, **kwargs})
+
+
+def make_vector(env_id_or_layout, num_envs: int, *, workers: str = "inproc", autoreset: bool = True,
+                **kwargs: Any):
+    """A ``VectorEnv`` of ``num_envs`` copies of an env id or layout (in-process or subprocess workers)."""
+    import functools
+
+    from warehouse.envs.vector import VectorEnv
+    if isinstance(env_id_or_layout, str) and env_id_or_layout in _IDS:
+        make_fn = functools.partial(make, env_id_or_layout, **kwargs)
+    else:
+        make_fn = functools.partial(make_env, env_id_or_layout, **kwargs)
+    return VectorEnv(make_fn, num_envs, workers=workers, autoreset=autoreset)
 
 
 def make_parallel(env_id_or_layout, *, render_mode: str | None = None, **kwargs: Any):
