@@ -149,6 +149,31 @@ int main() {
         CHECK((run(c, st, go, false, false)[0] == Path{4, 2, 3, 1}));  // plain: 2 turns, also 3 moves
     }
 
+    // Golden paths from pyastar2d 1.1.4, the search TA-RWARE's Warehouse.find_path
+    // calls (start kept): plain mode must match them cell for cell, tie-breaking included.
+    {
+        const char* rows[7] = {".#...###.#", "..#.#.....", "#...#....#", ".........#",
+                               "##......##", "........#.", "....#...##"};
+        Case c{7, 10, {}};
+        for (const char* r : rows)
+            for (int k = 0; k < 10; ++k) c.passable.push_back(r[k] != '#');
+        const std::vector<std::int32_t> st{6, 0, 0, 3, 0, 8, 0, 7, 4, 5, 5, 8, 2, 4, 1, 2, 2, 1, 2, 1, 2, 2, 5, 5};
+        const std::vector<std::int32_t> go{4, 0, 1, 4, 3, 0, 2, 4, 4, 1, 3, 3, 5, 5, 1, 4, 4, 7, 2, 2, 0, 1, 3, 1};
+        const std::vector<Path> expected{{60, 50, 40},
+                                         {3, 4, 14},
+                                         {8, 18, 17, 16, 15, 25, 35, 34, 33, 32, 31, 30},
+                                         {7, 17, 16, 15, 25, 24},
+                                         {45, 44, 43, 42, 41},
+                                         {58, 57, 47, 37, 36, 35, 34, 33},
+                                         {24, 25, 35, 45, 55},
+                                         {12, 13, 14},
+                                         {21, 22, 23, 33, 43, 44, 45, 46, 47},
+                                         {21, 22},
+                                         {22, 21, 11, 1},
+                                         {55, 45, 35, 34, 33, 32, 31}};
+        CHECK(run(c, st, go, false, false) == expected);
+    }
+
     // Start == goal, walled-off goal, blocked goal cell (always passable).
     {
         Case c{3, 3, {1, 0, 1, 1, 0, 1, 1, 0, 0}};
