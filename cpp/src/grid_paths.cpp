@@ -27,7 +27,7 @@
 //     generated; later, cheaper routes to it are ignored. Fast, not optimal.
 //   turn_penalty && !first_reached: optimal A* over (cell, heading) states.
 // Our flavours use Manhattan distance as heuristic, the same neighbour order,
-// and break ties on priority by push order (first pushed first).
+// and break ties on priority by larger cost so far, then by push order.
 #include <algorithm>
 #include <cstdlib>
 #include <functional>
@@ -124,11 +124,17 @@ struct PyastarSearch {
 };
 
 // --- our flavours -------------------------------------------------------------
+// Pop order: smallest f, then largest g (the deeper entry: on open floors this
+// follows one path instead of flooding every tie), then first pushed.
 struct OpenEntry {
-    std::int64_t f;
+    std::int64_t f, g;
     std::uint64_t seq;
     std::int32_t state;
-    bool operator>(const OpenEntry& o) const { return f != o.f ? f > o.f : seq > o.seq; }
+    bool operator>(const OpenEntry& o) const {
+        if (f != o.f) return f > o.f;
+        if (g != o.g) return g < o.g;
+        return seq > o.seq;
+    }
 };
 
 struct TurnSearch {
@@ -165,7 +171,7 @@ struct TurnSearch {
         cost[s0] = 0;
         parent[s0] = -1;
         heading[s0] = kNoHeading;
-        open.push({h_of(start), seq++, s0});
+        open.push({h_of(start), 0, seq++, s0});
         std::int32_t reached = -1;
         while (!open.empty()) {
             const OpenEntry cur = open.top();
@@ -193,7 +199,7 @@ struct TurnSearch {
                 cost[ns] = new_cost;
                 parent[ns] = cur.state;
                 heading[ns] = static_cast<std::uint8_t>(k);
-                open.push({new_cost + h_of(nb), seq++, ns});
+                open.push({new_cost + h_of(nb), new_cost, seq++, ns});
             }
         }
         if (reached < 0) return;
