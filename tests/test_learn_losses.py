@@ -189,13 +189,11 @@ def test_manager_loss_sums_heads_of_deciding_workers_only():
     assert torch.all(logits.grad[zones < 0] == 0)
 
 
-def test_forward_rows_equals_dense_stacked_call():
+def test_forward_grouped_equals_member_by_member():
     torch.manual_seed(7)
     nets = WorkerNets(M, D, A, (8, 8))
-    x = torch.randn(M, 4, D)
-    dense = nets.actor(x)                                    # [M, 4, A]
-    member = torch.tensor([2, 0, 1, 2])
-    rows = torch.stack([x[m, j] for j, m in enumerate(member.tolist())])
-    out = nets.actor.forward_rows(rows, member)
+    member = np.array([2, 0, 2, 1, 2])
+    x = np.random.default_rng(0).normal(size=(5, D)).astype(np.float32)
+    out = nets.actor.forward_grouped(x, member)
     for j, m in enumerate(member.tolist()):
-        torch.testing.assert_close(out[j], dense[m, j])
+        torch.testing.assert_close(torch.from_numpy(out[j]), _mlp(nets.actor, m, torch.from_numpy(x[j])).detach())

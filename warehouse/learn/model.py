@@ -146,13 +146,9 @@ class Learner(nn.Module):
                 if net.members == 1:   # shared network: just the choosing rows
                     x = self.normalise_worker(k, step.worker_obs[k][e, i])
                     logits = net(torch.from_numpy(x).unsqueeze(0))[0].numpy()
-                elif e.size <= 2 * net.members:   # a network per agent, few choosers: gather their weights
+                else:                  # a network per agent: choosing rows grouped by agent, one stacked call
                     x = self.normalise_worker(k, step.worker_obs[k][e, i])
-                    logits = net.forward_rows(torch.from_numpy(x), torch.from_numpy(i)).numpy()
-                else:                  # many choosers: dense over the envs that hold one
-                    rows, inv = np.unique(e, return_inverse=True)
-                    x = self.normalise_worker(k, step.worker_obs[k][rows])
-                    logits = self.worker_forward(k, "actor", torch.from_numpy(x)).numpy()[inv, i]
+                    logits = net.forward_grouped(x, i)
                 actions[e, i] = sample_masked(logits, step.worker_mask[k][e, i], rng, greedy)
             step.actions[k] = actions
         return step

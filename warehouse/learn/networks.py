@@ -44,18 +44,20 @@ class StackedMLP(nn.Module):
                 x = torch.relu(x)
         return x
 
-    def forward_rows(self, x: torch.Tensor, member: torch.Tensor) -> torch.Tensor:
-        """Row j through member[j]'s network: x [B, in] -> [B, out] (gathers B weight sets).
+    def forward_grouped(self, x: np.ndarray, member: np.ndarray) -> np.ndarray:
+        """Row j through member[j]'s network: x [B, in] -> [B, out] (numpy in and out).
 
-        Cheaper than the dense call when only a few agents act (the common case: most are busy).
+        Rows are packed into a padded [members, T, in] batch (T = most rows of one
+        member, usually 1-2: few agents act at a time), so no weights are copied.
         """
-        x = x.unsqueeze(1)
-        last = len(self.weights) - 1
-        for layer, (w, b) in enumerate(zip(self.weights, self.biases)):
-            x = torch.baddbmm(b[member], x, w[member])
-            if layer < last:
-                x = torch.relu(x)
-        return x.squeeze(1)
+        order = np.argsort(member, kind="stable")
+        counts = np.bincount(member, minlength=self.members)
+        pos = np.empty_like(member)
+        pos[order] = np.arange(len(member)) - (np.cumsum(counts) - counts)[member[order]]
+        padded = np.zeros((self.members, int(counts.max()), x.shape[1]), np.float32)
+        padded[member, pos] = x
+        with torch.no_grad():
+            return self(torch.from_numpy(padded)).numpy()[member, pos]
 
 
 def clip_per_member(modules: list[StackedMLP], max_norm: float) -> torch.Tensor:
