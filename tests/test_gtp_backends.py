@@ -40,3 +40,22 @@ def test_cpp_matches_python(layout, policy, steps, kw):
             np.testing.assert_array_equal(acts[0][k], acts[1][k])
         batches = [e.step(x) for e, x in zip(envs, acts)]
     assert batches[0].done
+
+
+def test_python_planner_fallback_matches_core():
+    """The pure-Python turn-penalised first-reached A* picks the very paths of the core."""
+    from warehouse.envs.gtp.planner import _GRID_PATHS, Planner, _astar_py
+    if _GRID_PATHS is None:
+        pytest.skip("no warehouse._core.grid_paths")
+    for name in ("gtp/small", "layouts/examples/gtp-wide-highways.json"):
+        layout = load_layout(name)
+        planner, cols = Planner(layout), layout.grid_shape[1]
+        rng = np.random.default_rng(0)
+        for mode in (0, 2):
+            passable = planner.passable[mode]
+            cells = np.flatnonzero(passable.ravel())
+            for _ in range(100):
+                s, g = (int(x) for x in rng.choice(cells, 2))
+                got, off = _GRID_PATHS(passable, np.array([divmod(s, cols)], dtype=np.int32),
+                                       np.array([divmod(g, cols)], dtype=np.int32), True, True)
+                assert _astar_py(passable, s, g, cols) == got[off[0]:off[1]].tolist()

@@ -74,10 +74,10 @@ def _astar_py(passable: np.ndarray, start: int, goal: int, cols: int) -> list[in
     arrive_dir = {start: -1}
     gcost = {start: 0}
     sr, sc = divmod(start, cols)
-    heap = [(abs(sr - gr) + abs(sc - gc), 0, start)]
+    heap = [(abs(sr - gr) + abs(sc - gc), 0, 0, start)]  # (f, -g, push order, cell): the core's pop order
     tick = 0
     while heap:
-        _, _, u = heapq.heappop(heap)
+        _, _, _, u = heapq.heappop(heap)
         ur, uc = divmod(u, cols)
         du, g = arrive_dir[u], gcost[u]
         for d, (dr, dc) in enumerate(_NEIGHBOURS):
@@ -97,7 +97,7 @@ def _astar_py(passable: np.ndarray, start: int, goal: int, cols: int) -> list[in
                     path.append(parent[path[-1]])
                 return path[::-1]
             tick += 1
-            heapq.heappush(heap, (gv + abs(vr - gr) + abs(vc - gc), tick, v))
+            heapq.heappush(heap, (gv + abs(vr - gr) + abs(vc - gc), -gv, tick, v))
     return []
 
 
