@@ -18,7 +18,10 @@
 //   TA-RWARE then drops the start cell from the returned path; we keep it
 //   (contract: start and goal included).
 // turn_penalty = false, first_reached = false reproduces that search exactly
-// (same heap type, same comparator, same push sequence => same pops).
+// (same heap type, same comparator, same push sequence => same pops, given the
+// same standard library: libstdc++, as in pyastar2d's Linux wheels). What TA-RWARE
+// does around the call stays with the caller: which cells are free (other agents
+// when care_for_agents, highways for pickers) and the picker's sideways start shift.
 //
 // The other flavours are ours (TA-RWARE has no turn cost):
 //   turn_penalty: a move costs 1, plus 1 when its direction differs from the
