@@ -97,7 +97,10 @@ def test_hierarchical_act_gives_valid_zones_and_actions_inside_them():
                     assert a == 0 or env.action_zone[k][a] == z[i]
                     assert mask[k][0, i, a]
                     # the worker sees its goal as a one-hot after the env observation
-                    assert step.worker_obs[k][0, i, env.obs_dim[k] + z[i]] == 1.0
+                    row = list(step.rows[k][1]).index(i)
+                    assert step.obs_rows[k][row, env.obs_dim[k] + z[i]] == 1.0
+                    assert step.obs_rows[k][row, env.obs_dim[k]:].sum() == 1.0
+                    assert step.mask_rows[k][row, a]
             acts = {k: step.actions[k][0] for k in env.kinds}
             b = env.step(acts)
     assert env.n_zones in zones_seen and len(zones_seen) > 2

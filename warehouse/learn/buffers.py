@@ -36,12 +36,17 @@ class KindBuffer:
         self.disc[m] *= gamma
 
     def close(self, select: np.ndarray, next_obs: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
-        """Close the open transitions in ``select`` [K, n]; next_obs None = episode ended.
+        """Close the open transitions in ``select`` [K, n]; next_obs [K, n, d], None = episode ended.
 
         Returns (manager record ids, rewards) of the closed transitions, for eq. 1.
         """
-        sel = select & self.open
-        e, i = np.nonzero(sel)
+        e, i = np.nonzero(select)
+        return self.close_rows(e, i, None if next_obs is None else next_obs[e, i])
+
+    def close_rows(self, e: np.ndarray, i: np.ndarray, next_obs: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """Close the open transitions of agents (e[j], i[j]); next_obs[j] their observation now."""
+        is_open = self.open[e, i]
+        e, i = e[is_open], i[is_open]
         if e.size == 0:
             return np.zeros(0, np.int64), np.zeros(0)
         terminal = next_obs is None
@@ -51,25 +56,36 @@ class KindBuffer:
             "act": self.act[e, i],
             "reward": self.ret[e, i],
             "discount": np.zeros(e.size) if terminal else self.disc[e, i],
-            "next_obs": np.zeros_like(self.obs[e, i]) if terminal else next_obs[e, i],
+            "next_obs": np.zeros_like(self.obs[e, i]) if terminal else next_obs[is_open],
             "agent": i.astype(np.int64),
             "stream": (e * self.n_agents + i).astype(np.int64),
             "seq": self.seq[e, i],
         }
         self._closed.append(chunk)
-        self.open[sel] = False
+        self.open[e, i] = False
         return self.mgr[e, i], chunk["reward"]
 
     def open_new(self, select: np.ndarray, obs: np.ndarray, mask: np.ndarray, act: np.ndarray,
                  mgr: np.ndarray | None = None) -> None:
-        self.open[select] = True
-        self.obs[select] = obs[select]
-        self.mask[select] = mask[select]
-        self.act[select] = act[select]
-        self.ret[select] = 0.0
-        self.disc[select] = 1.0
-        self.seq[select] += 1
-        self.mgr[select] = -1 if mgr is None else mgr[select]
+        e, i = np.nonzero(select)
+        self.open_rows(e, i, obs[e, i], mask[e, i], act[e, i], None if mgr is None else mgr[e, i])
+
+    def open_rows(self, e: np.ndarray, i: np.ndarray, obs: np.ndarray, mask: np.ndarray, act: np.ndarray,
+                  mgr: np.ndarray | None = None) -> None:
+        """Open a macro action for agents (e[j], i[j]) with row j of obs / mask / act."""
+        self.open[e, i] = True
+        self.obs[e, i] = obs
+        self.mask[e, i] = mask
+        self.act[e, i] = act
+        self.ret[e, i] = 0.0
+        self.disc[e, i] = 1.0
+        self.seq[e, i] += 1
+        self.mgr[e, i] = -1 if mgr is None else mgr
+
+    def close_env(self, env: int) -> tuple[np.ndarray, np.ndarray]:
+        """The episode of ``env`` ended: close its open transitions as terminal."""
+        i = np.flatnonzero(self.open[env])
+        return self.close_rows(np.full(i.size, env), i, None)
 
     def __len__(self) -> int:
         return sum(len(c["act"]) for c in self._closed)

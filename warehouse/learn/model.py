@@ -52,12 +52,18 @@ class EnvSpec:
 
 @dataclass
 class ActStep:
-    """One lockstep step's choices: what the trainer stores. Arrays are [K, n_kind, ...]."""
+    """One lockstep step's choices: what the trainer stores.
+
+    ``actions`` / ``choosers`` / ``zones`` are [K, n_kind]; the choosing agents are
+    ``rows[kind] = (env index, agent index)`` and their worker observations (with the
+    goal one-hot in the hierarchical variants), masks and actions are row arrays.
+    """
 
     actions: dict[str, np.ndarray]
     choosers: dict[str, np.ndarray]
-    worker_obs: dict[str, np.ndarray]
-    worker_mask: dict[str, np.ndarray]
+    rows: dict[str, tuple[np.ndarray, np.ndarray]]
+    obs_rows: dict[str, np.ndarray]
+    mask_rows: dict[str, np.ndarray]
     zones: dict[str, np.ndarray] = field(default_factory=dict)
     # hierarchical: per env that got a manager decision: (env, manager obs, zones [W], zone mask [W, Z])
     decisions: list[tuple[int, np.ndarray, np.ndarray, np.ndarray]] = field(default_factory=list)
@@ -130,26 +136,27 @@ class Learner(nn.Module):
         """
         kinds = self.spec.kinds
         choosers = {k: deciding[k] & mask[k][:, :, 1:].any(-1) for k in kinds}
-        step = ActStep(actions={}, choosers=choosers, worker_obs={}, worker_mask={})
+        step = ActStep(actions={}, choosers=choosers, rows={}, obs_rows={}, mask_rows={})
         if self.hierarchical:
             self._assign_zones(step, mask, manager_obs, rng, greedy)
         for k in kinds:
-            if self.hierarchical:
-                step.worker_obs[k] = np.concatenate([obs[k], one_hot(step.zones[k], self.n_choices)], -1)
-                step.worker_mask[k] = restrict_to_zone(mask[k], self.action_zone[k], step.zones[k])
-            else:
-                step.worker_obs[k], step.worker_mask[k] = obs[k], mask[k]
-            actions = np.zeros(choosers[k].shape, np.int64)
             e, i = np.nonzero(choosers[k])
+            step.rows[k] = (e, i)
+            o, m = obs[k][e, i], mask[k][e, i]
+            if self.hierarchical:
+                z = step.zones[k][e, i]
+                o = np.concatenate([o, one_hot(z, self.n_choices)], -1)
+                m = restrict_to_zone(m, self.action_zone[k], z)
+            step.obs_rows[k], step.mask_rows[k] = o, m
+            actions = np.zeros(choosers[k].shape, np.int64)
             if e.size:
                 net = self.workers[k].actor
-                if net.members == 1:   # shared network: just the choosing rows
-                    x = self.normalise_worker(k, step.worker_obs[k][e, i])
+                x = self.normalise_worker(k, o)
+                if net.members == 1:   # shared network: one call on the choosing rows
                     logits = net(torch.from_numpy(x).unsqueeze(0))[0].numpy()
-                else:                  # a network per agent: choosing rows grouped by agent, one stacked call
-                    x = self.normalise_worker(k, step.worker_obs[k][e, i])
+                else:                  # a network per agent: rows grouped by agent, one stacked call
                     logits = net.forward_grouped(x, i)
-                actions[e, i] = sample_masked(logits, step.worker_mask[k][e, i], rng, greedy)
+                actions[e, i] = sample_masked(logits, m, rng, greedy)
             step.actions[k] = actions
         return step
 

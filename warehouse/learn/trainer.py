@@ -214,12 +214,12 @@ class Trainer:
             step = self.model.act(obs, mask, deciding, lambda e: a["manager_obs"][e], self.sampler)
             goal_of = self._manager_decisions(step, t)
             for k in kinds:
-                ch = step.choosers[k]
-                ids, rets = self.bufs[k].close(ch, step.worker_obs[k])
+                e, i = step.rows[k]
+                ids, rets = self.bufs[k].close_rows(e, i, step.obs_rows[k])
                 if self.mbuf is not None:
                     self.mbuf.add_rewards(ids, rets)
-                self.bufs[k].open_new(ch, step.worker_obs[k], step.worker_mask[k], step.actions[k],
-                                      goal_of.get(k))
+                self.bufs[k].open_rows(e, i, step.obs_rows[k], step.mask_rows[k], step.actions[k][e, i],
+                                       goal_of[k][e, i] if k in goal_of else None)
             self.pool.step(step.actions, active)
             for k in kinds:
                 self.bufs[k].accumulate(a[f"reward/{k}"], cfg.gamma, active)
@@ -251,10 +251,8 @@ class Trainer:
         return goal_of
 
     def _end_episode(self, e: int) -> None:
-        sel = np.zeros(self.cfg.envs, bool)
-        sel[e] = True
         for k in self.spec.kinds:
-            ids, rets = self.bufs[k].close(np.repeat(sel[:, None], self.spec.n_agents[k], 1), None)
+            ids, rets = self.bufs[k].close_env(e)
             if self.mbuf is not None:
                 self.mbuf.add_rewards(ids, rets)
         if self.mbuf is not None:
