@@ -31,7 +31,7 @@ class TrainConfig:
     algo: str = _f("hseac", "iac | snac | seac | hiac | hsnac | hseac (h* = with the zone manager)")
     episodes: int = _f(10_000, "training episodes (the paper: 10,000)")
     seed: int = _f(0, "master seed: network init, action sampling and every episode's env seed")
-    envs: int = _f(4, "environments stepped in lockstep; every forward pass batches all of them")
+    envs: int = _f(32, "environments stepped in lockstep; every forward pass batches all of them")
     env_workers: int = _f(0, "worker processes that step the envs (0 = in this process); results are identical")
     update_every: int = _f(0, "env steps between updates, summed over the lockstep envs (an update every update_every/envs steps of each env); 0 = the paper's 250 on GTP, 100 on PTG")
     gamma: float = _f(0.99, "discount per env step; a k-step macro action is discounted by gamma^k")

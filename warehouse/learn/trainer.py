@@ -122,7 +122,8 @@ class Trainer:
 
         torch.manual_seed(cfg.seed)
         self.model = Learner(cfg, self.spec)
-        self.opt = torch.optim.Adam(self.model.parameters(), lr=cfg.lr, eps=cfg.adam_eps, foreach=True)  # foreach: ~7x faster step here
+        # foreach: one kernel per op over all tensors, about 7x cheaper than the default loop on CPU
+        self.opt = torch.optim.Adam(self.model.parameters(), lr=cfg.lr, eps=cfg.adam_eps, foreach=True)
         self.sampler = np.random.default_rng([cfg.seed, SAMPLER_STREAM])   # action sampling (Gumbel-max)
         self.episodes = 0
         self.env_steps = 0
@@ -132,7 +133,8 @@ class Trainer:
         self.pick_rates: list[float] = []
         if ckpt is not None:
             self._restore(ckpt)
-        self.bufs = {k: KindBuffer(cfg.envs, self.spec.n_agents[k], self.model.workers[k].actor.weights[0].shape[1],
+        goal_dim = self.model.n_choices if cfg.hierarchical else 0   # the goal one-hot rides on the obs
+        self.bufs = {k: KindBuffer(cfg.envs, self.spec.n_agents[k], self.spec.obs_dim[k] + goal_dim,
                                    self.spec.n_actions[k]) for k in self.spec.kinds}
         self.mbuf = ManagerBuffer(cfg.gamma) if cfg.hierarchical else None
         self.rollout_steps = 0
