@@ -1,14 +1,18 @@
 #!/bin/sh
-# Summaries and curves of the learning runs so far (finished or not): sh benchmarks/results/train_summarise.sh [gtp|ptg]
+# Summaries and curves of the learning runs so far (finished or not): sh benchmarks/results/train_summarise.sh
+# One table + PNG per run set: benchmarks/results/train_<layout>_lr<lr>.txt / .png
 set -u
 OUT=${OUT:-results/learn}
-for which in ${1:-gtp ptg}; do
-    case $which in
-        gtp) layout=gtp_small; base="CTA=53.70"; title="GTP Small";;
-        ptg) layout=ptg_medium; base="FM=1225.7"; title="PTG Medium";;
+for set in "$OUT"/*_lr*; do
+    [ -d "$set" ] || continue
+    name=$(basename "$set")
+    ls -d "$set"/*/seed_*/ > /dev/null 2>&1 || continue
+    case $name in
+        gtp_small*) base="CTA=53.70"; title="GTP Small";;
+        ptg_medium*) base="FM=1225.7"; title="PTG Medium";;
+        *) base="none=0"; title=$name;;
     esac
-    ls -d "$OUT/$layout"/*/seed_* > /dev/null 2>&1 || continue
-    PYTHONPATH=. python benchmarks/plot_train_curves.py "$OUT/$layout"/*/seed_* --baseline "$base" --smooth 100 \
-        --title "$title: training pick rate (lr 1e-3, 8 envs)" \
-        --png "benchmarks/results/train_$layout.png" --out "benchmarks/results/train_$layout.txt"
+    PYTHONPATH=. python benchmarks/plot_train_curves.py "$set"/*/seed_*/ --baseline "$base" --smooth 100 \
+        --title "$title: training pick rate (lr ${name##*_lr}, 32 envs)" \
+        --png "benchmarks/results/train_$name.png" --out "benchmarks/results/train_$name.txt"
 done
