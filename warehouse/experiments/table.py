@@ -78,7 +78,8 @@ def layout_label(layout: str) -> str:
     """``ptg_small`` -> ``PTG Small``."""
     head, _, rest = layout.partition("_")
     if head in ("ptg", "gtp") and rest:
-        return f"{head.upper()} {rest.replace('_', ' ').title()}"
+        name, *variant = rest.split("_")     # ptg_medium_lr1e-3 -> PTG Medium lr1e-3
+        return " ".join([head.upper(), name.title(), *variant])
     return layout
 
 
