@@ -104,8 +104,9 @@ def test_seac_importance_weights_one_batched_pass():
     for i in range(M):
         for j in range(N):
             k = int(agent[j])
-            p_i = _logp_i(nets, i, obs[j:j + 1], mask[j:j + 1])[0, act[j]].exp()
-            p_k = _logp_i(nets, k, obs[j:j + 1], mask[j:j + 1])[0, act[j]].exp()
+            with torch.no_grad():
+                p_i = _logp_i(nets, i, obs[j:j + 1], mask[j:j + 1])[0, act[j]].exp()
+                p_k = _logp_i(nets, k, obs[j:j + 1], mask[j:j + 1])[0, act[j]].exp()
             assert float(w[i, j]) == pytest.approx(float(p_i / p_k), rel=1e-5)
         assert torch.allclose(w[i, agent == i], torch.ones(int((agent == i).sum())))
 
