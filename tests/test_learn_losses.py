@@ -121,7 +121,7 @@ def test_seac_with_lambda_zero_equals_iac():
     nets.zero_grad()
     l_iac, _ = worker_loss(nets, *batch, sharing="independent", seac_lambda=0.0, entropy_coef=ENT, value_coef=VC)
     l_iac.backward()
-    assert float(l_seac) == pytest.approx(float(l_iac), rel=1e-6)
+    assert l_seac.item() == pytest.approx(l_iac.item(), rel=1e-6)
     for a, b in zip(g1, _grads(nets)):
         torch.testing.assert_close(a, b)
 
