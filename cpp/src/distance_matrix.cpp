@@ -1,5 +1,7 @@
-// Multi-source distances: one search per source (BFS, Dial or heap Dijkstra,
-// see lengths.hpp), each stopping as soon as every distinct target is settled.
+// Multi-source distances: on aisle-like graphs through the contracted junction
+// graph (junction_matrix.hpp); otherwise one search per source (BFS, Dial or
+// heap Dijkstra, see lengths.hpp) or per exit junction (chains.hpp), each
+// stopping as soon as every distinct target is settled.
 #include <algorithm>
 #include <functional>
 #include <limits>
@@ -8,6 +10,7 @@
 
 #include "chains.hpp"
 #include "ids.hpp"
+#include "junction_matrix.hpp"
 #include "lengths.hpp"
 #include "parallel.hpp"
 #include "warehouse/routing.hpp"
@@ -188,14 +191,19 @@ RowMatrixXd distance_matrix(const CsrGraph& g, const std::int32_t* sources, std:
     RowMatrixXd out(n_sources, n_targets);
     if (n_sources == 0 || n_targets == 0) return out;
 
+    const detail::LengthModel lm = detail::length_model(g);
+
+    // Aisle graphs, first choice: no search on the full graph at all, only
+    // Floyd-Warshall among the junctions (junction_matrix.hpp).
+    if (detail::junction_matrix(g, lm, sources, n_sources, targets, n_targets, threads, out.data())) return out;
+
     Targets tg{targets, n_targets, std::vector<std::uint8_t>(g.n, 0)};
     for (std::int64_t j = 0; j < n_targets; ++j) {
         if (!tg.is_target[targets[j]]) ++tg.distinct;
         tg.is_target[targets[j]] = 1;
     }
-    const detail::LengthModel lm = detail::length_model(g);
 
-    // Aisle graphs: search from the few junctions the sources exit through, then
+    // Otherwise: search from the few junctions the sources exit through, then
     // combine (chains.hpp). Only worth planning for many sources.
     constexpr std::int64_t kMinChainSources = 32;
     detail::ChainPlan plan;
