@@ -25,11 +25,13 @@ def test_zone_mask_holds_zones_with_a_valid_location_only():
     assert zone_mask(mask, table).tolist() == [[True, False, False], [False, True, True], [False, False, False]]
 
 
-def test_worker_mask_is_env_mask_and_zone_plus_noop():
+def test_worker_mask_is_env_mask_and_zone():
     mask = np.array([[1, 1, 0, 1, 1, 0, 1]], bool)
     out = restrict_to_zone(mask, ACTION_ZONE, np.array([0]))
-    assert out.tolist() == [[True, False, False, True, True, False, False]]
+    assert out.tolist() == [[False, False, False, True, True, False, False]]
     out = restrict_to_zone(mask, ACTION_ZONE, np.array([2]))
+    assert out.tolist() == [[False, True, False, False, False, False, False]]
+    out = restrict_to_zone(mask, ACTION_ZONE, np.array([2]), keep_noop=True)
     assert out.tolist() == [[True, True, False, False, False, False, False]]
     assert one_hot(np.array([2, -1]), 3).tolist() == [[0, 0, 1], [0, 0, 0]]
 
@@ -72,9 +74,10 @@ def test_manager_reward_is_the_sum_of_its_goals_returns():
     assert len(mgr) == 0
 
 
-def test_hierarchical_act_gives_valid_zones_and_actions_inside_them():
+@pytest.mark.parametrize("goal_noop", [True, False])
+def test_hierarchical_act_gives_valid_zones_and_actions_inside_them(goal_noop):
     env = ToyEnv()
-    model = Learner(TrainConfig(algo="hseac"), EnvSpec.of(env))
+    model = Learner(TrainConfig(algo="hseac", goal_noop=goal_noop), EnvSpec.of(env))
     gen = np.random.default_rng(0)
     zones_seen = set()
     for ep in range(5):
@@ -94,7 +97,10 @@ def test_hierarchical_act_gives_valid_zones_and_actions_inside_them():
                     zones_seen.add(int(z[i]))
                     in_zone = mask[k][0, i] & (env.action_zone[k] == z[i])
                     assert in_zone.any(), "the manager gave a zone without a valid location"
-                    assert a == 0 or env.action_zone[k][a] == z[i]
+                    if goal_noop:
+                        assert a == 0 or env.action_zone[k][a] == z[i]
+                    else:
+                        assert a != 0 and env.action_zone[k][a] == z[i]   # a location inside the goal
                     assert mask[k][0, i, a]
                     # the worker sees its goal as a one-hot after the env observation
                     row = list(step.rows[k][1]).index(i)

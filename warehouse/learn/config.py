@@ -42,6 +42,8 @@ class TrainConfig:
     value_coef: float = _f(0.5, "value loss coefficient")
     max_grad_norm: float = _f(0.5, "gradient-norm clip, per agent network (and for the manager)")
     seac_lambda: float = _f(1.0, "SEAC shared-experience loss weight (seac/hseac only)")
+    goal_noop: bool = _f(True, "h*: a worker given a zone may also choose the no-op (the paper: only a location in the "
+                               "zone; keeping the no-op learnt faster, see benchmarks/results/train_probes_gtp_small.txt)")
     worker_hidden: tuple[int, ...] = _f((64, 64), "hidden layers of each worker actor and critic")
     manager_hidden: tuple[int, ...] = _f((128, 128, 128), "hidden layers of the manager trunk")
     obs_norm: bool = _f(True, "normalise observations with running mean/std (saved with the model)")

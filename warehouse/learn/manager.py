@@ -4,7 +4,10 @@ Zones: item zones ``0..n_zones-1`` and the delivery zone ``n_zones`` (from
 ``env.action_zone[kind]``), so the manager chooses among ``n_zones + 1`` goals.
 A deciding worker may be given a zone only if the zone holds at least one
 location that the env's mask allows it; the worker then chooses a location
-inside that zone (its mask = env mask AND zone, plus the always-legal no-op).
+inside that zone: its mask = env mask AND zone, plus the no-op unless
+``goal_noop`` is off (the paper's worker "selects a new target location within
+the assigned zone"; keeping the no-op learnt faster in our probes). The zone
+always holds a valid location, so the mask is never empty.
 
 Manager reward (the paper's eq. 1): a manager decision at step t assigns goals
 to the workers choosing at t; its reward is the sum, over those goals, of the
@@ -31,10 +34,12 @@ def zone_mask(mask: np.ndarray, table: np.ndarray) -> np.ndarray:
     return (mask.astype(np.float32) @ table) > 0
 
 
-def restrict_to_zone(mask: np.ndarray, action_zone: np.ndarray, zone: np.ndarray) -> np.ndarray:
-    """Worker mask inside its goal: env mask AND (action in zone), the no-op always kept."""
+def restrict_to_zone(mask: np.ndarray, action_zone: np.ndarray, zone: np.ndarray,
+                     keep_noop: bool = False) -> np.ndarray:
+    """Worker mask inside its goal: env mask AND (action in zone); the no-op (zone -1) only if kept."""
     inside = action_zone == zone[..., None]
-    inside[..., 0] = True
+    if keep_noop:
+        inside[..., 0] = True
     return mask & inside
 
 

@@ -74,6 +74,7 @@ class Learner(nn.Module):
         super().__init__()
         self.spec = spec
         self.hierarchical = cfg.hierarchical
+        self.goal_noop = cfg.goal_noop
         self.n_choices = spec.n_zones + 1
         extra = self.n_choices if self.hierarchical else 0
         self.workers = nn.ModuleDict({
@@ -146,7 +147,7 @@ class Learner(nn.Module):
             if self.hierarchical:
                 z = step.zones[k][e, i]
                 o = np.concatenate([o, one_hot(z, self.n_choices)], -1)
-                m = restrict_to_zone(m, self.action_zone[k], z)
+                m = restrict_to_zone(m, self.action_zone[k], z, keep_noop=self.goal_noop)
             step.obs_rows[k], step.mask_rows[k] = o, m
             actions = np.zeros(choosers[k].shape, np.int64)
             if e.size:
