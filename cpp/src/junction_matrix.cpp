@@ -37,6 +37,35 @@ struct Scratch {
     std::vector<std::int32_t> slot_begin, slots;
 };
 
+// row = min(ca + xa, cb + xb) * scale, elementwise; kept apart (restrict, plain
+// select) so that it vectorises.
+void exits_row(const double* __restrict xa, double ca, const double* __restrict xb, double cb, double scale,
+               std::int64_t n, double* __restrict row) {
+    if (scale == 1.0) {
+        for (std::int64_t j = 0; j < n; ++j) {
+            const double a = ca + xa[j], b = cb + xb[j];
+            row[j] = b < a ? b : a;
+        }
+    } else {
+        for (std::int64_t j = 0; j < n; ++j) {
+            const double a = ca + xa[j], b = cb + xb[j];
+            row[j] = (b < a ? b : a) * scale;
+        }
+    }
+}
+
+// Floyd-Warshall step: di = min(di, dik + dk), di and dk distinct rows.
+void relax_row(double* __restrict di, double dik, const double* __restrict dk, std::int64_t n) {
+    for (std::int64_t j = 0; j < n; ++j) {
+        const double via = dik + dk[j];
+        di[j] = via < di[j] ? via : di[j];
+    }
+}
+
+void scaled_row(const double* __restrict x, double scale, std::int64_t n, double* __restrict row) {
+    for (std::int64_t j = 0; j < n; ++j) row[j] = x[j] * scale;
+}
+
 Scratch& scratch() {
     thread_local Scratch s;
     return s;
@@ -189,8 +218,8 @@ bool junction_matrix(const CsrGraph& g, const LengthModel& lm, const std::int32_
         for (std::int64_t i = 0; i < nj; ++i) {
             double* di = D.data() + i * nj;
             const double dik = di[k];
-            if (dik == kInf) continue;
-            for (std::int64_t j = 0; j < nj; ++j) di[j] = std::min(di[j], dik + dk[j]);
+            if (dik == kInf || i == k) continue;  // row k itself cannot improve via k
+            relax_row(di, dik, dk, nj);
         }
     }
 
@@ -249,18 +278,13 @@ bool junction_matrix(const CsrGraph& g, const LengthModel& lm, const std::int32_
         if (junction[s] != kNone) {
             const double* x = X.data() + junction[s] * n_targets;
             if (scale == 1.0) std::copy(x, x + n_targets, row);
-            else for (std::int64_t j = 0; j < n_targets; ++j) row[j] = x[j] * scale;
+            else scaled_row(x, scale, n_targets, row);
         } else {
             const std::int32_t c = chain[s];
             const double ca = bb[s] == 0 ? pb[s] : kInf;
             const double cb = bf[s] == S.end_bf[c] ? S.end_pf[c] - pf[s] : kInf;
-            const double* xa = X.data() + S.chain_a[c] * n_targets;
-            const double* xb = X.data() + S.chain_b[c] * n_targets;
-            if (scale == 1.0) {
-                for (std::int64_t j = 0; j < n_targets; ++j) row[j] = std::min(ca + xa[j], cb + xb[j]);
-            } else {
-                for (std::int64_t j = 0; j < n_targets; ++j) row[j] = std::min(ca + xa[j], cb + xb[j]) * scale;
-            }
+            exits_row(X.data() + S.chain_a[c] * n_targets, ca, X.data() + S.chain_b[c] * n_targets, cb, scale,
+                      n_targets, row);
             const std::int32_t ps = pos[s];
             for (std::int32_t q = slot_begin[c]; q < slot_begin[c + 1]; ++q) {
                 const std::int32_t j = slots[q];
