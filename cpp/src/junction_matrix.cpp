@@ -14,7 +14,9 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr std::int32_t kNone = -1;
 constexpr std::int64_t kMinSources = 32;
 
-// Reused between calls on the same thread: no allocation once warm.
+// Per call. (A thread_local one reused between calls measured no faster here and,
+// by keeping its blocks on the heap, slowed the plain searches of graphs this
+// path declines by 2-4%.)
 struct Scratch {
     std::vector<std::int32_t> nb;         // [2n] undirected neighbours of chain nodes
     std::vector<std::int32_t> junction;   // [n] junction index, or kNone for chain nodes
@@ -66,10 +68,6 @@ void scaled_row(const double* __restrict x, double scale, std::int64_t n, double
     for (std::int64_t j = 0; j < n; ++j) row[j] = x[j] * scale;
 }
 
-Scratch& scratch() {
-    thread_local Scratch s;
-    return s;
-}
 
 }  // namespace
 
@@ -77,7 +75,7 @@ bool junction_matrix(const CsrGraph& g, const LengthModel& lm, const std::int32_
                      const std::int32_t* targets, std::int64_t n_targets, int threads, double* out) {
     if (n_sources < kMinSources || n_targets == 0) return false;
     const std::int32_t n = static_cast<std::int32_t>(g.n);
-    Scratch& S = scratch();
+    Scratch S;
 
     // Undirected neighbourhoods: up to two distinct other nodes, else junction.
     auto& nb = S.nb;
@@ -85,20 +83,22 @@ bool junction_matrix(const CsrGraph& g, const LengthModel& lm, const std::int32_
     nb.assign(2 * static_cast<std::size_t>(n), kNone);
     junction.assign(n, kNone);
     constexpr std::int32_t kMany = -2;  // marker while counting: junction
+    std::int64_t many = 0;              // nodes marked so far: a lower bound on the junctions
     auto add = [&](std::int32_t v, std::int32_t u) {
         if (junction[v] == kMany) return;
         std::int32_t* s = &nb[2 * static_cast<std::size_t>(v)];
-        if (u == v) junction[v] = kMany;  // self-loop
+        if (u == v) junction[v] = kMany, ++many;  // self-loop
         else if (s[0] == u || s[1] == u) return;
         else if (s[0] == kNone) s[0] = u;
         else if (s[1] == kNone) s[1] = u;
-        else junction[v] = kMany;
+        else junction[v] = kMany, ++many;
     };
     for (std::int32_t v = 0; v < n; ++v) {
         for (std::int32_t e = g.indptr[v]; e < g.indptr[v + 1]; ++e) {
             add(v, g.indices[e]);
             add(g.indices[e], v);
         }
+        if (2 * many > n_sources) return false;  // grids, open floors: give up early
     }
     auto& junctions = S.junctions;
     junctions.clear();
