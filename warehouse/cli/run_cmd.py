@@ -13,10 +13,10 @@ import argparse
 import csv
 import io
 import json
-import os
 import sys
-import tempfile
 from pathlib import Path
+
+from warehouse.atomic import atomic_write_text
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -36,21 +36,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object (summary) on stdout")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
     p.set_defaults(handler=run)
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def _episodes_csv(rows: list[dict]) -> str:
@@ -104,9 +89,9 @@ def run(args: argparse.Namespace) -> int:
     summary["env_options"] = kw
     if args.out:
         out = Path(args.out)
-        _atomic_write(out / "episodes.csv", _episodes_csv(result.episodes))
-        _atomic_write(out / "episodes.json", json.dumps(result.episodes, indent=1))
-        _atomic_write(out / "summary.json", json.dumps(summary, indent=1))
+        atomic_write_text(out / "episodes.csv", _episodes_csv(result.episodes), make_parents=True)
+        atomic_write_text(out / "episodes.json", json.dumps(result.episodes, indent=1), make_parents=True)
+        atomic_write_text(out / "summary.json", json.dumps(summary, indent=1), make_parents=True)
     if args.json:
         print(json.dumps(summary))
         return 0

@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
-import tempfile
 import zipfile
 from pathlib import Path
 
 import numpy as np
 
+from warehouse.atomic import atomic_write
 from warehouse.compile.compiled import FORMAT_VERSION, CompiledLayout
 from warehouse.errors import Problem, WarehouseError
 
@@ -43,25 +42,6 @@ def metadata(layout: CompiledLayout) -> dict:
         out[name] = list(value) if isinstance(value, tuple) else value
     out["counts"] = summary_counts(layout)
     return out
-
-
-def atomic_write(path: str | Path, write) -> None:
-    """Call ``write(fileobj)`` on a temp file beside ``path``, then rename it over ``path``:
-    readers see the old file or the complete new one, never a partial one."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            write(fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
 
 
 def save_compiled(layout: CompiledLayout, path: str | Path) -> None:

@@ -87,7 +87,7 @@ def render_layout(layout: CompiledLayout, *, labels: bool = True):
 
 
 def save_layout_image(layout: CompiledLayout, path: str | Path, *, dpi: int = 150, labels: bool = True) -> None:
-    from warehouse.compile.npz import atomic_write
+    from warehouse.atomic import atomic_write
     fig = render_layout(layout, labels=labels)
     fmt = Path(path).suffix.lstrip(".").lower() or "png"
     atomic_write(path, lambda fh: fig.savefig(fh, dpi=dpi, format=fmt))
