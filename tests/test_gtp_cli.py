@@ -59,7 +59,8 @@ def test_t_interval():
 def test_record_episode_gif(tmp_path):
     frames = episode_frames(TINY, "cta", seed=0, max_steps=5)
     assert len(frames) == 6 and frames[0].dtype == np.uint8 and frames[0].shape[2] == 3
-    path = record_episode(TINY, "cta", 0, tmp_path / "run.gif", max_steps=5)
+    path = tmp_path / "run.gif"
+    record_episode(TINY, "cta", 0, path, max_steps=5)
     from PIL import Image
     with Image.open(path) as im:
         assert im.n_frames == 6 and im.size == (frames[0].shape[1], frames[0].shape[0])

@@ -64,8 +64,8 @@ def test_vector_env_matches_single_envs():
 
 
 def test_rgb_ansi_and_gif(tmp_path):
-    from warehouse.envs.ptg.render import record_gif
     from warehouse.heuristics.follow_me import FollowMe
+    from warehouse.render.episode import record_episode
     env = small_env()
     env.reset(seed=0)
     img = env.render("rgb_array")
@@ -74,7 +74,7 @@ def test_rgb_ansi_and_gif(tmp_path):
     assert "pick rate" in env.render("ansi")
     with pytest.raises(ValueError):
         env.render("human")
-    info = record_gif(env, FollowMe(), tmp_path / "run.gif", seed=1, max_frames=30)
+    info = record_episode(env, FollowMe(), 1, tmp_path / "run.gif", max_frames=30).info
     assert info["episode"]["orders"] == 8
     from PIL import Image
     with Image.open(tmp_path / "run.gif") as im:

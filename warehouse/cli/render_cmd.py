@@ -41,17 +41,17 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _record(layout, args: argparse.Namespace) -> int:
-    from warehouse.envs.ptg.render import record_gif
     from warehouse.envs.registry import make_env
     from warehouse.errors import WarehouseError
     from warehouse.heuristics import make_policy
+    from warehouse.render.episode import record_episode
     name = args.policy or {"ptg": "fm", "gtp": "cta"}.get(layout.paradigm, "random")
     try:
         policy = make_policy(name, paradigm=layout.paradigm)
     except ValueError as exc:
         raise WarehouseError(str(exc)) from None
     env = make_env(layout)
-    info = record_gif(env, policy, args.output, seed=args.seed, max_frames=args.max_frames, fps=args.fps)
+    info = record_episode(env, policy, args.seed, args.output, max_frames=args.max_frames, fps=args.fps).info
     pr = (info.get("episode") or {}).get("pick_rate")
     print(f"{layout.name}: {name} episode (seed {args.seed}) written to {args.output}"
           + (f", pick rate {pr:.1f} lines/h" if pr is not None else ""))

@@ -14,8 +14,6 @@ picker, ``B`` both; then a status line.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
 from warehouse.compile.compiled import CellType
@@ -117,32 +115,3 @@ def render_ansi(env) -> str:
     lines.append(f"t={sim.t:.1f}s  lines {sim.lines_done}/{sim.lines_total}  orders {sim.orders_done}/{sim.n_orders}"
                  f"  pick rate {env.pick_rate():.1f}/h")
     return "\n".join(lines) + "\n"
-
-
-def record_gif(env, policy, path: str | Path, *, seed: int | None = 0, max_frames: int = 400,
-               fps: int = 10, scale: int = 1) -> dict:
-    """Run one episode of ``policy`` on ``env`` and write it to ``path`` as an animated GIF.
-
-    Works for any env with ``render("rgb_array")`` and the Policy interface. Frames
-    are taken after every step; when the episode has more steps than
-    ``max_frames`` an evenly spaced subset is kept. Returns the episode info.
-    """
-    from PIL import Image
-
-    frames = []
-    b = env.reset(seed=seed)
-    policy.reset(env, seed)
-    frames.append(env.render("rgb_array"))
-    while not b.done:
-        b = env.step(policy.act(b.obs, b.mask))
-        frames.append(env.render("rgb_array"))
-    if len(frames) > max_frames:
-        keep = np.unique(np.linspace(0, len(frames) - 1, max_frames).round().astype(int))
-        frames = [frames[i] for i in keep]
-    if scale > 1:
-        frames = [np.repeat(np.repeat(f, scale, 0), scale, 1) for f in frames]
-    images = [Image.fromarray(f) for f in frames]
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    images[0].save(path, save_all=True, append_images=images[1:], duration=max(1000 // fps, 20), loop=0)
-    return b.info
