@@ -21,9 +21,20 @@ class RandomPolicy:
             if not self.include_noop and m.shape[-1] > 1:
                 m = m.copy()
                 m[..., 0] = ~m[..., 1:].any(axis=-1)
-            # argmax of uniform keys over the allowed actions is a uniform choice among them
-            # (the no-op is always allowed, so every row has a positive key)
-            keys = self._rng.random(m.shape, dtype=np.float32)
-            keys *= m
-            out[kind] = keys.argmax(axis=-1)
+            out[kind] = self._uniform_allowed(m)
         return out
+
+    def _uniform_allowed(self, mask: np.ndarray) -> np.ndarray:
+        """One uniform draw per row among its allowed columns: the allowed (row, col)
+        positions come out of flatnonzero() row-major, so row i's choices are a contiguous run
+        and one random offset into it picks the action. One draw per agent, not one
+        per action: masks are wide (up to 1,277 locations) and mostly zero."""
+        n, width = mask.shape
+        flat = np.flatnonzero(mask.view(np.bool_) if mask.dtype == np.int8 else mask != 0)
+        rows = flat // width
+        counts = np.bincount(rows, minlength=n)
+        if (counts == 0).any():
+            raise ValueError("a mask row allows no action; the no-op (column 0) must always be allowed")
+        starts = np.cumsum(counts) - counts
+        picked = starts + np.minimum((self._rng.random(n) * counts).astype(np.int64), counts - 1)
+        return flat[picked] - rows[picked] * width
