@@ -29,6 +29,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from warehouse.atomic import atomic_write_json
     from warehouse.errors import WarehouseError
     from warehouse.experiments.evaluate import evaluate
     from warehouse.learn.policy import load_policy
@@ -44,7 +45,6 @@ def run(args: argparse.Namespace) -> int:
                "layout_arg": layout, "greedy": args.greedy}
     print(json.dumps(summary, indent=2, default=str))
     if args.out:
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(json.dumps({**summary, "episodes_detail": result.episodes}, indent=2,
-                                             default=str) + "\n")
+        atomic_write_json(args.out, {**summary, "episodes_detail": result.episodes}, default=str,
+                          make_parents=True)
     return 0

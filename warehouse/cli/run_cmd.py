@@ -1,4 +1,4 @@
-"""`warehouse run LAYOUT --policy cta --episodes 100 --seed 0`: evaluate a heuristic.
+"""`warehouse run LAYOUT --policy cta --episodes 100 --seed 0`: evaluate a heuristic or a checkpoint.
 
 Prints mean ± 95% CI (t-interval) of pick rate, clashes and stucks; progress goes
 to stderr; ``--out DIR`` writes per-episode results (episodes.csv, episodes.json)
@@ -21,11 +21,12 @@ from warehouse.atomic import atomic_write_text
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
-        "run", help="run seeded episodes of a heuristic policy and report pick rate ± 95%% CI",
+        "run", help="run seeded episodes of a heuristic or trained policy and report pick rate ± 95%% CI",
         description="Run N seeded episodes (episode i uses seed SEED+i) of a policy on a layout.",
     )
     p.add_argument("layout", metavar="LAYOUT", help="layout JSON, compiled .npz, or a shipped layout name")
-    p.add_argument("--policy", default="cta", help="heuristic name (gtp: cta, random; default cta)")
+    p.add_argument("--policy", default="cta", help="heuristic name (gtp: cta, random; ptg: fm, pdm, random; default cta) "
+                        "or a trained checkpoint (a .pt file from warehouse train)")
     p.add_argument("--episodes", type=int, default=100, help="number of episodes (default 100)")
     p.add_argument("--seed", type=int, default=0, help="seed of the first episode (default 0)")
     p.add_argument("--max-steps", type=int, default=None, help="override the layout's episode length")
@@ -52,6 +53,17 @@ def _episodes_csv(rows: list[dict]) -> str:
     return buf.getvalue()
 
 
+def _make_policy(name: str, paradigm: str):
+    """A heuristic by name, or a trained checkpoint (a .pt path) through the same interface."""
+    from warehouse.learn import is_checkpoint_path
+
+    if is_checkpoint_path(name):
+        from warehouse.learn.policy import load_policy  # imports torch, only when asked for
+        return load_policy(name)
+    from warehouse.heuristics import make_policy
+    return make_policy(name, paradigm=paradigm)
+
+
 def run(args: argparse.Namespace) -> int:
     from warehouse.compile import load_layout
     from warehouse.envs.registry import make_env
@@ -72,8 +84,7 @@ def run(args: argparse.Namespace) -> int:
             kw[key] = value
     try:
         env = make_env(layout, **kw)
-        from warehouse.heuristics import make_policy
-        policy = make_policy(args.policy, paradigm=layout.paradigm)
+        policy = _make_policy(args.policy, layout.paradigm)
     except (ValueError, TypeError) as exc:
         raise WarehouseError(str(exc)) from None
 
