@@ -20,13 +20,12 @@ generator.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import torch
 
+from warehouse.atomic import atomic_write
 from warehouse.errors import Problem, WarehouseError
 
 FORMAT = "warehouse-learn-checkpoint"
@@ -35,21 +34,11 @@ REQUIRED = ("config", "env_spec", "model", "optimizer", "rng", "counters", "pick
 
 
 def save_checkpoint(path: str | Path, payload: dict[str, Any]) -> None:
-    """torch.save to a temp file in the same folder, fsync, then os.replace (atomic)."""
+    """torch.save through warehouse.atomic: a temp file in the same folder, fsync, rename."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     data = {"format": FORMAT, "version": VERSION, **payload}
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            torch.save(data, fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    atomic_write(path, lambda fh: torch.save(data, fh))
 
 
 def load_checkpoint(path: str | Path) -> dict[str, Any]:

@@ -32,7 +32,6 @@ from __future__ import annotations
 import csv
 import json
 import math
-import os
 import signal
 import sys
 import threading
@@ -43,6 +42,7 @@ from typing import Any, Callable
 import numpy as np
 import torch
 
+from warehouse.atomic import atomic_write_json
 from warehouse.errors import WarehouseError
 from warehouse.learn.buffers import KindBuffer
 from warehouse.learn.checkpoint import load_checkpoint, save_checkpoint
@@ -148,7 +148,7 @@ class Trainer:
         if self.episodes >= cfg.episodes and final_path.exists():
             return json.loads(final_path.read_text())
         self.out.mkdir(parents=True, exist_ok=True)
-        _write_json_atomic(self.out / "config.json", self._config_record())
+        atomic_write_json(self.out / "config.json", self._config_record(), default=str)
         csv_file, writer = self._open_progress()
         tb = self._open_tensorboard()
         bar = ProgressBar(cfg.episodes, enabled=cfg.progress)
@@ -198,7 +198,7 @@ class Trainer:
                 tb.close()
         summary = self._summary(status, sps=(self.env_steps - start_steps) / max(time.perf_counter() - start, 1e-9))
         if status == "done":
-            _write_json_atomic(final_path, summary)
+            atomic_write_json(final_path, summary, default=str)
         return summary
 
     def _run_episodes(self, n_run: int) -> tuple[np.ndarray, np.ndarray]:
@@ -444,12 +444,6 @@ def _csv_stats(stats: dict[str, float], kinds: tuple[str, ...]) -> dict[str, Any
             "loss_manager_policy": get("losses/manager_policy"),
             "loss_manager_value": get("losses/manager_value"),
             "manager_entropy": get("losses/manager_entropy")}
-
-
-def _write_json_atomic(path: Path, data: Any) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2, sort_keys=True, default=str) + "\n")
-    os.replace(tmp, path)
 
 
 class ProgressBar:
