@@ -25,6 +25,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import importlib
+import io
 import json
 import math
 import os
@@ -36,6 +37,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from warehouse.atomic import atomic_write_json, atomic_write_text
 
 HEURISTICS: tuple[str, ...] = ("fm", "pdm", "cta", "random")
 LEARNERS: tuple[str, ...] = ("iac", "snac", "seac", "hiac", "hsnac", "hseac")
@@ -107,14 +110,8 @@ def episode_seed(run_seed: int, episode: int) -> int:
 # run-folder I/O
 
 def write_json_atomic(path: Path, data: Any) -> None:
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    with open(tmp, "w") as fh:
-        json.dump(data, fh, indent=2, sort_keys=True, default=_json_default)
-        fh.write("\n")
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    """Run-folder JSON: numpy scalars and arrays allowed."""
+    atomic_write_json(path, data, default=_json_default)
 
 
 def _json_default(obj: Any) -> Any:
@@ -178,12 +175,11 @@ class ProgressLog:
         self.rows = read_progress(self.path)[:max_rows]   # a run asked for fewer episodes than it has
         if self.rows and list(self.rows[0].keys()) != self.fields:
             raise ValueError(f"{self.path}: columns {list(self.rows[0])} differ from {self.fields}")
-        tmp = self.path.with_name(f".{self.path.name}.tmp{os.getpid()}")
-        with open(tmp, "w", newline="") as fh:
-            w = csv.DictWriter(fh, fieldnames=self.fields, lineterminator="\n")
-            w.writeheader()
-            w.writerows(self.rows)
-        os.replace(tmp, self.path)
+        text = io.StringIO()
+        w = csv.DictWriter(text, fieldnames=self.fields, lineterminator="\n")
+        w.writeheader()
+        w.writerows(self.rows)
+        atomic_write_text(self.path, text.getvalue())
         self._fh = open(self.path, "a", newline="")  # noqa: SIM115 -- closed by close() / __exit__
         self._writer = csv.DictWriter(self._fh, fieldnames=self.fields, lineterminator="\n")
 
@@ -356,9 +352,7 @@ def _read_jsonl(path: Path) -> list[dict]:
 
 
 def _write_lines_atomic(path: Path, lines: list[str]) -> None:
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    tmp.write_text("".join(lines))
-    os.replace(tmp, path)
+    atomic_write_text(path, "".join(lines))
 
 
 def learner_options() -> tuple[str, ...]:
