@@ -34,3 +34,13 @@ def test_unknown_command_is_a_usage_error(capsys):
     with pytest.raises(SystemExit) as exit_info:
         main(["no-such-command"])
     assert exit_info.value.code == 2
+
+
+def test_key_value_options_parse_json_values_and_reject_bare_words():
+    from warehouse.cli.options import parse_key_values
+    from warehouse.errors import WarehouseError
+
+    assert parse_key_values(["lr=1e-3", "name=fast", "flag=true", "hidden=[64,64]"], flag="--set") == {
+        "lr": 1e-3, "name": "fast", "flag": True, "hidden": [64, 64]}
+    with pytest.raises(WarehouseError, match="--env expects KEY=VALUE, got 'oops'"):
+        parse_key_values(["oops"], flag="--env")

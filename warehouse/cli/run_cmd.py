@@ -17,6 +17,7 @@ import sys
 from pathlib import Path
 
 from warehouse.atomic import atomic_write_text
+from warehouse.cli.options import parse_key_values
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -25,7 +26,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         description="Run N seeded episodes (episode i uses seed SEED+i) of a policy on a layout.",
     )
     p.add_argument("layout", metavar="LAYOUT", help="layout JSON, compiled .npz, or a shipped layout name")
-    p.add_argument("--policy", default="cta", help="heuristic name (gtp: cta, random; ptg: fm, pdm, random; default cta) "
+    p.add_argument("--policy", default="cta",
+                   help="heuristic name (gtp: cta, random; ptg: fm, pdm, random; default cta) "
                         "or a trained checkpoint (a .pt file from warehouse train)")
     p.add_argument("--episodes", type=int, default=100, help="number of episodes (default 100)")
     p.add_argument("--seed", type=int, default=0, help="seed of the first episode (default 0)")
@@ -74,14 +76,7 @@ def run(args: argparse.Namespace) -> int:
         raise WarehouseError(f"--episodes must be >= 1, got {args.episodes}")
     layout = load_layout(args.layout)
     kw = {} if args.max_steps is None else {"max_steps": args.max_steps}
-    for item in args.env:
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            raise WarehouseError(f"--env expects KEY=VALUE, got {item!r}")
-        try:
-            kw[key] = json.loads(value)
-        except json.JSONDecodeError:
-            kw[key] = value
+    kw.update(parse_key_values(args.env, flag="--env"))
     try:
         env = make_env(layout, **kw)
         policy = _make_policy(args.policy, layout.paradigm)

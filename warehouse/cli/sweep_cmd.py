@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
-from warehouse.errors import WarehouseError
+from warehouse.cli.options import parse_key_values
 
 EXIT_RUNS_FAILED = 3
 
@@ -42,26 +41,13 @@ def _split(values: list[str]) -> tuple[str, ...]:
     return tuple(v for item in values for v in item.split(",") if v)
 
 
-def _options(pairs: list[str]) -> dict:
-    options = {}
-    for pair in pairs:
-        key, eq, value = pair.partition("=")
-        if not eq or not key:
-            raise WarehouseError(f"--set {pair!r}: expected KEY=VALUE")
-        try:
-            options[key] = json.loads(value)
-        except json.JSONDecodeError:
-            options[key] = value
-    return options
-
-
 def run(args: argparse.Namespace) -> int:
     from warehouse.experiments.runners import is_finished
     from warehouse.experiments.sweep import Grid, parse_seeds, run_sweep
 
     grid = Grid(algos=tuple(a.lower() for a in _split(args.algos)), layouts=_split(args.layouts),
-                seeds=parse_seeds(args.seeds), episodes=args.episodes, options=_options(args.options),
-                runner=args.runner)
+                seeds=parse_seeds(args.seeds), episodes=args.episodes,
+                options=parse_key_values(args.options, flag="--set"), runner=args.runner)
     if args.dry_run:
         from pathlib import Path
         for spec in grid.specs():
