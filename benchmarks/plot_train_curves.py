@@ -1,7 +1,7 @@
 """Learning curves and a summary table from learner run folders.
 
     PYTHONPATH=. python benchmarks/plot_train_curves.py results/learn/gtp_small/*/seed_* \
-        --baseline CTA=53.70 --smooth 100 --png benchmarks/results/train_gtp_small_curves.png \
+        --baseline CTA=53.52 --smooth 100 --png benchmarks/results/train_gtp_small_curves.png \
         --out benchmarks/results/train_gtp_small.txt
 
 Each run folder needs config.json and progress.csv (final.json when finished).
