@@ -13,7 +13,7 @@ def test_top_level_help_lists_every_built_command(capsys):
     out = capsys.readouterr().out
     parser = build_parser()
     subparsers = next(a for a in parser._actions if a.dest == "command")
-    assert set(subparsers.choices) <= set(COMMANDS)
+    assert set(subparsers.choices) == set(COMMANDS)
     for name in subparsers.choices:
         assert name in out
 
@@ -22,8 +22,7 @@ def test_top_level_help_lists_every_built_command(capsys):
 def test_subcommand_help_renders(name, capsys):
     parser = build_parser()
     subparsers = next(a for a in parser._actions if a.dest == "command")
-    if name not in subparsers.choices:
-        pytest.skip(f"warehouse {name} is not part of this build")
+    assert name in subparsers.choices, f"warehouse {name} is listed in COMMANDS but has no module"
     with pytest.raises(SystemExit) as exit_info:
         main([name, "--help"])
     assert exit_info.value.code == 0
