@@ -27,13 +27,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--verbose", "-v", action="store_true", help="print every problem, not only the best match")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in COMMANDS:
-        try:
-            module = importlib.import_module(f"warehouse.cli.{name}_cmd")
-        except ModuleNotFoundError as exc:
-            if exc.name != f"warehouse.cli.{name}_cmd":
-                raise
-            continue  # command not built yet in this checkout
-        module.add_parser(sub)
+        # Subcommand modules import their heavy dependencies (torch, ray) inside run(), so
+        # building the parser stays cheap and works without the optional extras.
+        importlib.import_module(f"warehouse.cli.{name}_cmd").add_parser(sub)
     return parser
 
 
