@@ -83,6 +83,22 @@ def _worker(conn, make_fn, autoreset: bool) -> None:
         conn.close()
 
 
+def close_workers(conns: list, procs: list) -> None:
+    """Ask each pipe worker to close, then reap it (terminated if it hangs); a worker
+    that already died is skipped."""
+    for conn in conns:
+        try:
+            conn.send(("close", None))
+            conn.recv()
+        except (EOFError, BrokenPipeError, OSError):
+            pass
+        conn.close()
+    for proc in procs:
+        proc.join(timeout=5)
+        if proc.is_alive():
+            proc.terminate()
+
+
 class VectorEnv:
     def __init__(self, make_fn: Callable[[], Any], num_envs: int, *, workers: str = "inproc",
                  autoreset: bool = True, start_method: str | None = None):
@@ -170,17 +186,7 @@ class VectorEnv:
             return
         self._closed = True
         if self.workers == "subprocess":
-            for conn in self._conns:
-                try:
-                    conn.send(("close", None))
-                    conn.recv()
-                except (EOFError, BrokenPipeError, OSError):
-                    pass
-                conn.close()
-            for proc in self._procs:
-                proc.join(timeout=5)
-                if proc.is_alive():
-                    proc.terminate()
+            close_workers(self._conns, self._procs)
 
     def __enter__(self):
         return self

@@ -20,6 +20,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from warehouse.envs.vector import close_workers
 from warehouse.errors import WarehouseError
 
 
@@ -169,15 +170,5 @@ class EnvPool:
         self._wait()
 
     def close(self) -> None:
-        for conn in self._conns:
-            try:
-                conn.send(("close", None))
-                conn.recv()
-            except (EOFError, BrokenPipeError, OSError):
-                pass
-            conn.close()
-        for proc in self._procs:
-            proc.join(timeout=5)
-            if proc.is_alive():
-                proc.terminate()
+        close_workers(self._conns, self._procs)
         self._conns, self._procs = [], []
