@@ -17,6 +17,7 @@ from collections import deque
 import numpy as np
 
 from warehouse.compile.compiled import CellType, CompiledLayout
+from warehouse.compile.graph import distance_matrix, grid_graph
 
 _CHAR_TYPE = {".": CellType.HIGHWAY, "x": CellType.RACK, "g": CellType.DELIVERY, "#": CellType.BLOCKED}
 
@@ -55,17 +56,7 @@ def layout_from_ascii(
     grid = np.array([[int(_CHAR_TYPE[ch]) for ch in line] for line in rows], dtype=np.int8)
     R, C = grid.shape
     traversable = grid != CellType.BLOCKED
-    cell_node = np.full(R * C, -1, dtype=np.int32)
-    node_cell = np.flatnonzero(traversable.ravel()).astype(np.int32)
-    cell_node[node_cell] = np.arange(node_cell.size, dtype=np.int32)
-    indptr, indices = [0], []
-    for cell in node_cell:
-        r, c = divmod(int(cell), C)
-        for dr, dc in ((-1, 0), (0, 1), (1, 0), (0, -1)):
-            rr, cc = r + dr, c + dc
-            if 0 <= rr < R and 0 <= cc < C and traversable[rr, cc]:
-                indices.append(cell_node[rr * C + cc])
-        indptr.append(len(indices))
+    node_cell, cell_node, indptr_a, indices_a, lengths_a = grid_graph(traversable, np.ones(R), np.ones(C))
     deliveries = [(r, c) for c in range(C) for r in range(R) if grid[r, c] == CellType.DELIVERY]
     items = [(r, c) for c in range(C) for r in range(R) if grid[r, c] == CellType.RACK]
     loc = np.array(deliveries + items, dtype=np.int32).reshape(-1, 2)
@@ -87,28 +78,13 @@ def layout_from_ascii(
         n_zones += 1
     zone = np.array([n_zones] * len(deliveries) + [zone_of[rc] for rc in items], dtype=np.int32)
     loc_node = cell_node[loc[:, 0] * C + loc[:, 1]]
-    # BFS distances between location nodes (1 m cells).
-    indptr_a = np.array(indptr, dtype=np.int32)
-    indices_a = np.array(indices, dtype=np.int32)
     uniq, inv = np.unique(loc_node, return_inverse=True)
-    dist = np.full((uniq.size, uniq.size), np.inf, dtype=np.float32)
-    for i, src in enumerate(uniq):
-        d = np.full(node_cell.size, -1, dtype=np.int64)
-        d[src] = 0
-        q = deque([int(src)])
-        while q:
-            u = q.popleft()
-            for v in indices_a[indptr_a[u]:indptr_a[u + 1]]:
-                if d[v] < 0:
-                    d[v] = d[u] + 1
-                    q.append(int(v))
-        reach = d[uniq] >= 0
-        dist[i, reach] = d[uniq][reach]
+    dist = distance_matrix(indptr_a, indices_a, lengths_a, uniq, uniq).astype(np.float32)
     highway = grid == CellType.HIGHWAY
     return CompiledLayout(
         name=name, paradigm="gtp", source_hash="ascii", grid_shape=(R, C), cell_type=grid,
         row_pitch_m=np.ones(R), col_pitch_m=np.ones(C), node_cell=node_cell, cell_node=cell_node,
-        csr_indptr=indptr_a, csr_indices=indices_a, csr_length_m=np.ones(indices_a.size),
+        csr_indptr=indptr_a, csr_indices=indices_a, csr_length_m=lengths_a,
         n_delivery=len(deliveries), location_cell=loc, location_node=loc_node.astype(np.int32),
         location_zone=zone, location_level=np.zeros(loc.shape[0], dtype=np.int8),
         location_aisle=np.full(loc.shape[0], -1, dtype=np.int32),

@@ -14,11 +14,10 @@ aisles unless ``zone_of_aisle`` maps them.
 
 from __future__ import annotations
 
-from collections import deque
-
 import numpy as np
 
 from warehouse.compile.compiled import CellType, CompiledLayout
+from warehouse.compile.graph import distance_matrix, grid_graph
 
 _CHARS = {".": CellType.HIGHWAY, "r": CellType.RACK, "D": CellType.DELIVERY, "#": CellType.BLOCKED}
 
@@ -31,20 +30,7 @@ def ptg_from_ascii(rows: list[str], *, n_agvs: int, n_pickers: int, levels: int 
     grid = np.array([[int(_CHARS[ch]) for ch in line] for line in rows], dtype=np.int8)
     R, C = grid.shape
     trav = (grid == CellType.HIGHWAY) | (grid == CellType.DELIVERY)
-    cell_node = np.full(R * C, -1, dtype=np.int32)
-    node_cell = np.flatnonzero(trav.ravel()).astype(np.int32)
-    cell_node[node_cell] = np.arange(node_cell.size, dtype=np.int32)
-    indptr, indices = [0], []
-    for cell in node_cell:
-        r, c = divmod(int(cell), C)
-        for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1)):
-            rr, cc = r + dr, c + dc
-            if 0 <= rr < R and 0 <= cc < C and trav[rr, cc]:
-                indices.append(cell_node[rr * C + cc])
-        indptr.append(len(indices))
-    indptr = np.asarray(indptr, dtype=np.int32)
-    indices = np.asarray(indices, dtype=np.int32)
-    lengths = np.full(indices.size, pitch_m, dtype=np.float64)
+    node_cell, cell_node, indptr, indices, lengths = grid_graph(trav, np.full(R, pitch_m), np.full(C, pitch_m))
 
     loc_cell, loc_node, loc_level = [], [], []
     depots = [(r, c) for r in range(R) for c in range(C) if grid[r, c] == CellType.DELIVERY]
@@ -82,7 +68,7 @@ def ptg_from_ascii(rows: list[str], *, n_agvs: int, n_pickers: int, levels: int 
     zone[n_delivery:] = zmap[aisle[n_delivery:]]
 
     uniq, dist_index = np.unique(loc_node, return_inverse=True)
-    dist = _bfs_matrix(indptr, indices, uniq) * pitch_m
+    dist = distance_matrix(indptr, indices, lengths, uniq, uniq)
     profile = {
         "lines_per_order": lines_per_order or {"distribution": "shifted_poisson", "mean": 5.0, "shift": 1},
         "popularity": {"model": "uniform"},
@@ -103,28 +89,6 @@ def ptg_from_ascii(rows: list[str], *, n_agvs: int, n_pickers: int, levels: int 
         time_model={"kind": "event", "episode_orders": episode_orders},
         orders=profile, episode={}, meta={"source": name},
     )
-
-
-def _bfs_matrix(indptr: np.ndarray, indices: np.ndarray, sources: np.ndarray) -> np.ndarray:
-    n = indptr.size - 1
-    out = np.full((sources.size, sources.size), np.inf)
-    ip, ix = indptr.tolist(), indices.tolist()
-    for k, s in enumerate(sources.tolist()):
-        d = [-1] * n
-        d[s] = 0
-        q = deque([s])
-        while q:
-            u = q.popleft()
-            du = d[u] + 1
-            for e in range(ip[u], ip[u + 1]):
-                w = ix[e]
-                if d[w] < 0:
-                    d[w] = du
-                    q.append(w)
-        dd = np.asarray(d, dtype=float)
-        dd[dd < 0] = np.inf
-        out[k] = dd[sources]
-    return out
 
 
 def aisle_ascii(aisles: int, bays: int, *, depot_col: int = 1) -> list[str]:
