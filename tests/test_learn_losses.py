@@ -6,7 +6,8 @@ import pytest
 torch = pytest.importorskip("torch")
 torch.set_num_threads(1)  # tiny tensors: one thread avoids spin-waiting on a busy machine
 
-from warehouse.learn.losses import grouped_forward, manager_loss, seac_importance_weights, worker_loss  # noqa: E402
+from warehouse.learn.losses import (grouped_forward, manager_head_loss, manager_loss, seac_importance_weights,  # noqa: E402
+                                   worker_loss)  # noqa: E402
 from warehouse.learn.networks import WorkerNets, clip_per_member  # noqa: E402
 
 M, D, A, N = 3, 5, 4, 14
@@ -188,6 +189,27 @@ def test_manager_loss_sums_heads_of_deciding_workers_only():
     ref = -(adv * ref_logp).mean() + 0.5 * (ret - value.detach()).pow(2).mean()
     assert loss.item() == pytest.approx(ref.item(), rel=1e-5)
     assert torch.all(logits.grad[zones < 0] == 0)
+
+
+def test_manager_head_loss_trains_only_the_head_of_each_goal():
+    torch.manual_seed(8)
+    N, W, Z = 5, 3, 4
+    logits = torch.randn(N, W, Z, requires_grad=True)
+    value = torch.randn(N, requires_grad=True)
+    head = torch.tensor([0, 2, 2, 1, 0])
+    zone = torch.tensor([1, 3, 0, 2, 1])
+    zmask = torch.rand(N, Z) > 0.4
+    zmask[torch.arange(N), zone] = True
+    adv, ret = torch.randn(N), torch.randn(N)
+    loss, stats = manager_head_loss(logits, value, head, zone, zmask, adv, ret, 0.0, 0.5)
+    loss.backward()
+    lp = torch.log_softmax(logits.detach()[torch.arange(N), head].masked_fill(~zmask, float("-inf")), -1)
+    ref = -(adv * lp[torch.arange(N), zone]).mean() + 0.5 * (ret - value.detach()).pow(2).mean()
+    assert loss.item() == pytest.approx(ref.item(), rel=1e-5)
+    used = torch.zeros(N, W, dtype=torch.bool)
+    used[torch.arange(N), head] = True
+    assert torch.all(logits.grad[~used] == 0) and torch.all(logits.grad[used].abs().sum(-1) > 0)
+    assert torch.all(logits.grad[torch.arange(N), head][~zmask] == 0)   # masked zones get no gradient
 
 
 def test_forward_grouped_equals_member_by_member():

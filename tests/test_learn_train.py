@@ -64,6 +64,48 @@ def test_every_algorithm_beats_random_valid_actions(tmp_path, algo, random_rate)
     assert res["pick_rate_final"] > 1.1 * random_rate, (res["pick_rate_final"], random_rate)
 
 
+def test_joint_manager_credit_beats_random_valid_actions(tmp_path, random_rate):
+    res = run_toy(toy_config("hiac", manager_credit="joint", episodes=80, envs=4, update_every=80,
+                             checkpoint_every=1000), tmp_path)
+    assert res["pick_rate_final"] > 1.1 * random_rate, (res["pick_rate_final"], random_rate)
+
+
+def test_worker_credit_goals_mirror_the_workers_macro_actions(tmp_path):
+    """Per-worker manager credit: one goal transition per worker choice, with that choice's reward and
+    discount, so the goal rewards of an episode sum to the joint eq. 1 rewards."""
+    cfg = toy_config("hiac", episodes=2, envs=2, update_every=10_000, checkpoint_every=1000)
+    trainer = Trainer(cfg, tmp_path, env_factory=ToyEnv)
+    taken = {"heads": [], "workers": []}
+    take_heads = trainer.hbuf.take
+    trainer.hbuf.take = lambda: taken["heads"].append(take_heads()) or taken["heads"][-1]
+    offsets, off = {}, 0
+    for k in trainer.spec.kinds:
+        offsets[k] = off
+        off += trainer.spec.n_agents[k]
+        take = trainer.bufs[k].take
+
+        def record(k=k, take=take):
+            data = take()
+            if data is not None:
+                taken["workers"].append((k, data))
+            return data
+        trainer.bufs[k].take = record
+    trainer.run()
+    heads = [d for d in taken["heads"] if d is not None]
+    assert heads, "no goal transitions were stored"
+    W = off
+    got = sorted((int(s) // W, int(s) % W, int(q), round(float(r), 9), round(float(d), 9))
+                 for h in heads for s, q, r, d in zip(h["stream"], h["seq"], h["reward"], h["discount"]))
+    want = []
+    for k, d in taken["workers"]:
+        n = trainer.spec.n_agents[k]
+        want += [(int(s) // n, offsets[k] + int(s) % n, int(q), round(float(r), 9), round(float(dc), 9))
+                 for s, q, r, dc in zip(d["stream"], d["seq"], d["reward"], d["discount"])]
+    assert got == sorted(want)
+    assert any(r != 0 for *_, r, _ in got)
+    assert all(h["mask"][np.arange(len(h["act"])), h["act"]].all() for h in heads)   # the given zone was allowed
+
+
 def test_run_folder_contract(tmp_path):
     res = run_toy(toy_config("hseac", episodes=6, tensorboard=True), tmp_path)
     final = json.loads((tmp_path / "final.json").read_text())

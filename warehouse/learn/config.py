@@ -14,6 +14,7 @@ from typing import Any
 
 from warehouse.errors import WarehouseError
 
+MANAGER_CREDIT = ("worker", "joint")
 ALGOS = ("iac", "snac", "seac", "hiac", "hsnac", "hseac")
 
 # How workers of one kind share: "independent" (a network per agent),
@@ -44,6 +45,10 @@ class TrainConfig:
     seac_lambda: float = _f(1.0, "SEAC shared-experience loss weight (seac/hseac only)")
     goal_noop: bool = _f(True, "h*: a worker given a zone may also choose the no-op (the paper: only a location in the "
                                "zone; keeping the no-op learnt faster, see benchmarks/results/train_probes_gtp_small.txt)")
+    manager_credit: str = _f("worker", "h*: 'joint' = the paper's eq. 1 as one reward for the manager's joint action, one "
+                                       "value; 'worker' = the same reward split by goal: each head is credited with its "
+                                       "own worker's goal returns against its own value head (less variance; sums to eq. 1)")
+    manager_entropy_coef: float = _f(0.01, "h*: entropy bonus of the manager's zone heads")
     worker_hidden: tuple[int, ...] = _f((64, 64), "hidden layers of each worker actor and critic")
     manager_hidden: tuple[int, ...] = _f((128, 128, 128), "hidden layers of the manager trunk")
     obs_norm: bool = _f(True, "normalise observations with running mean/std (saved with the model)")
@@ -65,6 +70,8 @@ class TrainConfig:
             raise WarehouseError(f"env_workers must be >= 0, got {self.env_workers}")
         if self.update_every < 0:
             raise WarehouseError(f"update_every must be >= 0, got {self.update_every}")
+        if self.manager_credit not in MANAGER_CREDIT:
+            raise WarehouseError(f"manager_credit must be one of {', '.join(MANAGER_CREDIT)}, got {self.manager_credit!r}")
         if not 0.0 <= self.gamma <= 1.0 or not 0.0 <= self.gae_lambda <= 1.0:
             raise WarehouseError("gamma and gae_lambda must lie in [0, 1]")
 

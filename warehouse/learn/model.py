@@ -82,7 +82,8 @@ class Learner(nn.Module):
                           spec.n_actions[k], cfg.worker_hidden)
             for k in spec.kinds})
         self.manager = (ManagerNet(spec.manager_obs_dim, sum(spec.n_agents.values()), self.n_choices,
-                                   cfg.manager_hidden) if self.hierarchical else None)
+                                   cfg.manager_hidden, per_worker_values=cfg.manager_credit == "worker")
+                        if self.hierarchical else None)
         self.obs_norm = nn.ModuleDict({k: RunningNorm(spec.obs_dim[k], cfg.obs_norm) for k in spec.kinds})
         self.manager_norm = RunningNorm(spec.manager_obs_dim, cfg.obs_norm) if self.hierarchical else None
         self.action_zone = {k: np.asarray(spec.action_zone[k], np.int64) for k in spec.kinds}

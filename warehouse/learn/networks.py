@@ -94,7 +94,8 @@ class WorkerNets(nn.Module):
 class ManagerNet(nn.Module):
     """Multi-headed manager: a 3x128 ReLU trunk, one zone head per worker, a value head."""
 
-    def __init__(self, obs_dim: int, n_workers: int, n_choices: int, hidden: tuple[int, ...]):
+    def __init__(self, obs_dim: int, n_workers: int, n_choices: int, hidden: tuple[int, ...],
+                 per_worker_values: bool = False):
         super().__init__()
         layers: list[nn.Module] = []
         fan_in = obs_dim
@@ -109,12 +110,13 @@ class ManagerNet(nn.Module):
         self.heads = nn.Linear(fan_in, n_workers * n_choices)
         nn.init.orthogonal_(self.heads.weight, gain=0.01)
         nn.init.zeros_(self.heads.bias)
-        self.value_head = nn.Linear(fan_in, 1)
+        # joint credit: one value of the summed (eq. 1) return; per-worker credit: one value per head
+        self.value_head = nn.Linear(fan_in, n_workers if per_worker_values else 1)
         nn.init.orthogonal_(self.value_head.weight, gain=1.0)
         nn.init.zeros_(self.value_head.bias)
 
     def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """x [B, obs] -> (zone logits [B, n_workers, n_choices], value [B])."""
+        """x [B, obs] -> (zone logits [B, n_workers, n_choices], value [B] or [B, n_workers])."""
         h = self.trunk(x)
         logits = self.heads(h).view(-1, self.n_workers, self.n_choices)
         return logits, self.value_head(h).squeeze(-1)

@@ -49,7 +49,7 @@ from warehouse.learn.checkpoint import load_checkpoint, save_checkpoint
 from warehouse.learn.config import TrainConfig
 from warehouse.learn.envpool import EnvPool
 from warehouse.learn.gae import gae, link_chains
-from warehouse.learn.losses import manager_loss, worker_loss
+from warehouse.learn.losses import manager_head_loss, manager_loss, worker_loss
 from warehouse.learn.manager import ManagerBuffer
 from warehouse.learn.model import EnvSpec, Learner
 from warehouse.learn.networks import clip_per_member
@@ -136,7 +136,12 @@ class Trainer:
         goal_dim = self.model.n_choices if cfg.hierarchical else 0   # the goal one-hot rides on the obs
         self.bufs = {k: KindBuffer(cfg.envs, self.spec.n_agents[k], self.spec.obs_dim[k] + goal_dim,
                                    self.spec.n_actions[k]) for k in self.spec.kinds}
-        self.mbuf = ManagerBuffer(cfg.gamma) if cfg.hierarchical else None
+        # The manager's transitions: per decision (joint credit, eq. 1 as one reward) or per goal
+        # (worker credit: a goal's transition mirrors its worker's macro action, in manager observations).
+        joint = cfg.hierarchical and cfg.manager_credit == "joint"
+        self.mbuf = ManagerBuffer(cfg.gamma) if joint else None
+        self.hbuf = (KindBuffer(cfg.envs, sum(self.spec.n_agents.values()), self.spec.manager_obs_dim,
+                                self.model.n_choices) if cfg.hierarchical and not joint else None)
         self.rollout_steps = 0
         self.stop_signal: int | None = None
         self._stats: dict[str, list[float]] = {}
@@ -225,6 +230,8 @@ class Trainer:
             self.pool.step(step.actions, active)
             for k in kinds:
                 self.bufs[k].accumulate(a[f"reward/{k}"], cfg.gamma, active)
+            if self.hbuf is not None:
+                self.hbuf.accumulate(np.concatenate([a[f"reward/{k}"] for k in kinds], 1), cfg.gamma, active)
             lengths[active] += 1
             self.env_steps += int(active.sum())
             t += 1
@@ -240,6 +247,14 @@ class Trainer:
 
     def _manager_decisions(self, step, t: int) -> dict[str, np.ndarray]:
         """Record the manager's decisions; returns, per kind, the record id that set each new goal."""
+        if self.hbuf is not None:   # worker credit: each new goal closes that worker's previous one
+            for e, mobs, zones, zmask in step.decisions:
+                w = np.flatnonzero(zones >= 0)
+                env = np.full(w.size, e)
+                rows = np.broadcast_to(mobs, (w.size, mobs.shape[-1]))
+                self.hbuf.close_rows(env, w, rows)
+                self.hbuf.open_rows(env, w, rows, zmask[w], zones[w])
+            return {}
         if self.mbuf is None:
             return {}
         goal_of = {k: np.full(step.choosers[k].shape, -1, np.int64) for k in self.spec.kinds}
@@ -259,6 +274,8 @@ class Trainer:
                 self.mbuf.add_rewards(ids, rets)
         if self.mbuf is not None:
             self.mbuf.end_episode(e)
+        if self.hbuf is not None:
+            self.hbuf.close_env(e)
 
     # ---- learning -----------------------------------------------------------------------
     def _update(self) -> None:
@@ -299,7 +316,14 @@ class Trainer:
                                nv.double().numpy(), link_chains(data["stream"], data["seq"]), cfg.gae_lambda)
                 loss, st = manager_loss(logits, value, torch.from_numpy(data["zones"]),
                                         torch.from_numpy(data["zmask"]), torch.from_numpy(adv).float(),
-                                        torch.from_numpy(ret).float(), cfg.entropy_coef, cfg.value_coef)
+                                        torch.from_numpy(ret).float(), cfg.manager_entropy_coef, cfg.value_coef)
+                losses.append(loss)
+                stats.update(st)
+                seen_obs["__manager__"] = data["obs"]
+        if self.hbuf is not None:
+            data = self.hbuf.take()
+            if data is not None:
+                loss, st = self._manager_head_loss(data)
                 losses.append(loss)
                 stats.update(st)
                 seen_obs["__manager__"] = data["obs"]
@@ -317,6 +341,22 @@ class Trainer:
         self.model.update_normalisers(seen_obs)
         for key, val in stats.items():
             self._stats.setdefault(key, []).append(val)
+
+    def _manager_head_loss(self, data: dict[str, np.ndarray]):
+        """Worker credit: GAE along each worker's chain of goals, against that worker's value head."""
+        cfg = self.cfg
+        head = torch.from_numpy(data["agent"])
+        rows = torch.arange(len(head))
+        logits, values = self.model.manager(torch.from_numpy(self.model.normalise_manager(data["obs"])))
+        value = values[rows, head]
+        with torch.no_grad():
+            _, next_values = self.model.manager(torch.from_numpy(self.model.normalise_manager(data["next_obs"])))
+        adv, ret = gae(data["reward"], data["discount"], value.detach().double().numpy(),
+                       next_values[rows, head].double().numpy(), link_chains(data["stream"], data["seq"]),
+                       cfg.gae_lambda)
+        return manager_head_loss(logits, value, head, torch.from_numpy(data["act"]), torch.from_numpy(data["mask"]),
+                                 torch.from_numpy(adv).float(), torch.from_numpy(ret).float(),
+                                 cfg.manager_entropy_coef, cfg.value_coef)
 
     def close(self) -> None:
         """Stop env worker processes (if any)."""
