@@ -106,6 +106,20 @@ def test_worker_credit_goals_mirror_the_workers_macro_actions(tmp_path):
     assert all(h["mask"][np.arange(len(h["act"])), h["act"]].all() for h in heads)   # the given zone was allowed
 
 
+def test_checkpoint_from_before_manager_credit_loads_as_joint_credit(tmp_path):
+    run_toy(toy_config("hiac", manager_credit="joint", episodes=2), tmp_path)
+    path = tmp_path / "checkpoints" / "latest.pt"
+    raw = torch.load(path, weights_only=True)
+    for name in ("manager_credit", "manager_entropy_coef"):
+        del raw["config"][name]
+    old = tmp_path / "old.pt"
+    torch.save(raw, old)
+    policy = load_policy(old)
+    assert policy.config.manager_credit == "joint"
+    assert policy.config.manager_entropy_coef == policy.config.entropy_coef
+    assert_same_params(policy.model.state_dict(), raw["model"])
+
+
 def test_run_folder_contract(tmp_path):
     res = run_toy(toy_config("hseac", episodes=6, tensorboard=True), tmp_path)
     final = json.loads((tmp_path / "final.json").read_text())

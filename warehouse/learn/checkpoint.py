@@ -31,6 +31,9 @@ from warehouse.errors import Problem, WarehouseError
 FORMAT = "warehouse-learn-checkpoint"
 VERSION = 1
 REQUIRED = ("config", "env_spec", "model", "optimizer", "rng", "counters", "pick_rates")
+# Config fields added after version 1 was fixed, with the value that reproduces a run saved before them:
+# such runs credited the manager jointly (eq. 1 as one reward) with the workers' entropy coefficient.
+LEGACY_CONFIG = {"manager_credit": lambda c: "joint", "manager_entropy_coef": lambda c: c.get("entropy_coef", 0.01)}
 
 
 def save_checkpoint(path: str | Path, payload: dict[str, Any]) -> None:
@@ -62,4 +65,7 @@ def load_checkpoint(path: str | Path) -> dict[str, Any]:
     missing = [k for k in REQUIRED if k not in data]
     if missing:
         raise fail(f"checkpoint lacks {', '.join(missing)}")
+    if isinstance(data["config"], dict):
+        for name, value in LEGACY_CONFIG.items():
+            data["config"].setdefault(name, value(data["config"]))
     return data
