@@ -133,6 +133,18 @@ def test_runs_without_spec_are_identified_by_path_and_duplicates_refused(tmp_pat
         assert [(r.status, r.path) for r in recs] == [("done", run)]
 
 
+def test_training_runs_join_their_layouts_column_whatever_their_folder_is_called(tmp_path):
+    # train_learning.sh keeps runs in <layout>_lr<lr>/<algo>/seed_<s>; config.json names the layout.
+    run = tmp_path / "learn" / "ptg_small_lr1e-3" / "iac" / "seed_9"
+    shutil.copytree(TINY / "ptg_small/iac/seed_0", run)
+    (run / "spec.json").unlink(missing_ok=True)
+    config = json.loads((run / "config.json").read_text())
+    config.update(layout="ptg/small", algo="iac", seed=9)
+    (run / "config.json").write_text(json.dumps(config))
+    recs = report.load_results([tmp_path / "learn"])
+    assert [(r.layout, r.algo, r.seed) for r in recs] == [("ptg_small", "iac", 9)]
+
+
 def test_cli_prints_the_table_and_writes_the_folder(tmp_path, capsys):
     assert main(["report", str(TINY), "--reps", "300"]) == 0
     text = capsys.readouterr().out

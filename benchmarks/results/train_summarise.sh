@@ -8,6 +8,7 @@ for set in "$OUT"/*_lr*; do
     name=$(basename "$set")
     ls -d "$set"/*/seed_*/ > /dev/null 2>&1 || continue
     case $name in
+        gtp_small_joint*) base="CTA=53.52"; title="GTP Small, joint manager credit";;
         gtp_small*) base="CTA=53.52"; title="GTP Small";;
         ptg_medium*) base="FM=1225.7"; title="PTG Medium";;
         *) base="none=0"; title=$name;;

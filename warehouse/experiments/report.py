@@ -66,12 +66,14 @@ def _identify(folder: Path) -> tuple[str, str, int] | None:
     spec = read_json(folder / "spec.json")
     if spec and {"algo", "layout", "seed"} <= spec.keys():
         return str(spec["algo"]).lower(), layout_key(str(spec["layout"])), int(spec["seed"])
+    # A run's own config names its layout, so runs of one layout land in one column whatever the
+    # folders around them are called (e.g. train_learning.sh's <layout>_lr<lr>/<algo>/seed_<s>).
+    config = read_json(folder / "config.json") or {}
+    if {"algo", "layout", "seed"} <= config.keys() and config["layout"]:
+        return str(config["algo"]).lower(), layout_key(str(config["layout"])), int(config["seed"])
     m = _SEED_DIR.match(folder.name)
     if m and folder.parent != folder and folder.parent.parent != folder.parent:
         return folder.parent.name.lower(), folder.parent.parent.name, int(m.group(1))
-    config = read_json(folder / "config.json") or {}
-    if {"algo", "layout", "seed"} <= config.keys():
-        return str(config["algo"]).lower(), layout_key(str(config["layout"])), int(config["seed"])
     return None
 
 
