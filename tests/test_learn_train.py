@@ -261,6 +261,27 @@ def test_trained_policy_acts_through_the_policy_interface(tmp_path):
         policy.reset(ToyEnv(n_agv=4), seed=0)
 
 
+def test_act_batch_evaluates_only_deciding_agents(tmp_path):
+    from warehouse.envs.api import policy_actions
+
+    run_toy(toy_config("hseac", episodes=2), tmp_path)
+    policy = load_policy(tmp_path / "checkpoints/latest.pt", greedy=True)
+    env = ToyEnv()
+    b = env.reset(seed=3)
+    policy.reset(env, seed=3)
+    busy_seen = 0
+    while not b.done:
+        actions = policy_actions(policy, b)
+        everyone = policy.act(b.obs, b.mask)       # greedy: the same choice for every deciding agent
+        for k in env.kinds:
+            busy = ~b.deciding[k]
+            busy_seen += int(busy.sum())
+            assert np.all(actions[k][busy] == 0)
+            assert np.array_equal(actions[k][~busy], everyone[k][~busy])
+        b = env.step(actions)
+    assert busy_seen > 0
+
+
 class NotATensor:  # a pickled object: refused by weights_only loading
     pass
 

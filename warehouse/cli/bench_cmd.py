@@ -11,6 +11,8 @@ import argparse
 import json
 import time
 
+from warehouse.envs.api import policy_actions
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench", help="measure env steps/s of a layout with a policy",
@@ -39,7 +41,7 @@ def measure(layout, policy_name: str, *, episodes: int, seed: int) -> dict:
         batch = env.reset(seed=seed + i)
         policy.reset(env, seed=seed + i)
         while not batch.done:
-            batch = env.step(policy.act(batch.obs, batch.mask))
+            batch = env.step(policy_actions(policy, batch))
             steps += 1
             simulated_s += batch.elapsed_s
     wall = time.perf_counter() - t0

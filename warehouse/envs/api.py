@@ -56,8 +56,21 @@ class ArrayEnv(Protocol):
 
 
 class Policy(Protocol):
-    """Heuristics and trained checkpoints act alike."""
+    """Heuristics and trained checkpoints act alike.
+
+    A policy that needs more of the step than observations and masks (a trained
+    policy evaluates only the deciding agents, as in training) also defines
+    ``act_batch(batch: StepBatch)``; callers go through ``policy_actions``.
+    """
 
     def reset(self, env: ArrayEnv, seed: int | None = None) -> None: ...
 
     def act(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray]) -> dict[str, np.ndarray]: ...
+
+
+def policy_actions(policy: Policy, batch: StepBatch) -> dict[str, np.ndarray]:
+    """The policy's actions for the step that produced ``batch``."""
+    act_batch = getattr(policy, "act_batch", None)
+    if act_batch is not None:
+        return act_batch(batch)
+    return policy.act(batch.obs, batch.mask)

@@ -15,6 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from warehouse.envs.api import policy_actions
+
 SUMMARY_METRICS = ("pick_rate", "deliveries", "clashes", "stucks",
                    # PTG (warehouse.envs.ptg): summarised when the episode stats carry them
                    "picker_utilisation", "agv_wait_s_per_line", "picker_distance_m", "agv_distance_m",
@@ -90,7 +92,7 @@ def run_episode(env, policy, seed: int) -> dict[str, Any]:
     batch = env.reset(seed=seed)
     policy.reset(env, seed=seed)
     while not batch.done:
-        batch = env.step(policy.act(batch.obs, batch.mask))
+        batch = env.step(policy_actions(policy, batch))
     stats = dict(batch.info.get("episode") or env.episode_stats())
     stats.setdefault("pick_rate", env.pick_rate())
     stats["seed"] = seed

@@ -4,9 +4,11 @@
     policy.reset(env, seed=0)
     actions = policy.act(batch.obs, batch.mask)
 
-``act`` gets no ``deciding`` flags (the Policy protocol), so every agent with a
-valid action besides the no-op is treated as choosing; the env ignores the
-actions of busy agents. Hierarchical policies read ``env.manager_obs()`` from
+``act_batch(batch)`` (what ``warehouse.envs.api.policy_actions`` calls) evaluates
+only the deciding agents, as training does; plain ``act(obs, mask)`` has no
+``deciding`` flags, so there every agent with a valid action besides the no-op
+is treated as choosing (the env ignores the actions of busy agents; same
+actions, many more network rows). Hierarchical policies read ``env.manager_obs()`` from
 the env given to ``reset``. Actions are sampled from the policy, as during
 training (pick rates comparable with the training curves); ``greedy=True``
 takes the most probable action instead.
@@ -50,17 +52,25 @@ class TrainedPolicy:
         self.env = env
         self.rng = np.random.default_rng(0 if seed is None else int(seed))
 
-    def act(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    def act(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray],
+            deciding: dict[str, np.ndarray] | None = None) -> dict[str, np.ndarray]:
         if self.env is None:
             raise RuntimeError("call reset(env, seed) before act()")
         kinds = self.model.spec.kinds
         m = {k: (np.asarray(mask[k]) != 0)[None] for k in kinds}
         o = {k: np.asarray(obs[k], np.float32)[None] for k in kinds}
-        deciding = {k: np.ones(m[k].shape[:2], bool) for k in kinds}
+        if deciding is None:
+            deciding = {k: np.ones(m[k].shape[:2], bool) for k in kinds}
+        else:
+            deciding = {k: np.asarray(deciding[k], bool)[None] for k in kinds}
         with torch.no_grad():
             step = self.model.act(o, m, deciding, lambda e: self.env.manager_obs(), self.rng,
                                   greedy=self.greedy)
         return {k: step.actions[k][0] for k in kinds}
+
+    def act_batch(self, batch: Any) -> dict[str, np.ndarray]:
+        """Actions for a StepBatch: only its deciding agents are evaluated."""
+        return self.act(batch.obs, batch.mask, batch.deciding)
 
 
 def load_policy(path: str | Path, *, greedy: bool = False, threads: int | None = None) -> TrainedPolicy:

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from warehouse.atomic import atomic_write
+from warehouse.envs.api import policy_actions
 
 
 @dataclass
@@ -41,7 +42,7 @@ def play_episode(layout, policy, *, seed: int = 0, max_steps: int | None = None,
     frames = [env.render("rgb_array")]
     t = 0
     while not batch.done and (max_steps is None or t < max_steps):
-        batch = env.step(policy.act(batch.obs, batch.mask))
+        batch = env.step(policy_actions(policy, batch))
         t += 1
         if t % every == 0 or batch.done:
             frames.append(env.render("rgb_array"))
