@@ -191,25 +191,23 @@ def test_manager_loss_sums_heads_of_deciding_workers_only():
     assert torch.all(logits.grad[zones < 0] == 0)
 
 
-def test_manager_head_loss_trains_only_the_head_of_each_goal():
+def test_manager_head_loss_is_the_actor_critic_loss_of_each_goal():
     torch.manual_seed(8)
-    N, W, Z = 5, 3, 4
-    logits = torch.randn(N, W, Z, requires_grad=True)
+    N, Z = 5, 4
+    logits = torch.randn(N, Z, requires_grad=True)
     value = torch.randn(N, requires_grad=True)
-    head = torch.tensor([0, 2, 2, 1, 0])
     zone = torch.tensor([1, 3, 0, 2, 1])
     zmask = torch.rand(N, Z) > 0.4
     zmask[torch.arange(N), zone] = True
     adv, ret = torch.randn(N), torch.randn(N)
-    loss, stats = manager_head_loss(logits, value, head, zone, zmask, adv, ret, 0.0, 0.5)
+    loss, stats = manager_head_loss(logits, value, zone, zmask, adv, ret, 0.0, 0.5)
     loss.backward()
-    lp = torch.log_softmax(logits.detach()[torch.arange(N), head].masked_fill(~zmask, float("-inf")), -1)
+    lp = torch.log_softmax(logits.detach().masked_fill(~zmask, float("-inf")), -1)
     ref = -(adv * lp[torch.arange(N), zone]).mean() + 0.5 * (ret - value.detach()).pow(2).mean()
     assert loss.item() == pytest.approx(ref.item(), rel=1e-5)
-    used = torch.zeros(N, W, dtype=torch.bool)
-    used[torch.arange(N), head] = True
-    assert torch.all(logits.grad[~used] == 0) and torch.all(logits.grad[used].abs().sum(-1) > 0)
-    assert torch.all(logits.grad[torch.arange(N), head][~zmask] == 0)   # masked zones get no gradient
+    assert torch.all(logits.grad[~zmask] == 0)   # masked zones get no gradient
+    choice = zmask.sum(-1) > 1                   # a head with one allowed zone has nothing to learn
+    assert choice.any() and torch.all(logits.grad[choice][zmask[choice]] != 0)
 
 
 def test_forward_grouped_equals_member_by_member():

@@ -64,53 +64,58 @@ def test_every_algorithm_beats_random_valid_actions(tmp_path, algo, random_rate)
     assert res["pick_rate_final"] > 1.1 * random_rate, (res["pick_rate_final"], random_rate)
 
 
-def test_joint_manager_credit_beats_random_valid_actions(tmp_path, random_rate):
-    res = run_toy(toy_config("hiac", manager_credit="joint", episodes=80, envs=4, update_every=80,
-                             checkpoint_every=1000), tmp_path)
+@pytest.mark.parametrize("manager", [dict(manager_credit="joint"), dict(manager_head_obs=True)])
+def test_other_manager_variants_beat_random_valid_actions(tmp_path, random_rate, manager):
+    res = run_toy(toy_config("hiac", episodes=80, envs=4, update_every=80, checkpoint_every=1000, **manager),
+                  tmp_path)
     assert res["pick_rate_final"] > 1.1 * random_rate, (res["pick_rate_final"], random_rate)
 
 
-def test_worker_credit_goals_mirror_the_workers_macro_actions(tmp_path):
+@pytest.mark.parametrize("head_obs", [False, True])
+def test_worker_credit_goals_mirror_the_workers_macro_actions(tmp_path, head_obs):
     """Per-worker manager credit: one goal transition per worker choice, with that choice's reward and
     discount, so the goal rewards of an episode sum to the joint eq. 1 rewards."""
-    cfg = toy_config("hiac", episodes=2, envs=2, update_every=10_000, checkpoint_every=1000)
+    cfg = toy_config("hiac", episodes=2, envs=2, update_every=10_000, checkpoint_every=1000,
+                     manager_head_obs=head_obs)
     trainer = Trainer(cfg, tmp_path, env_factory=ToyEnv)
     taken = {"heads": [], "workers": []}
-    take_heads = trainer.hbuf.take
-    trainer.hbuf.take = lambda: taken["heads"].append(take_heads()) or taken["heads"][-1]
-    offsets, off = {}, 0
-    for k in trainer.spec.kinds:
-        offsets[k] = off
-        off += trainer.spec.n_agents[k]
-        take = trainer.bufs[k].take
 
-        def record(k=k, take=take):
+    def recording(buf, kind, into):
+        take = buf.take
+
+        def record():
             data = take()
             if data is not None:
-                taken["workers"].append((k, data))
+                taken[into].append((kind, data))
             return data
-        trainer.bufs[k].take = record
+        return record
+    for k in trainer.spec.kinds:
+        trainer.hbufs[k].take = recording(trainer.hbufs[k], k, "heads")
+        trainer.bufs[k].take = recording(trainer.bufs[k], k, "workers")
     trainer.run()
-    heads = [d for d in taken["heads"] if d is not None]
-    assert heads, "no goal transitions were stored"
-    W = off
-    got = sorted((int(s) // W, int(s) % W, int(q), round(float(r), 9), round(float(d), 9))
-                 for h in heads for s, q, r, d in zip(h["stream"], h["seq"], h["reward"], h["discount"]))
-    want = []
-    for k, d in taken["workers"]:
-        n = trainer.spec.n_agents[k]
-        want += [(int(s) // n, offsets[k] + int(s) % n, int(q), round(float(r), 9), round(float(dc), 9))
-                 for s, q, r, dc in zip(d["stream"], d["seq"], d["reward"], d["discount"])]
-    assert got == sorted(want)
-    assert any(r != 0 for *_, r, _ in got)
-    assert all(h["mask"][np.arange(len(h["act"])), h["act"]].all() for h in heads)   # the given zone was allowed
+
+    def rows(which):
+        return sorted((k, int(s), int(q), round(float(r), 9), round(float(d), 9)) for k, data in taken[which]
+                      for s, q, r, d in zip(data["stream"], data["seq"], data["reward"], data["discount"]))
+    assert taken["heads"], "no goal transitions were stored"
+    assert rows("heads") == rows("workers")
+    assert any(r[3] != 0 for r in rows("heads"))
+    mdim = trainer.spec.manager_obs_dim
+    for k, h in taken["heads"]:
+        assert h["mask"][np.arange(len(h["act"])), h["act"]].all()         # the given zone was allowed
+        assert h["obs"].shape[1] == mdim + (trainer.spec.obs_dim[k] if head_obs else 0)
+
+
+def test_worker_aware_heads_need_worker_credit():
+    with pytest.raises(WarehouseError, match="manager_credit=worker"):
+        TrainConfig(algo="hiac", manager_head_obs=True, manager_credit="joint")
 
 
 def test_checkpoint_from_before_manager_credit_loads_as_joint_credit(tmp_path):
     run_toy(toy_config("hiac", manager_credit="joint", episodes=2), tmp_path)
     path = tmp_path / "checkpoints" / "latest.pt"
     raw = torch.load(path, weights_only=True)
-    for name in ("manager_credit", "manager_entropy_coef"):
+    for name in ("manager_credit", "manager_entropy_coef", "manager_head_obs"):
         del raw["config"][name]
     old = tmp_path / "old.pt"
     torch.save(raw, old)
@@ -155,13 +160,13 @@ def test_checkpoint_round_trip_weights_only(tmp_path):
     assert t.sampler.bit_generator.state == raw["rng"]["sampler"]
 
 
-@pytest.mark.parametrize("algo", ["seac", "hseac"])
-def test_resume_equals_uninterrupted_run(tmp_path, algo):
+@pytest.mark.parametrize("algo, extra", [("seac", {}), ("hseac", {}), ("hiac", {"manager_head_obs": True})])
+def test_resume_equals_uninterrupted_run(tmp_path, algo, extra):
     full, part = tmp_path / "full", tmp_path / "part"
-    run_toy(toy_config(algo, episodes=8), full)
-    first = run_toy(toy_config(algo, episodes=4), part)          # stops after 4 episodes ...
+    run_toy(toy_config(algo, episodes=8, **extra), full)
+    first = run_toy(toy_config(algo, episodes=4, **extra), part)          # stops after 4 episodes ...
     assert first["episodes"] == 4
-    second = run_toy(toy_config(algo, episodes=8), part)         # ... and resumes to 8
+    second = run_toy(toy_config(algo, episodes=8, **extra), part)         # ... and resumes to 8
     assert second["episodes"] == 8
     assert_same_params(params(full / "checkpoints/latest.pt"), params(part / "checkpoints/latest.pt"))
     assert pick_rates(full) == pick_rates(part)

@@ -129,9 +129,8 @@ def manager_loss(
 
 
 def manager_head_loss(
-    logits: torch.Tensor,      # [N, W, Z]: the manager's logits at each goal's start
-    value: torch.Tensor,       # [N]: the value head of each transition's worker
-    head: torch.Tensor,        # long [N]: the worker (head) whose goal this transition is
+    logits: torch.Tensor,      # [N, Z]: the zone logits of the goal's worker's head at the goal's start
+    value: torch.Tensor,       # [N]: that head's value
     zone: torch.Tensor,        # long [N]: the zone it was given
     zone_mask: torch.Tensor,   # bool [N, Z]: the zones it could have been given
     adv: torch.Tensor,
@@ -140,8 +139,7 @@ def manager_head_loss(
     value_coef: float,
 ) -> tuple[torch.Tensor, dict[str, float]]:
     """Per-worker credit: one transition per goal, each head trained on its own worker's goal returns."""
-    rows = torch.arange(logits.shape[0])
-    logp_all = masked_log_probs(logits[rows, head], zone_mask)
+    logp_all = masked_log_probs(logits, zone_mask)
     logp = logp_all.gather(-1, zone.unsqueeze(-1)).squeeze(-1)
     ent = masked_entropy(logp_all, zone_mask).mean()
     pg = -(adv * logp).mean()

@@ -81,8 +81,11 @@ class Learner(nn.Module):
             k: WorkerNets(1 if cfg.sharing == "shared" else spec.n_agents[k], spec.obs_dim[k] + extra,
                           spec.n_actions[k], cfg.worker_hidden)
             for k in spec.kinds})
+        worker_obs = ({k: (spec.n_agents[k], spec.obs_dim[k]) for k in spec.kinds}
+                      if cfg.manager_head_obs else None)
         self.manager = (ManagerNet(spec.manager_obs_dim, sum(spec.n_agents.values()), self.n_choices,
-                                   cfg.manager_hidden, per_worker_values=cfg.manager_credit == "worker")
+                                   cfg.manager_hidden, per_worker_values=cfg.manager_credit == "worker",
+                                   worker_obs=worker_obs)
                         if self.hierarchical else None)
         self.obs_norm = nn.ModuleDict({k: RunningNorm(spec.obs_dim[k], cfg.obs_norm) for k in spec.kinds})
         self.manager_norm = RunningNorm(spec.manager_obs_dim, cfg.obs_norm) if self.hierarchical else None
@@ -140,7 +143,7 @@ class Learner(nn.Module):
         choosers = {k: deciding[k] & mask[k][:, :, 1:].any(-1) for k in kinds}
         step = ActStep(actions={}, choosers=choosers, rows={}, obs_rows={}, mask_rows={})
         if self.hierarchical:
-            self._assign_zones(step, mask, manager_obs, rng, greedy)
+            self._assign_zones(step, obs, mask, manager_obs, rng, greedy)
         for k in kinds:
             e, i = np.nonzero(choosers[k])
             step.rows[k] = (e, i)
@@ -162,7 +165,7 @@ class Learner(nn.Module):
             step.actions[k] = actions
         return step
 
-    def _assign_zones(self, step: ActStep, mask, manager_obs, rng, greedy) -> None:
+    def _assign_zones(self, step: ActStep, obs, mask, manager_obs, rng, greedy) -> None:
         kinds = self.spec.kinds
         chooser_all = np.concatenate([step.choosers[k] for k in kinds], 1)          # [K, W]
         envs = np.flatnonzero(chooser_all.any(1))
@@ -174,10 +177,22 @@ class Learner(nn.Module):
         chosen = chooser_all[envs]
         zmask &= chosen[..., None]
         mobs = np.stack([np.asarray(manager_obs(int(e)), np.float32) for e in envs])
-        logits, _ = self.manager(torch.from_numpy(self.normalise_manager(mobs)))
-        j, w = np.nonzero(chosen)
+        mobs_n = torch.from_numpy(self.normalise_manager(mobs))
         z = np.full(chosen.shape, -1, np.int64)
-        z[j, w] = sample_masked(logits.numpy()[j, w], zmask[j, w], rng, greedy)
+        if not self.manager.worker_aware:
+            logits, _ = self.manager(mobs_n)
+            j, w = np.nonzero(chosen)
+            z[j, w] = sample_masked(logits.numpy()[j, w], zmask[j, w], rng, greedy)
+        else:   # each kind's heads on (trunk features of the env, the worker's own observation)
+            feats = self.manager.trunk(mobs_n).numpy()
+            offset = 0
+            for k in kinds:
+                j, i = np.nonzero(chosen[:, offset:offset + self.spec.n_agents[k]])
+                if j.size:
+                    x = np.concatenate([feats[j], self.normalise_worker(k, obs[k][envs[j], i])], -1)
+                    logits = self.manager.kind_heads[k].forward_grouped(x, i)
+                    z[j, offset + i] = sample_masked(logits, zmask[j, offset + i], rng, greedy)
+                offset += self.spec.n_agents[k]
         offset = 0
         for k in kinds:
             n = self.spec.n_agents[k]

@@ -92,10 +92,19 @@ class WorkerNets(nn.Module):
 
 
 class ManagerNet(nn.Module):
-    """Multi-headed manager: a 3x128 ReLU trunk, one zone head per worker, a value head."""
+    """Multi-headed manager: a 3x128 ReLU trunk over the manager observation, one zone head per worker.
+
+    Plain heads (the paper's): a linear zone head per worker and a value head on the trunk.
+    Worker-aware heads (``worker_obs = {kind: (n_agents, obs_dim)}``): the head of worker i
+    reads the trunk's features *and* worker i's own observation, through a 64-unit ReLU layer
+    (stacked per worker, as the workers' networks are), and so does its value. A plain head
+    must find its worker's position among every agent's in the trunk; a worker-aware head has
+    it at hand. Worker-aware heads go with per-worker credit (their values are per worker).
+    """
 
     def __init__(self, obs_dim: int, n_workers: int, n_choices: int, hidden: tuple[int, ...],
-                 per_worker_values: bool = False):
+                 per_worker_values: bool = False, worker_obs: dict[str, tuple[int, int]] | None = None,
+                 head_hidden: int = 64):
         super().__init__()
         layers: list[nn.Module] = []
         fan_in = obs_dim
@@ -107,6 +116,13 @@ class ManagerNet(nn.Module):
             fan_in = h
         self.trunk = nn.Sequential(*layers)
         self.n_workers, self.n_choices = n_workers, n_choices
+        self.worker_aware = worker_obs is not None
+        if self.worker_aware:
+            self.kind_heads = nn.ModuleDict({k: StackedMLP(n, [fan_in + d, head_hidden, n_choices], 0.01)
+                                             for k, (n, d) in worker_obs.items()})
+            self.kind_values = nn.ModuleDict({k: StackedMLP(n, [fan_in + d, head_hidden, 1], 1.0)
+                                              for k, (n, d) in worker_obs.items()})
+            return
         self.heads = nn.Linear(fan_in, n_workers * n_choices)
         nn.init.orthogonal_(self.heads.weight, gain=0.01)
         nn.init.zeros_(self.heads.bias)
@@ -116,10 +132,14 @@ class ManagerNet(nn.Module):
         nn.init.zeros_(self.value_head.bias)
 
     def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """x [B, obs] -> (zone logits [B, n_workers, n_choices], value [B] or [B, n_workers])."""
+        """Plain heads: x [B, obs] -> (zone logits [B, n_workers, n_choices], value [B] or [B, n_workers])."""
         h = self.trunk(x)
         logits = self.heads(h).view(-1, self.n_workers, self.n_choices)
         return logits, self.value_head(h).squeeze(-1)
+
+    def worker_inputs(self, features: torch.Tensor, worker_obs: torch.Tensor) -> torch.Tensor:
+        """Worker-aware heads' input: trunk features [N, h] beside normalised worker observations [N, d]."""
+        return torch.cat([features, worker_obs], -1)
 
 
 class RunningNorm(nn.Module):

@@ -49,7 +49,7 @@ from warehouse.learn.checkpoint import load_checkpoint, save_checkpoint
 from warehouse.learn.config import TrainConfig
 from warehouse.learn.envpool import EnvPool
 from warehouse.learn.gae import gae, link_chains
-from warehouse.learn.losses import manager_head_loss, manager_loss, worker_loss
+from warehouse.learn.losses import grouped_forward, manager_head_loss, manager_loss, worker_loss
 from warehouse.learn.manager import ManagerBuffer
 from warehouse.learn.model import EnvSpec, Learner
 from warehouse.learn.networks import clip_per_member
@@ -140,8 +140,12 @@ class Trainer:
         # (worker credit: a goal's transition mirrors its worker's macro action, in manager observations).
         joint = cfg.hierarchical and cfg.manager_credit == "joint"
         self.mbuf = ManagerBuffer(cfg.gamma) if joint else None
-        self.hbuf = (KindBuffer(cfg.envs, sum(self.spec.n_agents.values()), self.spec.manager_obs_dim,
-                                self.model.n_choices) if cfg.hierarchical and not joint else None)
+        # Worker credit: one goal buffer per kind; a goal's observation is the manager's (plus, for
+        # worker-aware heads, the worker's own), its mask the zone mask, its action the zone.
+        self.hbufs = ({k: KindBuffer(cfg.envs, self.spec.n_agents[k], self.spec.manager_obs_dim
+                                     + (self.spec.obs_dim[k] if cfg.manager_head_obs else 0), self.model.n_choices)
+                       for k in self.spec.kinds} if cfg.hierarchical and not joint else None)
+        self.head_offset = dict(zip(self.spec.kinds, np.cumsum([0] + [self.spec.n_agents[k] for k in self.spec.kinds])))
         self.rollout_steps = 0
         self.stop_signal: int | None = None
         self._stats: dict[str, list[float]] = {}
@@ -230,8 +234,9 @@ class Trainer:
             self.pool.step(step.actions, active)
             for k in kinds:
                 self.bufs[k].accumulate(a[f"reward/{k}"], cfg.gamma, active)
-            if self.hbuf is not None:
-                self.hbuf.accumulate(np.concatenate([a[f"reward/{k}"] for k in kinds], 1), cfg.gamma, active)
+            if self.hbufs is not None:
+                for k in kinds:
+                    self.hbufs[k].accumulate(a[f"reward/{k}"], cfg.gamma, active)
             lengths[active] += 1
             self.env_steps += int(active.sum())
             t += 1
@@ -247,13 +252,19 @@ class Trainer:
 
     def _manager_decisions(self, step, t: int) -> dict[str, np.ndarray]:
         """Record the manager's decisions; returns, per kind, the record id that set each new goal."""
-        if self.hbuf is not None:   # worker credit: each new goal closes that worker's previous one
-            for e, mobs, zones, zmask in step.decisions:
-                w = np.flatnonzero(zones >= 0)
-                env = np.full(w.size, e)
-                rows = np.broadcast_to(mobs, (w.size, mobs.shape[-1]))
-                self.hbuf.close_rows(env, w, rows)
-                self.hbuf.open_rows(env, w, rows, zmask[w], zones[w])
+        if self.hbufs is not None:   # worker credit: each new goal closes that worker's previous one
+            by_env = {e: (mobs, zmask) for e, mobs, _, zmask in step.decisions}
+            for k in self.spec.kinds:
+                e, i = step.rows[k]
+                if e.size == 0:
+                    continue
+                heads = self.head_offset[k] + i
+                x = np.stack([by_env[env][0] for env in e.tolist()])
+                zmask = np.stack([by_env[env][1][h] for env, h in zip(e.tolist(), heads.tolist())])
+                if self.cfg.manager_head_obs:
+                    x = np.concatenate([x, step.obs_rows[k][:, :self.spec.obs_dim[k]]], -1)
+                self.hbufs[k].close_rows(e, i, x)
+                self.hbufs[k].open_rows(e, i, x, zmask, step.zones[k][e, i])
             return {}
         if self.mbuf is None:
             return {}
@@ -274,8 +285,9 @@ class Trainer:
                 self.mbuf.add_rewards(ids, rets)
         if self.mbuf is not None:
             self.mbuf.end_episode(e)
-        if self.hbuf is not None:
-            self.hbuf.close_env(e)
+        if self.hbufs is not None:
+            for k in self.spec.kinds:
+                self.hbufs[k].close_env(e)
 
     # ---- learning -----------------------------------------------------------------------
     def _update(self) -> None:
@@ -320,13 +332,19 @@ class Trainer:
                 losses.append(loss)
                 stats.update(st)
                 seen_obs["__manager__"] = data["obs"]
-        if self.hbuf is not None:
-            data = self.hbuf.take()
-            if data is not None:
-                loss, st = self._manager_head_loss(data)
+        if self.hbufs is not None:
+            seen, head_stats = [], []
+            for k in self.spec.kinds:
+                data = self.hbufs[k].take()
+                if data is None:
+                    continue
+                loss, st = self._manager_head_loss(k, data)
                 losses.append(loss)
-                stats.update(st)
-                seen_obs["__manager__"] = data["obs"]
+                head_stats.append(st)
+                seen.append(data["obs"][:, :self.spec.manager_obs_dim])
+            if seen:
+                stats.update({key: float(np.mean([st[key] for st in head_stats])) for key in head_stats[0]})
+                seen_obs["__manager__"] = np.concatenate(seen)
         if not losses:
             return
         self.opt.zero_grad(set_to_none=True)
@@ -342,19 +360,30 @@ class Trainer:
         for key, val in stats.items():
             self._stats.setdefault(key, []).append(val)
 
-    def _manager_head_loss(self, data: dict[str, np.ndarray]):
+    def _manager_heads(self, kind: str, obs: np.ndarray, agent: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Zone logits [N, Z] and values [N] of the heads of kind's workers ``agent`` on goal observations."""
+        manager, mdim = self.model.manager, self.spec.manager_obs_dim
+        mobs = torch.from_numpy(self.model.normalise_manager(obs[:, :mdim]))
+        if not manager.worker_aware:
+            logits, values = manager(mobs)
+            rows, head = torch.arange(len(agent)), agent + int(self.head_offset[kind])
+            return logits[rows, head], values[rows, head]
+        x = manager.worker_inputs(manager.trunk(mobs),
+                                  torch.from_numpy(self.model.normalise_worker(kind, obs[:, mdim:])))
+        n = self.spec.n_agents[kind]
+        return (grouped_forward(manager.kind_heads[kind], x, agent, n),
+                grouped_forward(manager.kind_values[kind], x, agent, n).squeeze(-1))
+
+    def _manager_head_loss(self, kind: str, data: dict[str, np.ndarray]):
         """Worker credit: GAE along each worker's chain of goals, against that worker's value head."""
         cfg = self.cfg
-        head = torch.from_numpy(data["agent"])
-        rows = torch.arange(len(head))
-        logits, values = self.model.manager(torch.from_numpy(self.model.normalise_manager(data["obs"])))
-        value = values[rows, head]
+        agent = torch.from_numpy(data["agent"])
+        logits, value = self._manager_heads(kind, data["obs"], agent)
         with torch.no_grad():
-            _, next_values = self.model.manager(torch.from_numpy(self.model.normalise_manager(data["next_obs"])))
+            _, next_value = self._manager_heads(kind, data["next_obs"], agent)
         adv, ret = gae(data["reward"], data["discount"], value.detach().double().numpy(),
-                       next_values[rows, head].double().numpy(), link_chains(data["stream"], data["seq"]),
-                       cfg.gae_lambda)
-        return manager_head_loss(logits, value, head, torch.from_numpy(data["act"]), torch.from_numpy(data["mask"]),
+                       next_value.double().numpy(), link_chains(data["stream"], data["seq"]), cfg.gae_lambda)
+        return manager_head_loss(logits, value, torch.from_numpy(data["act"]), torch.from_numpy(data["mask"]),
                                  torch.from_numpy(adv).float(), torch.from_numpy(ret).float(),
                                  cfg.manager_entropy_coef, cfg.value_coef)
 
