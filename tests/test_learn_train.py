@@ -64,7 +64,8 @@ def test_every_algorithm_beats_random_valid_actions(tmp_path, algo, random_rate)
     assert res["pick_rate_final"] > 1.1 * random_rate, (res["pick_rate_final"], random_rate)
 
 
-@pytest.mark.parametrize("manager", [dict(manager_credit="joint"), dict(manager_head_obs=True)])
+@pytest.mark.parametrize("manager", [dict(manager_credit="joint", manager_head_obs=False),
+                                     dict(manager_head_obs=False)])
 def test_other_manager_variants_beat_random_valid_actions(tmp_path, random_rate, manager):
     res = run_toy(toy_config("hiac", episodes=80, envs=4, update_every=80, checkpoint_every=1000, **manager),
                   tmp_path)
@@ -108,11 +109,11 @@ def test_worker_credit_goals_mirror_the_workers_macro_actions(tmp_path, head_obs
 
 def test_worker_aware_heads_need_worker_credit():
     with pytest.raises(WarehouseError, match="manager_credit=worker"):
-        TrainConfig(algo="hiac", manager_head_obs=True, manager_credit="joint")
+        TrainConfig(algo="hiac", manager_credit="joint")
 
 
 def test_checkpoint_from_before_manager_credit_loads_as_joint_credit(tmp_path):
-    run_toy(toy_config("hiac", manager_credit="joint", episodes=2), tmp_path)
+    run_toy(toy_config("hiac", manager_credit="joint", manager_head_obs=False, episodes=2), tmp_path)
     path = tmp_path / "checkpoints" / "latest.pt"
     raw = torch.load(path, weights_only=True)
     for name in ("manager_credit", "manager_entropy_coef", "manager_head_obs"):
@@ -160,7 +161,7 @@ def test_checkpoint_round_trip_weights_only(tmp_path):
     assert t.sampler.bit_generator.state == raw["rng"]["sampler"]
 
 
-@pytest.mark.parametrize("algo, extra", [("seac", {}), ("hseac", {}), ("hiac", {"manager_head_obs": True})])
+@pytest.mark.parametrize("algo, extra", [("seac", {}), ("hseac", {}), ("hiac", {"manager_head_obs": False})])
 def test_resume_equals_uninterrupted_run(tmp_path, algo, extra):
     full, part = tmp_path / "full", tmp_path / "part"
     run_toy(toy_config(algo, episodes=8, **extra), full)

@@ -48,8 +48,9 @@ class TrainConfig:
     manager_credit: str = _f("worker", "h*: 'joint' = the paper's eq. 1 as one reward for the manager's joint action, one "
                                        "value; 'worker' = the same reward split by goal: each head is credited with its "
                                        "own worker's goal returns against its own value head (less variance; sums to eq. 1)")
-    manager_head_obs: bool = _f(False, "h*: each worker's zone head also reads that worker's own observation "
-                                       "(needs manager_credit=worker; the paper's heads read the manager's only)")
+    manager_head_obs: bool = _f(True, "h*: each worker's zone head also reads that worker's own observation "
+                                      "(needs manager_credit=worker; the paper's heads read the manager's only: "
+                                      "--no-manager-head-obs)")
     manager_entropy_coef: float = _f(0.01, "h*: entropy bonus of the manager's zone heads")
     worker_hidden: tuple[int, ...] = _f((64, 64), "hidden layers of each worker actor and critic")
     manager_hidden: tuple[int, ...] = _f((128, 128, 128), "hidden layers of the manager trunk")
@@ -75,7 +76,8 @@ class TrainConfig:
         if self.manager_credit not in MANAGER_CREDIT:
             raise WarehouseError(f"manager_credit must be one of {', '.join(MANAGER_CREDIT)}, got {self.manager_credit!r}")
         if self.manager_head_obs and self.manager_credit != "worker":
-            raise WarehouseError("manager_head_obs needs manager_credit=worker (its values are per worker)")
+            raise WarehouseError("manager_head_obs needs manager_credit=worker (its values are per worker); "
+                                 "with --manager-credit joint pass --no-manager-head-obs")
         if not 0.0 <= self.gamma <= 1.0 or not 0.0 <= self.gae_lambda <= 1.0:
             raise WarehouseError("gamma and gae_lambda must lie in [0, 1]")
 
