@@ -1,6 +1,8 @@
 #!/bin/sh
 # Summaries and curves of the learning runs so far (finished or not): sh benchmarks/results/train_summarise.sh
-# One table + PNG per run set: benchmarks/results/train_<layout>_lr<lr>.txt / .png
+# One table + PNG per run set: benchmarks/results/train_<set>.txt / .png
+# Ablations of the manager (OUT=results/learn_ablation): gtp_small_jointcredit_lr1e-3 (the paper's eq. 1 as one
+# reward, plain heads) and gtp_small_plainheads_lr1e-3 (worker credit, plain heads); the defaults are in results/learn.
 set -u
 OUT=${OUT:-results/learn}
 for set in "$OUT"/*_lr*; do
@@ -8,7 +10,8 @@ for set in "$OUT"/*_lr*; do
     name=$(basename "$set")
     ls -d "$set"/*/seed_*/ > /dev/null 2>&1 || continue
     case $name in
-        gtp_small_joint*) base="CTA=53.52"; title="GTP Small, joint manager credit";;
+        gtp_small_joint*) base="CTA=53.52"; title="GTP Small, HxAC with joint manager credit, plain heads";;
+        gtp_small_plain*) base="CTA=53.52"; title="GTP Small, HxAC with worker credit, plain heads";;
         gtp_small*) base="CTA=53.52"; title="GTP Small";;
         ptg_medium*) base="FM=1225.7"; title="PTG Medium";;
         *) base="none=0"; title=$name;;

@@ -1,0 +1,66 @@
+"""Learning curves side by side as a table: mean pick rate per block of episodes, one row per run.
+
+    PYTHONPATH=. python benchmarks/curve_blocks.py --block 1000 \
+        "IAC=results/learn/gtp_small_lr1e-3/iac/seed_0" \
+        "HIAC joint credit=results/learn_ablation/gtp_small_jointcredit_lr1e-3/hiac/seed_0" ...
+
+For ablations where the runs differ in one setting: the same seed and layout, so
+equal blocks are equal episode seeds (every run's episode e uses env seed
+SeedSequence([seed, e])). A block a run has not finished is left blank; a
+partly finished last block is marked with its episode count.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import shlex
+import sys
+from pathlib import Path
+
+import numpy as np
+
+
+def pick_rates(folder: Path) -> np.ndarray:
+    with open(folder / "progress.csv", newline="") as fh:
+        return np.array([float(r["pick_rate"]) for r in csv.DictReader(fh)])
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("runs", nargs="+", metavar="LABEL=FOLDER")
+    p.add_argument("--block", type=int, default=1000, help="episodes per block")
+    p.add_argument("--window", type=int, default=50, help="final = mean of the last this-many episodes")
+    p.add_argument("--out", default=None, help="also write the table to this file (command line first)")
+    args = p.parse_args()
+    runs = []
+    for item in args.runs:
+        label, sep, folder = item.partition("=")
+        if not sep:
+            p.error(f"expected LABEL=FOLDER, got {item!r}")
+        runs.append((label, pick_rates(Path(folder)), (Path(folder) / "final.json").exists()))
+    n_blocks = max(int(np.ceil(len(r) / args.block)) for _, r, _ in runs)
+    width = max(len(label) for label, _, _ in runs)
+    head = f"{'run':<{width}} " + " ".join(f"{f'{b * args.block // 1000}-{(b + 1) * args.block // 1000}k':>7}"
+                                           for b in range(n_blocks)) + f"  {'episodes':>8} {'final':>6}"
+    lines = ["# " + shlex.join(["benchmarks/curve_blocks.py", *sys.argv[1:]]),
+             f"# mean pick rate per block of {args.block} episodes; final = mean of the last {args.window}"
+             " (* = run not finished)", head]
+    for label, rates, done in runs:
+        cells = []
+        for b in range(n_blocks):
+            part = rates[b * args.block:(b + 1) * args.block]
+            cells.append(f"{part.mean():7.1f}" if len(part) == args.block else
+                         (f"{part.mean():6.1f}'" if len(part) else " " * 7))
+        final = f"{rates[-args.window:].mean():6.1f}" + ("" if done else "*")
+        lines.append(f"{label:<{width}} " + " ".join(cells) + f"  {len(rates):>8} {final}")
+    lines.append("# ' = block not complete")
+    text = "\n".join(lines) + "\n"
+    sys.stdout.write(text)
+    if args.out:
+        Path(args.out).write_text(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
