@@ -1,0 +1,70 @@
+"""Evaluation speed of a trained policy: deciding agents only (act_batch) against every agent (act).
+
+    PYTHONPATH=. python benchmarks/bench_eval.py CHECKPOINT [--episodes 5] [--out FILE]
+
+Both loops run the same seeded episodes with the greedy policy, so they take the
+same actions (busy agents' actions are ignored by the env) and must give the
+same pick rates; the table prints both, the steps/s of each and their ratio.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from warehouse.envs.registry import make_env
+from warehouse.learn.policy import load_policy
+
+
+def run(policy, env, seeds, deciding_only: bool) -> tuple[float, list[float]]:
+    steps, rates = 0, []
+    t0 = time.perf_counter()
+    for seed in seeds:
+        batch = env.reset(seed=seed)
+        policy.reset(env, seed=seed)
+        while not batch.done:
+            actions = policy.act_batch(batch) if deciding_only else policy.act(batch.obs, batch.mask)
+            batch = env.step(actions)
+            steps += 1
+        rates.append(env.pick_rate())
+    return steps / (time.perf_counter() - t0), rates
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("checkpoint", type=Path)
+    p.add_argument("--episodes", type=int, default=5)
+    p.add_argument("--out", default=None, help="append the table to this file")
+    args = p.parse_args()
+    torch.set_num_threads(1)
+    policy = load_policy(args.checkpoint, greedy=True)
+    env = make_env(policy.config.layout)
+    seeds = list(range(args.episodes))
+    all_sps, all_rates = run(policy, env, seeds, deciding_only=False)
+    dec_sps, dec_rates = run(policy, env, seeds, deciding_only=True)
+    load = os.getloadavg()[0]
+    lines = [f"# {' '.join(['benchmarks/bench_eval.py', *sys.argv[1:]])}",
+             f"# {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {platform.machine()}, {os.cpu_count()} cores, "
+             f"torch {torch.__version__}, load average after: {load:.1f}; {policy.config.algo} on {policy.config.layout}, "
+             f"greedy, {args.episodes} episodes",
+             f"{'loop':<28} {'steps/s':>9} {'mean pick rate':>15}",
+             f"{'act: every agent':<28} {all_sps:9.0f} {np.mean(all_rates):15.2f}",
+             f"{'act_batch: deciding agents':<28} {dec_sps:9.0f} {np.mean(dec_rates):15.2f}",
+             f"ratio {dec_sps / all_sps:.2f}x; same pick rates: {all_rates == dec_rates}"]
+    text = "\n".join(lines) + "\n"
+    sys.stdout.write(text)
+    if args.out:
+        with open(args.out, "a") as fh:
+            fh.write(text + "\n")
+    return 0 if all_rates == dec_rates else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
