@@ -6,16 +6,18 @@
 # script resumes every unfinished run (--resume) and skips finished ones. Summaries + curves at any time:
 #   sh benchmarks/results/train_summarise.sh
 # Run folders: $OUT/<layout>_lr<lr>/<algo>/seed_<seed>.
-# lr 1e-3 besides the paper's 3e-4 (the config default): at 3e-4 nothing moved in the first 800 episodes of
-# the probes (train_probes_gtp_small.txt), and a shared 2-core machine cannot afford 10,000 episodes per run.
+# GTP at lr 1e-3 besides the paper's 3e-4 (the config default): at 3e-4 nothing moved in the first 800 episodes
+# of the probes (train_probes_gtp_small.txt), and a shared 2-core machine cannot afford 10,000 episodes per run.
 set -u
 W=${WAREHOUSE:-"python -m warehouse"}
 OUT=${OUT:-results/learn}
-LIMIT=${LIMIT:-40m}
+LIMIT=${LIMIT:-3h}
 ENVS=${ENVS:-32}
 PARALLEL=${PARALLEL:-2}
-JOBS=${JOBS-"gtp/small:hiac:1:1e-3 gtp/small:hseac:1:1e-3 ptg/medium:hseac:0:1e-3 gtp/small:iac:1:1e-3
-gtp/small:hseac:2:1e-3 gtp/small:hiac:2:1e-3 gtp/small:iac:0:1e-3 gtp/small:seac:0:1e-3"}
+# The runs behind benchmarks/results/train_*.txt and the learner rows of Table I (ptg/medium at the paper's 3e-4:
+# at 1e-3 its manager collapsed within 400 episodes, see train_manager_ablation.txt):
+JOBS=${JOBS-"gtp/small:hiac:0:1e-3 gtp/small:hseac:0:1e-3 gtp/small:iac:0:1e-3 gtp/small:seac:0:1e-3
+gtp/small:hiac:1:1e-3 gtp/small:hseac:1:1e-3 gtp/small:iac:1:1e-3 ptg/medium:hseac:0:3e-4"}
 
 one() {  # layout:algo:seed:lr
     layout=$(echo "$1" | cut -d: -f1); algo=$(echo "$1" | cut -d: -f2)
