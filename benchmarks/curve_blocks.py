@@ -41,8 +41,10 @@ def main() -> int:
         runs.append((label, pick_rates(Path(folder)), (Path(folder) / "final.json").exists()))
     n_blocks = max(int(np.ceil(len(r) / args.block)) for _, r, _ in runs)
     width = max(len(label) for label, _, _ in runs)
-    head = f"{'run':<{width}} " + " ".join(f"{f'{b * args.block // 1000}-{(b + 1) * args.block // 1000}k':>7}"
-                                           for b in range(n_blocks)) + f"  {'episodes':>8} {'final':>6}"
+    def span(b: int) -> str:
+        lo, hi = b * args.block, (b + 1) * args.block
+        return f"{lo // 1000}-{hi // 1000}k" if args.block % 1000 == 0 else f"{lo}-{hi}"
+    head = f"{'run':<{width}} " + " ".join(f"{span(b):>7}" for b in range(n_blocks)) + f"  {'episodes':>8} {'final':>6}"
     lines = ["# " + shlex.join(["benchmarks/curve_blocks.py", *sys.argv[1:]]),
              f"# mean pick rate per block of {args.block} episodes; final = mean of the last {args.window}"
              " (* = run not finished)", head]
