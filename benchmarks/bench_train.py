@@ -7,11 +7,14 @@ Each cell trains from scratch for ``--episodes`` episodes into a temporary run
 folder (paper hyperparameters; TensorBoard and the progress bar off) and reports
 the trainer's own steps/s (env steps / wall time of the training loop: env
 stepping, acting, buffer bookkeeping, updates, CSV rows and checkpoints).
+An algo may carry config overrides: ``hseac+manager_head_obs=false`` (values
+parsed as JSON where they can be).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import platform
 import shutil
@@ -45,18 +48,26 @@ def main() -> int:
              f"{'layout':12} {'algo':6} {'envs':>4} {'workers':>7} {'episodes':>8} {'env steps':>9} "
              f"{'updates':>7} {'wall s':>7} {'steps/s':>8} {'load':>5}"]
     print("\n".join(lines), flush=True)
-    for algo in args.algos:
+    for spec in args.algos:
+        algo, *sets = spec.split("+")
+        overrides = {}
+        for item in sets:
+            key, _, raw = item.partition("=")
+            try:
+                overrides[key] = json.loads(raw)
+            except json.JSONDecodeError:
+                overrides[key] = raw
         for envs in args.envs:
             for workers in args.env_workers:
                 tmp = Path(tempfile.mkdtemp(prefix="bench_train_"))
                 try:
                     cfg = TrainConfig(layout=args.layout, algo=algo, episodes=args.episodes, envs=envs,
                                       env_workers=workers, threads=args.threads, progress=False,
-                                      tensorboard=False, checkpoint_every=10_000)
+                                      tensorboard=False, checkpoint_every=10_000, **overrides)
                     res = train(cfg, tmp / "run", resume=False)
                 finally:
                     shutil.rmtree(tmp, ignore_errors=True)
-                line = (f"{args.layout:12} {algo:6} {envs:>4} {workers:>7} {res['episodes']:>8} "
+                line = (f"{args.layout:12} {spec:6} {envs:>4} {workers:>7} {res['episodes']:>8} "
                         f"{res['env_steps']:>9} {res['updates']:>7} {res['wall_s']:>7.1f} {res['sps']:>8.0f} "
                         f"{os.getloadavg()[0]:>5.1f}")
                 lines.append(line)
