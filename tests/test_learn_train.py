@@ -301,6 +301,15 @@ def _cli(capsys, *args):
     return code, out, err
 
 
+def test_cli_joint_credit_implies_plain_heads(tmp_path, capsys):
+    out = tmp_path / "run"
+    code, _, err = _cli(capsys, "train", str(GTP_TINY), "--algo", "hiac", "--manager-credit", "joint",
+                        "--episodes", "2", "--envs", "2", "--out", str(out), "--no-progress", "--no-tensorboard")
+    assert code == 0, err
+    config = json.loads((out / "config.json").read_text())
+    assert (config["manager_credit"], config["manager_head_obs"]) == ("joint", False)
+
+
 @pytest.mark.skipif(not GTP_TINY.exists(), reason="gtp_tiny layout not present")
 def test_cli_train_resume_eval_on_gtp_tiny(tmp_path, capsys):
     out = tmp_path / "run"
