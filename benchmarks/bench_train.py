@@ -14,7 +14,6 @@ parsed as JSON where they can be).
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import shutil
@@ -38,6 +37,7 @@ def main() -> int:
     import numpy as np
     import torch
 
+    from warehouse.cli.options import parse_key_values
     from warehouse.learn.config import TrainConfig
     from warehouse.learn.trainer import train
 
@@ -50,13 +50,7 @@ def main() -> int:
     print("\n".join(lines), flush=True)
     for spec in args.algos:
         algo, *sets = spec.split("+")
-        overrides = {}
-        for item in sets:
-            key, _, raw = item.partition("=")
-            try:
-                overrides[key] = json.loads(raw)
-            except json.JSONDecodeError:
-                overrides[key] = raw
+        overrides = parse_key_values(sets, flag="--algos ALGO+KEY=VALUE")
         for envs in args.envs:
             for workers in args.env_workers:
                 tmp = Path(tempfile.mkdtemp(prefix="bench_train_"))

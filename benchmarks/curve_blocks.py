@@ -13,17 +13,17 @@ partly finished last block is marked with its episode count.
 from __future__ import annotations
 
 import argparse
-import csv
 import shlex
 import sys
 from pathlib import Path
 
 import numpy as np
 
+from warehouse.experiments.runners import read_progress
+
 
 def pick_rates(folder: Path) -> np.ndarray:
-    with open(folder / "progress.csv", newline="") as fh:
-        return np.array([float(r["pick_rate"]) for r in csv.DictReader(fh)])
+    return np.array([float(r["pick_rate"]) for r in read_progress(folder / "progress.csv")])
 
 
 def main() -> int:

@@ -137,9 +137,7 @@ class ManagerNet(nn.Module):
         logits = self.heads(h).view(-1, self.n_workers, self.n_choices)
         return logits, self.value_head(h).squeeze(-1)
 
-    def worker_inputs(self, features: torch.Tensor, worker_obs: torch.Tensor) -> torch.Tensor:
-        """Worker-aware heads' input: trunk features [N, h] beside normalised worker observations [N, d]."""
-        return torch.cat([features, worker_obs], -1)
+    # Worker-aware heads take [trunk features, the worker's normalised observation] (model.py, trainer.py).
 
 
 class RunningNorm(nn.Module):

@@ -234,8 +234,7 @@ class Trainer:
             self.pool.step(step.actions, active)
             for k in kinds:
                 self.bufs[k].accumulate(a[f"reward/{k}"], cfg.gamma, active)
-            if self.hbufs is not None:
-                for k in kinds:
+                if self.hbufs is not None:   # a goal earns what its worker's macro action earns
                     self.hbufs[k].accumulate(a[f"reward/{k}"], cfg.gamma, active)
             lengths[active] += 1
             self.env_steps += int(active.sum())
@@ -368,8 +367,7 @@ class Trainer:
             logits, values = manager(mobs)
             rows, head = torch.arange(len(agent)), agent + int(self.head_offset[kind])
             return logits[rows, head], values[rows, head]
-        x = manager.worker_inputs(manager.trunk(mobs),
-                                  torch.from_numpy(self.model.normalise_worker(kind, obs[:, mdim:])))
+        x = torch.cat([manager.trunk(mobs), torch.from_numpy(self.model.normalise_worker(kind, obs[:, mdim:]))], -1)
         n = self.spec.n_agents[kind]
         return (grouped_forward(manager.kind_heads[kind], x, agent, n),
                 grouped_forward(manager.kind_values[kind], x, agent, n).squeeze(-1))
