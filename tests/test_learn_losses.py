@@ -6,9 +6,9 @@ import pytest
 torch = pytest.importorskip("torch")
 torch.set_num_threads(1)  # tiny tensors: one thread avoids spin-waiting on a busy machine
 
-from warehouse.learn.losses import (grouped_forward, manager_head_loss, manager_loss, seac_importance_weights,  # noqa: E402
+from warehouse.learn.losses import (manager_head_loss, manager_loss, seac_importance_weights,  # noqa: E402
                                    worker_loss)  # noqa: E402
-from warehouse.learn.networks import WorkerNets, clip_per_member  # noqa: E402
+from warehouse.learn.networks import RowGroups, WorkerNets, clip_per_member  # noqa: E402
 
 M, D, A, N = 3, 5, 4, 14
 ENT, VC = 0.01, 0.5
@@ -127,11 +127,11 @@ def test_seac_with_lambda_zero_equals_iac():
         torch.testing.assert_close(a, b)
 
 
-def test_grouped_forward_equals_member_by_member():
+def test_row_groups_run_each_row_through_its_member():
     torch.manual_seed(3)
     nets = WorkerNets(M, D, A, (8,))
     obs, _, _, _, _, agent = _batch(3)
-    out = grouped_forward(nets.actor, obs, agent, M)
+    out = RowGroups(agent, M).run(nets.actor, obs)
     for j in range(N):
         torch.testing.assert_close(out[j], _mlp(nets.actor, int(agent[j]), obs[j]))
 
@@ -210,11 +210,12 @@ def test_manager_head_loss_is_the_actor_critic_loss_of_each_goal():
     assert choice.any() and torch.all(logits.grad[choice][zmask[choice]] != 0)
 
 
-def test_forward_grouped_equals_member_by_member():
+def test_row_groups_take_numpy_rows_when_acting():
     torch.manual_seed(7)
     nets = WorkerNets(M, D, A, (8, 8))
     member = np.array([2, 0, 2, 1, 2])
     x = np.random.default_rng(0).normal(size=(5, D)).astype(np.float32)
-    out = nets.actor.forward_grouped(x, member)
+    with torch.no_grad():
+        out = RowGroups(member, M).run(nets.actor, x)
     for j, m in enumerate(member.tolist()):
-        torch.testing.assert_close(torch.from_numpy(out[j]), _mlp(nets.actor, m, torch.from_numpy(x[j])).detach())
+        torch.testing.assert_close(out[j], _mlp(nets.actor, m, torch.from_numpy(x[j])).detach())

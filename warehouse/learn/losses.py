@@ -17,21 +17,7 @@ from __future__ import annotations
 
 import torch
 
-from warehouse.learn.networks import WorkerNets, masked_entropy, masked_log_probs
-
-
-def grouped_forward(module, x: torch.Tensor, member: torch.Tensor, members: int) -> torch.Tensor:
-    """Run member m's network on the rows of x with member == m: [N, d] -> [N, out]."""
-    n = x.shape[0]
-    counts = torch.bincount(member, minlength=members)
-    t_max = int(counts.max()) if n else 0
-    order = torch.argsort(member, stable=True)
-    starts = torch.cumsum(counts, 0) - counts
-    pos = torch.empty_like(member)
-    pos[order] = torch.arange(n) - starts[member[order]]
-    padded = x.new_zeros(members, max(t_max, 1), x.shape[1])
-    padded[member, pos] = x
-    return module(padded)[member, pos]
+from warehouse.learn.networks import RowGroups, WorkerNets, masked_entropy, masked_log_probs
 
 
 def seac_importance_weights(logp: torch.Tensor, member: torch.Tensor) -> torch.Tensor:
@@ -86,8 +72,10 @@ def worker_loss(
             own_logits = nets.actor(obs.unsqueeze(0))[0]
             own_value = nets.value(obs.unsqueeze(0))[0]
         else:
-            own_logits = grouped_forward(nets.actor, obs, member, members)
-            own_value = grouped_forward(nets.critic, obs, member, members).squeeze(-1)
+            groups = RowGroups(member, members)
+            padded = groups.pack(obs)   # actor and critic share one packing
+            own_logits = groups.unpack(nets.actor(padded))
+            own_value = groups.unpack(nets.critic(padded)).squeeze(-1)
         own_logp_all = masked_log_probs(own_logits, mask)
         own_logp = own_logp_all.gather(-1, act.view(n, 1)).squeeze(-1)
         extra = obs.new_zeros(())

@@ -17,7 +17,7 @@ from torch import nn
 
 from warehouse.learn.config import TrainConfig
 from warehouse.learn.manager import one_hot, restrict_to_zone, zone_mask, zone_table
-from warehouse.learn.networks import ManagerNet, RunningNorm, WorkerNets, sample_masked
+from warehouse.learn.networks import ManagerNet, RowGroups, RunningNorm, WorkerNets, sample_masked
 
 
 @dataclass
@@ -123,12 +123,10 @@ class Learner(nn.Module):
 
     def own_values(self, kind: str, x: torch.Tensor, agent: torch.Tensor) -> torch.Tensor:
         """V of each transition under its own agent's critic: x [N, d] -> [N]."""
-        from warehouse.learn.losses import grouped_forward
-
         nets = self.workers[kind]
         if nets.members == 1:
             return nets.value(x.unsqueeze(0))[0]
-        return grouped_forward(nets.critic, x, agent, nets.members).squeeze(-1)
+        return RowGroups(agent, nets.members).run(nets.critic, x).squeeze(-1)
 
     # ---- acting ------------------------------------------------------------
     @torch.inference_mode()
@@ -137,35 +135,42 @@ class Learner(nn.Module):
         """obs [K, n, d], mask bool [K, n, A], deciding bool [K, n]; manager_obs(env) -> [m_dim].
 
         Only agents that choose are sampled; networks run on the envs holding one
-        (one stacked call per kind), so busy agents cost nothing.
+        (one stacked call per kind), so busy agents cost nothing. Each kind's choosing
+        rows are normalised and grouped by agent once, for the worker-aware manager
+        heads and the workers' actors alike.
         """
         kinds = self.spec.kinds
         choosers = {k: deciding[k] & mask[k][:, :, 1:].any(-1) for k in kinds}
         step = ActStep(actions={}, choosers=choosers, rows={}, obs_rows={}, mask_rows={})
-        if self.hierarchical:
-            self._assign_zones(step, obs, mask, manager_obs, rng, greedy)
+        normed, groups = {}, {}
         for k in kinds:
             e, i = np.nonzero(choosers[k])
             step.rows[k] = (e, i)
-            o, m = obs[k][e, i], mask[k][e, i]
+            normed[k] = self.normalise_worker(k, obs[k][e, i])
+            groups[k] = RowGroups(i, self.spec.n_agents[k])
+        if self.hierarchical:
+            self._assign_zones(step, mask, normed, groups, manager_obs, rng, greedy)
+        for k in kinds:
+            e, i = step.rows[k]
+            o, m, x = obs[k][e, i], mask[k][e, i], normed[k]
             if self.hierarchical:
                 z = step.zones[k][e, i]
-                o = np.concatenate([o, one_hot(z, self.n_choices)], -1)
+                goal = one_hot(z, self.n_choices)
+                o, x = np.concatenate([o, goal], -1), np.concatenate([x, goal], -1)
                 m = restrict_to_zone(m, self.action_zone[k], z, keep_noop=self.goal_noop)
             step.obs_rows[k], step.mask_rows[k] = o, m
             actions = np.zeros(choosers[k].shape, np.int64)
             if e.size:
                 net = self.workers[k].actor
-                x = self.normalise_worker(k, o)
                 if net.members == 1:   # shared network: one call on the choosing rows
-                    logits = net(torch.from_numpy(x).unsqueeze(0))[0].numpy()
+                    logits = net(torch.from_numpy(x).unsqueeze(0))[0]
                 else:                  # a network per agent: rows grouped by agent, one stacked call
-                    logits = net.forward_grouped(x, i)
-                actions[e, i] = sample_masked(logits, m, rng, greedy)
+                    logits = groups[k].run(net, x)
+                actions[e, i] = sample_masked(logits.numpy(), m, rng, greedy)
             step.actions[k] = actions
         return step
 
-    def _assign_zones(self, step: ActStep, obs, mask, manager_obs, rng, greedy) -> None:
+    def _assign_zones(self, step: ActStep, mask, normed, groups, manager_obs, rng, greedy) -> None:
         kinds = self.spec.kinds
         chooser_all = np.concatenate([step.choosers[k] for k in kinds], 1)          # [K, W]
         envs = np.flatnonzero(chooser_all.any(1))
@@ -187,10 +192,11 @@ class Learner(nn.Module):
             feats = self.manager.trunk(mobs_n).numpy()
             offset = 0
             for k in kinds:
-                j, i = np.nonzero(chosen[:, offset:offset + self.spec.n_agents[k]])
-                if j.size:
-                    x = np.concatenate([feats[j], self.normalise_worker(k, obs[k][envs[j], i])], -1)
-                    logits = self.manager.kind_heads[k].forward_grouped(x, i)
+                e, i = step.rows[k]
+                if e.size:
+                    j = np.searchsorted(envs, e)   # the row's env among those the manager decides for
+                    x = np.concatenate([feats[j], normed[k]], -1)
+                    logits = groups[k].run(self.manager.kind_heads[k], x).numpy()
                     z[j, offset + i] = sample_masked(logits, zmask[j, offset + i], rng, greedy)
                 offset += self.spec.n_agents[k]
         offset = 0

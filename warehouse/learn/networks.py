@@ -44,20 +44,44 @@ class StackedMLP(nn.Module):
                 x = torch.relu(x)
         return x
 
-    def forward_grouped(self, x: np.ndarray, member: np.ndarray) -> np.ndarray:
-        """Row j through member[j]'s network: x [B, in] -> [B, out] (numpy in and out).
 
-        Rows are packed into a padded [members, T, in] batch (T = most rows of one
-        member, usually 1-2: few agents act at a time), so no weights are copied.
-        """
+class RowGroups:
+    """Rows of a batch grouped by member, laid out as a padded ``[members, T, ...]`` batch.
+
+    Row j goes to slot ``(member[j], pos[j])``; T is the most rows of one member. One
+    grouping serves every network run on the same rows (actor and critic, a manager head
+    and its value), so the packing bookkeeping is paid once, not per call. Works for
+    training (autograd flows through ``pack`` and ``unpack``) and acting alike.
+    """
+
+    def __init__(self, member: torch.Tensor | np.ndarray, members: int):
+        # index bookkeeping in numpy: acting batches are a handful of rows, where torch's per-op cost dominates
+        member = np.asarray(member, dtype=np.int64)
+        counts = np.bincount(member, minlength=members)
         order = np.argsort(member, kind="stable")
-        counts = np.bincount(member, minlength=self.members)
         pos = np.empty_like(member)
         pos[order] = np.arange(len(member)) - (np.cumsum(counts) - counts)[member[order]]
-        padded = np.zeros((self.members, int(counts.max()), x.shape[1]), np.float32)
-        padded[member, pos] = x
-        with torch.no_grad():
-            return self(torch.from_numpy(padded)).numpy()[member, pos]
+        self.members, self.slots = members, max(int(counts.max()) if len(member) else 0, 1)
+        self.member, self.pos = member, pos
+        self._index = (torch.from_numpy(member), torch.from_numpy(pos))
+
+    def pack(self, x: torch.Tensor | np.ndarray) -> torch.Tensor:
+        """x [N, d] -> [members, T, d], zeros in the unused slots."""
+        if isinstance(x, np.ndarray):
+            padded = np.zeros((self.members, self.slots, x.shape[-1]), x.dtype)
+            padded[self.member, self.pos] = x
+            return torch.from_numpy(padded)
+        padded = x.new_zeros(self.members, self.slots, x.shape[-1])
+        padded[self._index] = x
+        return padded
+
+    def unpack(self, y: torch.Tensor) -> torch.Tensor:
+        """[members, T, out] -> [N, out] in the rows' order."""
+        return y[self._index]
+
+    def run(self, module: nn.Module, x: torch.Tensor | np.ndarray) -> torch.Tensor:
+        """Row j through member[j]'s network: [N, d] -> [N, out]."""
+        return self.unpack(module(self.pack(x)))
 
 
 def clip_per_member(modules: list[StackedMLP], max_norm: float) -> torch.Tensor:

@@ -49,10 +49,10 @@ from warehouse.learn.checkpoint import load_checkpoint, save_checkpoint
 from warehouse.learn.config import TrainConfig
 from warehouse.learn.envpool import EnvPool
 from warehouse.learn.gae import gae, link_chains
-from warehouse.learn.losses import grouped_forward, manager_head_loss, manager_loss, worker_loss
+from warehouse.learn.losses import manager_head_loss, manager_loss, worker_loss
 from warehouse.learn.manager import ManagerBuffer
 from warehouse.learn.model import EnvSpec, Learner
-from warehouse.learn.networks import clip_per_member
+from warehouse.learn.networks import RowGroups, clip_per_member
 
 # Config fields that may change when a run resumes (they do not change what is learnt).
 RESUMABLE_CHANGES = ("episodes", "progress", "tensorboard", "checkpoint_every", "threads", "final_window", "env_workers")
@@ -122,8 +122,9 @@ class Trainer:
 
         torch.manual_seed(cfg.seed)
         self.model = Learner(cfg, self.spec)
-        # foreach: one kernel per op over all tensors, about 7x cheaper than the default loop on CPU
-        self.opt = torch.optim.Adam(self.model.parameters(), lr=cfg.lr, eps=cfg.adam_eps, foreach=True)
+        # fused: the whole Adam step in one kernel per tensor, about 3x cheaper than foreach (itself about
+        # 7x cheaper than the default loop) on CPU; it matters once the worker-aware heads double the parameters
+        self.opt = torch.optim.Adam(self.model.parameters(), lr=cfg.lr, eps=cfg.adam_eps, fused=True)
         self.sampler = np.random.default_rng([cfg.seed, SAMPLER_STREAM])   # action sampling (Gumbel-max)
         self.episodes = 0
         self.env_steps = 0
@@ -359,8 +360,10 @@ class Trainer:
         for key, val in stats.items():
             self._stats.setdefault(key, []).append(val)
 
-    def _manager_heads(self, kind: str, obs: np.ndarray, agent: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Zone logits [N, Z] and values [N] of the heads of kind's workers ``agent`` on goal observations."""
+    def _manager_heads(self, kind: str, obs: np.ndarray, agent: torch.Tensor,
+                       logits: bool = True) -> tuple[torch.Tensor | None, torch.Tensor]:
+        """Zone logits [N, Z] (None unless ``logits``) and values [N] of the heads of kind's workers ``agent``
+        on goal observations."""
         manager, mdim = self.model.manager, self.spec.manager_obs_dim
         mobs = torch.from_numpy(self.model.normalise_manager(obs[:, :mdim]))
         if not manager.worker_aware:
@@ -368,17 +371,18 @@ class Trainer:
             rows, head = torch.arange(len(agent)), agent + int(self.head_offset[kind])
             return logits[rows, head], values[rows, head]
         x = torch.cat([manager.trunk(mobs), torch.from_numpy(self.model.normalise_worker(kind, obs[:, mdim:]))], -1)
-        n = self.spec.n_agents[kind]
-        return (grouped_forward(manager.kind_heads[kind], x, agent, n),
-                grouped_forward(manager.kind_values[kind], x, agent, n).squeeze(-1))
+        groups = RowGroups(agent, self.spec.n_agents[kind])
+        padded = groups.pack(x)   # the zone head and the value read the same rows
+        return (groups.unpack(manager.kind_heads[kind](padded)) if logits else None,
+                groups.unpack(manager.kind_values[kind](padded)).squeeze(-1))
 
     def _manager_head_loss(self, kind: str, data: dict[str, np.ndarray]):
         """Worker credit: GAE along each worker's chain of goals, against that worker's value head."""
         cfg = self.cfg
         agent = torch.from_numpy(data["agent"])
         logits, value = self._manager_heads(kind, data["obs"], agent)
-        with torch.no_grad():
-            _, next_value = self._manager_heads(kind, data["next_obs"], agent)
+        with torch.no_grad():   # a separate pass: no backward through the successors' heads
+            _, next_value = self._manager_heads(kind, data["next_obs"], agent, logits=False)
         adv, ret = gae(data["reward"], data["discount"], value.detach().double().numpy(),
                        next_value.double().numpy(), link_chains(data["stream"], data["seq"]), cfg.gae_lambda)
         return manager_head_loss(logits, value, torch.from_numpy(data["act"]), torch.from_numpy(data["mask"]),
