@@ -131,9 +131,19 @@ def test_row_groups_run_each_row_through_its_member():
     torch.manual_seed(3)
     nets = WorkerNets(M, D, A, (8,))
     obs, _, _, _, _, agent = _batch(3)
+    obs.requires_grad_(True)
     out = RowGroups(agent, M).run(nets.actor, obs)
     for j in range(N):
         torch.testing.assert_close(out[j], _mlp(nets.actor, int(agent[j]), obs[j]))
+    # gradients flow back through the packing to the rows and to each row's own member only
+    weight = torch.randn(out.shape, generator=torch.Generator().manual_seed(0))
+    (out * weight).sum().backward()
+    g_rows, g_w = obs.grad.clone(), nets.actor.weights[0].grad.clone()
+    obs.grad = None
+    nets.zero_grad()
+    sum((_mlp(nets.actor, int(agent[j]), obs[j]) * weight[j]).sum() for j in range(N)).backward()
+    torch.testing.assert_close(g_rows, obs.grad)
+    torch.testing.assert_close(g_w, nets.actor.weights[0].grad)
 
 
 def test_snac_is_one_network_over_all_transitions():
