@@ -229,3 +229,12 @@ def test_row_groups_take_numpy_rows_when_acting():
         out = RowGroups(member, M).run(nets.actor, x)
     for j, m in enumerate(member.tolist()):
         torch.testing.assert_close(out[j], _mlp(nets.actor, m, torch.from_numpy(x[j])).detach())
+
+
+def test_stacked_mlp_runs_the_weights_a_state_dict_loads():
+    torch.manual_seed(8)
+    a, b = WorkerNets(M, D, A, (8, 8)), WorkerNets(M, D, A, (8, 8))
+    x = torch.randn(M, 4, D)
+    assert not torch.allclose(a.actor(x), b.actor(x))
+    b.load_state_dict(a.state_dict())
+    torch.testing.assert_close(b.actor(x), a.actor(x))

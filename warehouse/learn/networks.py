@@ -35,10 +35,13 @@ class StackedMLP(nn.Module):
                 nn.init.orthogonal_(w[m], gain=gain)
             self.weights.append(nn.Parameter(w))
             self.biases.append(nn.Parameter(torch.zeros(members, 1, fan_out)))
+        # Iterating a ParameterList costs about 10 us per element (string-keyed lookups), a third of a
+        # small forward pass; the Parameter objects never change (load_state_dict copies in place).
+        self._layers = tuple(zip(self.weights, self.biases))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        last = len(self.weights) - 1
-        for layer, (w, b) in enumerate(zip(self.weights, self.biases)):
+        last = len(self._layers) - 1
+        for layer, (w, b) in enumerate(self._layers):
             x = torch.baddbmm(b, x, w)
             if layer < last:
                 x = torch.relu(x)
