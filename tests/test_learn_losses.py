@@ -227,8 +227,9 @@ def test_row_groups_take_numpy_rows_when_acting():
     x = np.random.default_rng(0).normal(size=(5, D)).astype(np.float32)
     with torch.no_grad():
         out = RowGroups(member, M).run(nets.actor, x)
+    assert isinstance(out, np.ndarray) and out.shape == (5, A)
     for j, m in enumerate(member.tolist()):
-        torch.testing.assert_close(out[j], _mlp(nets.actor, m, torch.from_numpy(x[j])).detach())
+        torch.testing.assert_close(torch.from_numpy(out[j]), _mlp(nets.actor, m, torch.from_numpy(x[j])).detach())
 
 
 def test_stacked_mlp_runs_the_weights_a_state_dict_loads():

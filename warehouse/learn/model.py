@@ -163,10 +163,10 @@ class Learner(nn.Module):
             if e.size:
                 net = self.workers[k].actor
                 if net.members == 1:   # shared network: one call on the choosing rows
-                    logits = net(torch.from_numpy(x).unsqueeze(0))[0]
+                    logits = net(torch.from_numpy(x).unsqueeze(0))[0].numpy()
                 else:                  # a network per agent: rows grouped by agent, one stacked call
                     logits = groups[k].run(net, x)
-                actions[e, i] = sample_masked(logits.numpy(), m, rng, greedy)
+                actions[e, i] = sample_masked(logits, m, rng, greedy)
             step.actions[k] = actions
         return step
 
@@ -196,7 +196,7 @@ class Learner(nn.Module):
                 if e.size:
                     j = np.searchsorted(envs, e)   # the row's env among those the manager decides for
                     x = np.concatenate([feats[j], normed[k]], -1)
-                    logits = groups[k].run(self.manager.kind_heads[k], x).numpy()
+                    logits = groups[k].run(self.manager.kind_heads[k], x)
                     z[j, offset + i] = sample_masked(logits, zmask[j, offset + i], rng, greedy)
                 offset += self.spec.n_agents[k]
         offset = 0

@@ -82,9 +82,11 @@ class RowGroups:
         """[members, T, out] -> [N, out] in the rows' order."""
         return y[self._index]
 
-    def run(self, module: nn.Module, x: torch.Tensor | np.ndarray) -> torch.Tensor:
-        """Row j through member[j]'s network: [N, d] -> [N, out]."""
-        return self.unpack(module(self.pack(x)))
+    def run(self, module: nn.Module, x: torch.Tensor | np.ndarray) -> torch.Tensor | np.ndarray:
+        """Row j through member[j]'s network: [N, d] -> [N, out]; numpy rows (acting, no autograd) give
+        numpy out, unpacked by numpy's fancy indexing (several times cheaper than torch's on tiny arrays)."""
+        y = module(self.pack(x))
+        return y.numpy()[self.member, self.pos] if isinstance(x, np.ndarray) else self.unpack(y)
 
 
 def clip_per_member(modules: list[StackedMLP], max_norm: float) -> torch.Tensor:
