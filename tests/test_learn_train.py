@@ -196,6 +196,43 @@ def test_sigterm_saves_a_checkpoint_and_resume_is_exact(tmp_path):
     assert pick_rates(full) == pick_rates(part)
 
 
+def test_linear_schedules_fall_to_zero_over_the_run_and_resume_exactly(tmp_path, monkeypatch):
+    import warehouse.learn.trainer as trainer_module
+
+    sched = dict(entropy_schedule="linear", lr_schedule="linear", episodes=8, checkpoint_every=1000)
+    cfg = toy_config("hseac", **sched)
+    lrs, coefs = [], {"worker": [], "manager": []}   # lr after each block; entropy coefficients of every loss
+
+    def spy(name, loss_fn, index):
+        def wrapped(*args):
+            coefs[name].append(args[index])
+            return loss_fn(*args)
+        return wrapped
+
+    monkeypatch.setattr(trainer_module, "worker_loss", spy("worker", trainer_module.worker_loss, 9))
+    monkeypatch.setattr(trainer_module, "manager_head_loss", spy("manager", trainer_module.manager_head_loss, 6))
+    full = tmp_path / "full"
+    Trainer(cfg, full, env_factory=ToyEnv, on_episodes=lambda t: lrs.append(t.opt.param_groups[0]["lr"])).run()
+    # a block of 2 envs runs episodes n .. n+2 under the factor 1 - n/8
+    assert lrs == [pytest.approx(cfg.lr * (1 - n / 8)) for n in range(0, 8, 2)]
+    for name, start in (("worker", cfg.entropy_coef), ("manager", cfg.manager_entropy_coef)):
+        assert coefs[name][0] == pytest.approx(start) and coefs[name][-1] == pytest.approx(start * 2 / 8)
+        assert coefs[name] == sorted(coefs[name], reverse=True) and len(set(coefs[name])) == 4
+    # stopped by SIGTERM after 4 episodes and resumed: the same run
+    part = tmp_path / "part"
+
+    def kill_at_4(trainer):
+        if trainer.episodes == 4:
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    Trainer(toy_config("hseac", **sched), part, env_factory=ToyEnv, on_episodes=kill_at_4).run()
+    run_toy(toy_config("hseac", **sched), part)
+    assert_same_params(params(full / "checkpoints/latest.pt"), params(part / "checkpoints/latest.pt"))
+    assert pick_rates(full) == pick_rates(part)
+    with pytest.raises(WarehouseError, match="lr_schedule must be one of"):
+        toy_config("iac", lr_schedule="cosine")
+
+
 def test_progress_rows_after_the_checkpoint_are_replayed_not_duplicated(tmp_path):
     run_toy(toy_config("iac", episodes=4, checkpoint_every=1000), tmp_path)
     # simulate a crash after the checkpoint: extra rows exist that the checkpoint does not know

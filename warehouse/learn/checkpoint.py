@@ -34,7 +34,8 @@ REQUIRED = ("config", "env_spec", "model", "optimizer", "rng", "counters", "pick
 # Config fields added after version 1 was fixed, with the value that reproduces a run saved before them:
 # such runs credited the manager jointly (eq. 1 as one reward) with the workers' entropy coefficient.
 LEGACY_CONFIG = {"manager_credit": lambda c: "joint", "manager_entropy_coef": lambda c: c.get("entropy_coef", 0.01),
-                 "manager_head_obs": lambda c: False}
+                 "manager_head_obs": lambda c: False, "entropy_schedule": lambda c: "constant",
+                 "lr_schedule": lambda c: "constant"}
 
 
 def save_checkpoint(path: str | Path, payload: dict[str, Any]) -> None:

@@ -15,6 +15,7 @@ from typing import Any
 from warehouse.errors import WarehouseError
 
 MANAGER_CREDIT = ("worker", "joint")
+SCHEDULES = ("constant", "linear")
 ALGOS = ("iac", "snac", "seac", "hiac", "hsnac", "hseac")
 
 # How workers of one kind share: "independent" (a network per agent),
@@ -52,6 +53,9 @@ class TrainConfig:
                                       "(needs manager_credit=worker; the paper's heads read the manager's only: "
                                       "--no-manager-head-obs)")
     manager_entropy_coef: float = _f(0.01, "h*: entropy bonus of the manager's zone heads")
+    entropy_schedule: str = _f("constant", "constant | linear: the worker and manager entropy bonuses fall linearly "
+                                           "to 0 at the last episode (of --episodes: resuming with more stretches the rest)")
+    lr_schedule: str = _f("constant", "constant | linear: the learning rate falls linearly to 0 at the last episode")
     worker_hidden: tuple[int, ...] = _f((64, 64), "hidden layers of each worker actor and critic")
     manager_hidden: tuple[int, ...] = _f((128, 128, 128), "hidden layers of the manager trunk")
     obs_norm: bool = _f(True, "normalise observations with running mean/std (saved with the model)")
@@ -75,6 +79,9 @@ class TrainConfig:
             raise WarehouseError(f"update_every must be >= 0, got {self.update_every}")
         if self.manager_credit not in MANAGER_CREDIT:
             raise WarehouseError(f"manager_credit must be one of {', '.join(MANAGER_CREDIT)}, got {self.manager_credit!r}")
+        for name in ("entropy_schedule", "lr_schedule"):
+            if getattr(self, name) not in SCHEDULES:
+                raise WarehouseError(f"{name} must be one of {', '.join(SCHEDULES)}, got {getattr(self, name)!r}")
         if self.manager_head_obs and self.manager_credit != "worker":
             raise WarehouseError("manager_head_obs needs manager_credit=worker (its values are per worker); "
                                  "with --manager-credit joint pass --no-manager-head-obs")

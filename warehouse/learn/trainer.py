@@ -290,11 +290,23 @@ class Trainer:
                 self.hbufs[k].close_env(e)
 
     # ---- learning -----------------------------------------------------------------------
+    def schedule_factor(self, schedule: str) -> float:
+        """Multiplier of a scheduled coefficient: 1 throughout for constant, 1 -> 0 over the run for linear
+        (by episodes finished before the lockstep block, so a resumed run follows the same schedule)."""
+        if schedule == "constant":
+            return 1.0
+        return max(0.0, 1.0 - self.episodes / self.cfg.episodes)
+
     def _update(self) -> None:
         self.rollout_steps = 0
         cfg = self.cfg
+        ent_scale = self.schedule_factor(cfg.entropy_schedule)
+        entropy_coef, manager_entropy_coef = cfg.entropy_coef * ent_scale, cfg.manager_entropy_coef * ent_scale
+        lr = cfg.lr * self.schedule_factor(cfg.lr_schedule)
+        for group in self.opt.param_groups:
+            group["lr"] = lr
         losses = []
-        stats: dict[str, float] = {}
+        stats: dict[str, float] = {"charts/lr": lr, "charts/entropy_coef": entropy_coef}
         seen_obs = {}
         for k in self.spec.kinds:
             data = self.bufs[k].take()
@@ -313,7 +325,7 @@ class Trainer:
             loss, st = worker_loss(self.model.workers[k], obs, torch.from_numpy(data["act"]),
                                    torch.from_numpy(data["mask"]), torch.from_numpy(adv).float(),
                                    torch.from_numpy(ret).float(), agent, cfg.sharing, cfg.seac_lambda,
-                                   cfg.entropy_coef, cfg.value_coef)
+                                   entropy_coef, cfg.value_coef)
             losses.append(loss)
             stats.update({key.replace("losses/", f"losses/{k}_"): val for key, val in st.items()})
             stats[f"charts/{k}_transitions"] = float(len(agent))
@@ -328,7 +340,7 @@ class Trainer:
                                nv.double().numpy(), link_chains(data["stream"], data["seq"]), cfg.gae_lambda)
                 loss, st = manager_loss(logits, value, torch.from_numpy(data["zones"]),
                                         torch.from_numpy(data["zmask"]), torch.from_numpy(adv).float(),
-                                        torch.from_numpy(ret).float(), cfg.manager_entropy_coef, cfg.value_coef)
+                                        torch.from_numpy(ret).float(), manager_entropy_coef, cfg.value_coef)
                 losses.append(loss)
                 stats.update(st)
                 seen_obs["__manager__"] = data["obs"]
@@ -338,7 +350,7 @@ class Trainer:
                 data = self.hbufs[k].take()
                 if data is None:
                     continue
-                loss, st = self._manager_head_loss(k, data)
+                loss, st = self._manager_head_loss(k, data, manager_entropy_coef)
                 losses.append(loss)
                 head_stats.append(st)
                 seen.append(data["obs"][:, :self.spec.manager_obs_dim])
@@ -376,7 +388,7 @@ class Trainer:
         return (groups.unpack(manager.kind_heads[kind](padded)) if logits else None,
                 groups.unpack(manager.kind_values[kind](padded)).squeeze(-1))
 
-    def _manager_head_loss(self, kind: str, data: dict[str, np.ndarray]):
+    def _manager_head_loss(self, kind: str, data: dict[str, np.ndarray], entropy_coef: float):
         """Worker credit: GAE along each worker's chain of goals, against that worker's value head."""
         cfg = self.cfg
         agent = torch.from_numpy(data["agent"])
@@ -387,7 +399,7 @@ class Trainer:
                        next_value.double().numpy(), link_chains(data["stream"], data["seq"]), cfg.gae_lambda)
         return manager_head_loss(logits, value, torch.from_numpy(data["act"]), torch.from_numpy(data["mask"]),
                                  torch.from_numpy(adv).float(), torch.from_numpy(ret).float(),
-                                 cfg.manager_entropy_coef, cfg.value_coef)
+                                 entropy_coef, cfg.value_coef)
 
     def close(self) -> None:
         """Stop env worker processes (if any)."""
