@@ -13,6 +13,7 @@ W=${WAREHOUSE:-"python -m warehouse"}
 OUT=${OUT:-results/learn}
 LIMIT=${LIMIT:-3h}
 ENVS=${ENVS:-32}
+TRAIN_ARGS=${TRAIN_ARGS:-}   # extra `warehouse train` flags for every job, e.g. "--entropy-schedule linear" (pick an OUT)
 PARALLEL=${PARALLEL:-2}
 # The runs behind benchmarks/results/train_*.txt and the learner rows of Table I (ptg/medium at the paper's 3e-4:
 # at 1e-3 its manager collapsed within 400 episodes, see train_manager_ablation.txt):
@@ -30,7 +31,7 @@ one() {  # layout:algo:seed:lr
     echo "$(date -u +%T) start $dir $resume"
     # shellcheck disable=SC2086
     timeout -k 300 "$LIMIT" $W train "$layout" --algo "$algo" --seed "$seed" --episodes 10000 --envs "$ENVS" \
-        --lr "$lr" --out "$dir" --no-progress $resume > "$dir.log" 2>&1
+        --lr "$lr" --out "$dir" --no-progress $TRAIN_ARGS $resume > "$dir.log" 2>&1
     echo "$(date -u +%T) exit $? $dir"
 }
 

@@ -5,6 +5,12 @@
 # reward, plain heads) and gtp_small_plainheads_lr1e-3 (worker credit, plain heads); the defaults are in results/learn.
 set -u
 OUT=${OUT:-results/learn}
+# Run sets of other OUT folders (e.g. results/learn_entropy_linear) are named after the folder, so that they never
+# overwrite the defaults' files: train_gtp_small_entropy_linear_lr1e-3.txt.
+case $OUT in
+    results/learn|results/learn_ablation) tag="";;
+    *) tag="_$(basename "$OUT" | sed 's/^learn_//')";;
+esac
 for set in "$OUT"/*_lr*; do
     [ -d "$set" ] || continue
     name=$(basename "$set")
@@ -16,7 +22,9 @@ for set in "$OUT"/*_lr*; do
         ptg_medium*) base="FM=1225.7"; title="PTG Medium";;
         *) base="none=0"; title=$name;;
     esac
+    [ -n "$tag" ] && title="$title ($(echo "$tag" | cut -c2- | tr _ ' '))"
+    file="train_${name%_lr*}${tag}_lr${name##*_lr}"
     PYTHONPATH=. python benchmarks/plot_train_curves.py "$set"/*/seed_*/ --baseline "$base" --smooth 100 \
         --title "$title: training pick rate (lr ${name##*_lr}, 32 envs)" \
-        --png "benchmarks/results/train_$name.png" --out "benchmarks/results/train_$name.txt"
+        --png "benchmarks/results/$file.png" --out "benchmarks/results/$file.txt"
 done
