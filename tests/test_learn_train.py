@@ -109,7 +109,11 @@ def test_worker_credit_goals_mirror_the_workers_macro_actions(tmp_path, head_obs
 
 def test_worker_aware_heads_need_worker_credit():
     with pytest.raises(WarehouseError, match="manager_credit=worker"):
-        TrainConfig(algo="hiac", manager_credit="joint")
+        TrainConfig(algo="hiac", manager_credit="joint", manager_head_obs=True)
+    # unset, the heads follow the credit: worker-aware with worker credit, plain with joint credit
+    assert TrainConfig(algo="hiac").manager_head_obs is True
+    assert TrainConfig(algo="hiac", manager_credit="joint").manager_head_obs is False
+    assert TrainConfig.from_dict(TrainConfig(manager_credit="joint").to_dict()).manager_head_obs is False
 
 
 def test_checkpoint_from_before_manager_credit_loads_as_joint_credit(tmp_path):

@@ -36,8 +36,6 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     ckpt = out / "checkpoints" / "latest.pt"
     overrides = overrides_from_args(args)
-    if overrides.get("manager_credit") == "joint":   # joint credit has one value: plain heads unless told otherwise
-        overrides.setdefault("manager_head_obs", False)
     if args.algo is not None and args.algo not in ALGOS:
         raise WarehouseError(f"unknown algo {args.algo!r}; choose one of {', '.join(ALGOS)}")
     if ckpt.exists():

@@ -49,9 +49,10 @@ class TrainConfig:
     manager_credit: str = _f("worker", "h*: 'joint' = the paper's eq. 1 as one reward for the manager's joint action, one "
                                        "value; 'worker' = the same reward split by goal: each head is credited with its "
                                        "own worker's goal returns against its own value head (less variance; sums to eq. 1)")
-    manager_head_obs: bool = _f(True, "h*: each worker's zone head also reads that worker's own observation "
-                                      "(needs manager_credit=worker; the paper's heads read the manager's only: "
-                                      "--no-manager-head-obs)")
+    manager_head_obs: bool | None = field(default=None, metadata={
+        "flag": bool, "shown": "on with manager_credit=worker, off with joint",
+        "help": "h*: each worker's zone head also reads that worker's own observation (needs manager_credit=worker: "
+                "its values are per worker; the paper's heads read the manager's only: --no-manager-head-obs)"})
     manager_entropy_coef: float = _f(0.01, "h*: entropy bonus of the manager's zone heads")
     entropy_schedule: str = _f("constant", "constant | linear: the worker and manager entropy bonuses fall linearly "
                                            "to 0 at the last episode (of --episodes: resuming with more stretches the rest)")
@@ -82,9 +83,11 @@ class TrainConfig:
         for name in ("entropy_schedule", "lr_schedule"):
             if getattr(self, name) not in SCHEDULES:
                 raise WarehouseError(f"{name} must be one of {', '.join(SCHEDULES)}, got {getattr(self, name)!r}")
+        if self.manager_head_obs is None:   # unset: worker-aware heads go with the per-worker credit they need
+            self.manager_head_obs = self.manager_credit == "worker"
         if self.manager_head_obs and self.manager_credit != "worker":
             raise WarehouseError("manager_head_obs needs manager_credit=worker (its values are per worker); "
-                                 "with --manager-credit joint pass --no-manager-head-obs")
+                                 "with manager_credit=joint leave manager_head_obs unset or false")
         if not 0.0 <= self.gamma <= 1.0 or not 0.0 <= self.gae_lambda <= 1.0:
             raise WarehouseError("gamma and gae_lambda must lie in [0, 1]")
 
@@ -122,8 +125,8 @@ def add_config_arguments(parser: argparse.ArgumentParser, skip: tuple[str, ...] 
             continue
         flag = "--" + f.name.replace("_", "-")
         default = f.default
-        help_ = f"{f.metadata['help']} (default: {default})"
-        if isinstance(default, bool):
+        help_ = f"{f.metadata['help']} (default: {f.metadata.get('shown', default)})"
+        if isinstance(default, bool) or f.metadata.get("flag") is bool:
             parser.add_argument(flag, dest=f.name, action=argparse.BooleanOptionalAction, default=None, help=help_)
         elif isinstance(default, tuple):
             parser.add_argument(flag, dest=f.name, type=int, nargs="+", default=None, help=help_)
