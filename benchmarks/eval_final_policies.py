@@ -1,0 +1,100 @@
+"""Final policies of finished learning runs against a heuristic on the same seeded episodes, greedy and sampled.
+
+    PYTHONPATH=. python benchmarks/eval_final_policies.py results/learn/gtp_small_lr1e-3 --heuristic cta \
+        --episodes 100 --cache results/eval_final --out benchmarks/results/eval_final_gtp_small.txt
+
+Every finished run (``final.json`` present) under RUNS (``ALGO/seed_S``) has its last checkpoint evaluated
+on episodes with seeds 0 .. N-1, greedy (most probable action) and sampled (as in training), and the heuristic
+on the same seeds. Episode i of every policy is the same warehouse (same orders and start), so the gain is
+paired: its CI is the mean of the per-episode differences +- 1.96 standard errors. The training metric of
+Table I (mean of the last 50 training episodes) is printed beside it. Evaluations are cached as JSON in
+--cache, so a rerun only evaluates what is new.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import json
+import math
+import shlex
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from warehouse.experiments.runners import read_progress
+
+
+def evaluate(policy: str, layout: str, episodes: int, greedy: bool, cache: Path) -> np.ndarray:
+    """Pick rate per episode (seeds 0 .. episodes-1), evaluated once and cached."""
+    from warehouse.cli import main as cli
+
+    cache.parent.mkdir(parents=True, exist_ok=True)
+    if not cache.exists():
+        if policy.endswith(".pt"):
+            argv = ["eval", policy, "--episodes", str(episodes), "--seed", "0", "--out", str(cache)]
+            argv += ["--greedy"] if greedy else []
+        else:
+            argv = ["run", layout, "--policy", policy, "--episodes", str(episodes), "--seed", "0", "--quiet",
+                    "--out", str(cache.with_suffix(""))]
+        with contextlib.redirect_stdout(io.StringIO()):   # eval prints its summary; the table is ours
+            code = cli(argv)
+        if code != 0:
+            raise SystemExit(f"evaluation failed: {shlex.join(argv)}")
+        if not policy.endswith(".pt"):
+            detail = json.loads((cache.with_suffix("") / "episodes.json").read_text())
+            cache.write_text(json.dumps({"episodes_detail": detail}))
+    detail = json.loads(cache.read_text())["episodes_detail"]
+    rates = {int(d["seed"]): float(d["pick_rate"]) for d in detail}
+    if sorted(rates) != list(range(episodes)):
+        raise SystemExit(f"{cache}: expected episodes with seeds 0..{episodes - 1}; delete it to re-evaluate")
+    return np.array([rates[s] for s in range(episodes)])
+
+
+def paired(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
+    """Mean of a - b in percent of mean(b), with its 95% CI half-width (normal approximation)."""
+    d = a - b
+    half = 1.96 * d.std(ddof=1) / math.sqrt(len(d))
+    return 100 * d.mean() / b.mean(), 100 * half / b.mean()
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("runs", help="a run set: ALGO/seed_S/ folders")
+    p.add_argument("--heuristic", default="cta")
+    p.add_argument("--episodes", type=int, default=100)
+    p.add_argument("--cache", default="results/eval_final")
+    p.add_argument("--out", default=None)
+    args = p.parse_args()
+    runs_dir, cache = Path(args.runs), Path(args.cache) / Path(args.runs).name
+    folders = sorted(f for f in runs_dir.glob("*/seed_*") if (f / "final.json").exists())
+    if not folders:
+        raise SystemExit(f"{runs_dir}: no finished runs (ALGO/seed_S/final.json)")
+    layout = json.loads((folders[0] / "config.json").read_text())["layout"]
+    base = evaluate(args.heuristic, layout, args.episodes, False, cache / f"{args.heuristic}.json")
+    lines = ["# " + shlex.join(["benchmarks/eval_final_policies.py", *sys.argv[1:]]),
+             f"# {layout}: {args.heuristic.upper()} {base.mean():.2f} over episodes with seeds 0-{args.episodes - 1}; "
+             "every policy below on the same episodes. gain = paired mean difference, % of the heuristic, ± 95% CI",
+             f"{'run':14} {'train last 50':>13} {'sampled':>8} {'gain':>15} {'greedy':>8} {'gain':>15}"]
+    for folder in folders:
+        name = f"{folder.parent.name}/{folder.name}"
+        train = np.mean([float(r["pick_rate"]) for r in read_progress(folder / "progress.csv")][-50:])
+        ckpt = str(folder / "checkpoints" / "latest.pt")
+        cells = []
+        for greedy in (False, True):
+            rates = evaluate(ckpt, layout, args.episodes, greedy, cache / f"{name.replace('/', '_')}_"
+                             f"{'greedy' if greedy else 'sampled'}.json")
+            gain, half = paired(rates, base)
+            cells.append(f"{rates.mean():8.2f} {gain:+7.1f}% ± {half:4.1f}")
+        lines.append(f"{name:14} {train:13.2f} " + " ".join(cells))
+    text = "\n".join(lines) + "\n"
+    sys.stdout.write(text)
+    if args.out:
+        Path(args.out).write_text(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
