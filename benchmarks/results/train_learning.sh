@@ -19,7 +19,7 @@ PARALLEL=${PARALLEL:-2}
 # at 1e-3 its manager collapsed within 400 episodes, see train_manager_ablation.txt):
 JOBS=${JOBS-"gtp/small:hiac:0:1e-3 gtp/small:hseac:0:1e-3 gtp/small:iac:0:1e-3 gtp/small:seac:0:1e-3
 gtp/small:hiac:1:1e-3 gtp/small:hseac:1:1e-3 gtp/small:iac:1:1e-3 ptg/medium:hseac:0:3e-4
-gtp/small:hseac:2:1e-3 gtp/small:hiac:2:1e-3"}
+gtp/small:hseac:2:1e-3 gtp/small:hiac:2:1e-3 gtp/small:hsnac:0:1e-3 gtp/small:iac:2:1e-3 gtp/small:snac:0:1e-3"}
 
 one() {  # layout:algo:seed:lr
     layout=$(echo "$1" | cut -d: -f1); algo=$(echo "$1" | cut -d: -f2)
