@@ -7,7 +7,7 @@ Every finished run (``final.json`` present) under RUNS (``ALGO/seed_S``) has its
 on episodes with seeds 0 .. N-1, greedy (most probable action) and sampled (as in training), and the heuristic
 on the same seeds. Episode i of every policy is the same warehouse (same orders and start), so the gain is
 paired: its CI is the mean of the per-episode differences +- 1.96 standard errors. The training metric of
-Table I (mean of the last 50 training episodes) is printed beside it. Evaluations are cached as JSON in
+Table I (the run's ``pick_rate_final``: mean of its last 50 training episodes) is printed beside it. Evaluations are cached as JSON in
 --cache, so a rerun only evaluates what is new.
 """
 
@@ -23,8 +23,6 @@ import sys
 from pathlib import Path
 
 import numpy as np
-
-from warehouse.experiments.runners import read_progress
 
 
 def evaluate(policy: str, layout: str, episodes: int, greedy: bool, cache: Path) -> np.ndarray:
@@ -76,11 +74,12 @@ def main() -> int:
     base = evaluate(args.heuristic, layout, args.episodes, False, cache / f"{args.heuristic}.json")
     lines = ["# " + shlex.join(["benchmarks/eval_final_policies.py", *sys.argv[1:]]),
              f"# {layout}: {args.heuristic.upper()} {base.mean():.2f} over episodes with seeds 0-{args.episodes - 1}; "
-             "every policy below on the same episodes. gain = paired mean difference, % of the heuristic, ± 95% CI",
-             f"{'run':14} {'train last 50':>13} {'sampled':>8} {'gain':>15} {'greedy':>8} {'gain':>15}"]
+             "every policy below on the same episodes. gain = paired mean difference, % of the heuristic, ± 95% CI; "
+             "train final = the run's pick_rate_final (mean of its last final_window training episodes)",
+             f"{'run':14} {'train final':>13} {'sampled':>8} {'gain':>15} {'greedy':>8} {'gain':>15}"]
     for folder in folders:
         name = f"{folder.parent.name}/{folder.name}"
-        train = np.mean([float(r["pick_rate"]) for r in read_progress(folder / "progress.csv")][-50:])
+        train = float(json.loads((folder / "final.json").read_text())["pick_rate_final"])
         ckpt = str(folder / "checkpoints" / "latest.pt")
         cells = []
         for greedy in (False, True):

@@ -143,11 +143,13 @@ class Learner(nn.Module):
         choosers = {k: deciding[k] & mask[k][:, :, 1:].any(-1) for k in kinds}
         step = ActStep(actions={}, choosers=choosers, rows={}, obs_rows={}, mask_rows={})
         normed, groups = {}, {}
+        aware = self.hierarchical and self.manager.worker_aware
         for k in kinds:
             e, i = np.nonzero(choosers[k])
             step.rows[k] = (e, i)
             normed[k] = self.normalise_worker(k, obs[k][e, i])
-            groups[k] = RowGroups(i, self.spec.n_agents[k])
+            if aware or self.workers[k].actor.members > 1:   # only per-agent networks need rows grouped by agent
+                groups[k] = RowGroups(i, self.spec.n_agents[k])
         if self.hierarchical:
             self._assign_zones(step, mask, normed, groups, manager_obs, rng, greedy)
         for k in kinds:
