@@ -1,11 +1,12 @@
 #!/bin/sh
 # Learning-result runs, bounded by `timeout`, PARALLEL at a time (one per core). From the repository root, venv active:
 #   nohup sh benchmarks/results/train_learning.sh > benchmarks/results/train_learning.log 2>&1 &
-# Job = layout:algo:seed:lr, run in the order given. Each job trains toward 10,000 episodes; `timeout` stops it with
+# Job = layout:algo:seed:lr, run in the order given. Each job trains toward EPISODES (10,000) episodes; `timeout` stops it with
 # SIGTERM after LIMIT: the trainer finishes the episodes in flight, checkpoints and exits 143. Rerunning this
 # script resumes every unfinished run (--resume) and skips finished ones. Summaries + curves at any time:
 #   sh benchmarks/results/train_summarise.sh
-# Run folders: $OUT/<layout>_lr<lr>/<algo>/seed_<seed>.
+# Run folders: $OUT/<layout>_lr<lr>/<algo>/seed_<seed>; with EPISODES other than 10,000, $OUT/<layout>_lr<lr>_ep<N>/...
+# (a smaller budget is its own run, never a resume of a 10,000-episode one).
 # GTP at lr 1e-3 besides the paper's 3e-4 (the config default): at 3e-4 nothing moved in the first 800 episodes
 # of the probes (train_probes_gtp_small.txt), and a shared 2-core machine cannot afford 10,000 episodes per run.
 set -u
@@ -13,6 +14,7 @@ W=${WAREHOUSE:-"python -m warehouse"}
 OUT=${OUT:-results/learn}
 LIMIT=${LIMIT:-3h}
 ENVS=${ENVS:-32}
+EPISODES=${EPISODES:-10000}
 TRAIN_ARGS=${TRAIN_ARGS:-}   # extra `warehouse train` flags for every job, e.g. "--entropy-schedule linear" (pick an OUT)
 PARALLEL=${PARALLEL:-2}
 # The runs behind benchmarks/results/train_*.txt and the learner rows of Table I (ptg/medium at the paper's 3e-4:
@@ -24,14 +26,16 @@ gtp/small:hseac:2:1e-3 gtp/small:hiac:2:1e-3 gtp/small:hsnac:0:1e-3 gtp/small:ia
 one() {  # layout:algo:seed:lr
     layout=$(echo "$1" | cut -d: -f1); algo=$(echo "$1" | cut -d: -f2)
     seed=$(echo "$1" | cut -d: -f3); lr=$(echo "$1" | cut -d: -f4)
-    dir="$OUT/$(echo "$layout" | tr / _)_lr$lr/$algo/seed_$seed"
+    budget=""
+    [ "$EPISODES" = 10000 ] || budget="_ep$EPISODES"
+    dir="$OUT/$(echo "$layout" | tr / _)_lr$lr$budget/$algo/seed_$seed"
     if [ -f "$dir/final.json" ]; then echo "done: $dir"; return; fi
     mkdir -p "$(dirname "$dir")"
     resume=""
     [ -f "$dir/checkpoints/latest.pt" ] && resume="--resume"
     echo "$(date -u +%T) start $dir $resume"
     # shellcheck disable=SC2086
-    timeout -k 300 "$LIMIT" $W train "$layout" --algo "$algo" --seed "$seed" --episodes 10000 --envs "$ENVS" \
+    timeout -k 300 "$LIMIT" $W train "$layout" --algo "$algo" --seed "$seed" --episodes "$EPISODES" --envs "$ENVS" \
         --lr "$lr" --out "$dir" --no-progress $TRAIN_ARGS $resume > "$dir.log" 2>&1
     echo "$(date -u +%T) exit $? $dir"
 }

@@ -11,6 +11,7 @@ case $OUT in
     results/learn|results/learn_ablation) tag="";;
     *) tag="_$(basename "$OUT" | sed 's/^learn_//')";;
 esac
+# Baselines: the best heuristic over 100 seeded episodes (gtp_cta_fidelity.txt, ptg_calibration.txt).
 for set in "$OUT"/*_lr*; do
     [ -d "$set" ] || continue
     name=$(basename "$set")
@@ -19,7 +20,11 @@ for set in "$OUT"/*_lr*; do
         gtp_small_joint*) base="CTA=53.52"; title="GTP Small, HxAC with joint manager credit, plain heads";;
         gtp_small_plain*) base="CTA=53.52"; title="GTP Small, HxAC with worker credit, plain heads";;
         gtp_small*) base="CTA=53.52"; title="GTP Small";;
+        gtp_large*) base="CTA=67.92"; title="GTP Large";;
+        ptg_small*) base="FM=974.6"; title="PTG Small";;
         ptg_medium*) base="FM=1225.7"; title="PTG Medium";;
+        ptg_large*) base="FM=1168.4"; title="PTG Large";;
+        ptg_disjoint*) base="PDM=611.1"; title="PTG Disjoint";;
         *) base="none=0"; title=$name;;
     esac
     [ -n "$tag" ] && title="$title ($(echo "$tag" | cut -c2- | tr _ ' '))"
