@@ -6,9 +6,12 @@
 #include <string>
 #include <vector>
 
+#include "warehouse/gtp_batch.hpp"
 #include "warehouse/gtp_step.hpp"
 
 namespace py = pybind11;
+using warehouse::GtpBatch;
+using warehouse::GtpBatchArrays;
 using warehouse::GtpConfig;
 using warehouse::GtpCounters;
 using warehouse::GtpKernel;
@@ -35,6 +38,54 @@ py::array_t<T> to_np(const std::vector<T>& v) {
     std::copy(v.begin(), v.end(), a.mutable_data());
     return a;
 }
+
+// The data of a C-contiguous array of `size` elements of T (any one-byte bool/int8/uint8 array when T is one
+// byte), or null for None where the argument is optional.
+template <class T>
+T* buffer_of(const char* where, const char* name, const py::object& obj, py::ssize_t size, bool writable,
+             bool optional = false) {
+    if (obj.is_none()) {
+        if (optional) return nullptr;
+        throw py::value_error(std::string(where) + ": " + name + " is required");
+    }
+    py::array a = py::reinterpret_borrow<py::array>(obj);
+    const char kind = a.dtype().kind();
+    const bool one_byte = sizeof(T) == 1;
+    const bool dtype_ok = one_byte ? a.itemsize() == 1 && (kind == 'b' || kind == 'i' || kind == 'u')
+                                   : a.dtype().is(py::dtype::of<T>());
+    if (!dtype_ok || !(a.flags() & py::array::c_style) || (writable && !a.writeable()) || a.size() != size)
+        throw py::value_error(std::string(where) + ": " + name + " must be a " + (writable ? "writable " : "") +
+                              "C-contiguous " +
+                              (one_byte ? std::string("bool/int8/uint8") : py::str(py::dtype::of<T>()).cast<std::string>()) +
+                              " array of " + std::to_string(size) + " elements");
+    return static_cast<T*>(writable ? a.mutable_data() : const_cast<void*>(a.data()));
+}
+
+// GtpBatch with the Python objects whose memory it writes kept alive beside it.
+struct PyGtpBatch {
+    PyGtpBatch(const py::list& kernels, const py::list& sources, const py::list& empties, const py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>& manager_idx)
+        : keep(py::make_tuple(kernels, sources, empties)), batch(make(kernels, sources, empties, manager_idx)) {}
+
+    static GtpBatch make(const py::list& kernels, const py::list& sources, const py::list& empties,
+                         const py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>& manager_idx) {
+        std::vector<GtpKernel*> ks;
+        std::vector<float*> src;
+        std::vector<std::uint8_t*> emp;
+        if (sources.size() != kernels.size() || empties.size() != kernels.size())
+            throw py::value_error("GtpBatch: one source vector and one empty-rack buffer per kernel");
+        for (std::size_t e = 0; e < kernels.size(); ++e) {
+            GtpKernel* k = kernels[e].cast<GtpKernel*>();
+            ks.push_back(k);
+            src.push_back(buffer_of<float>("GtpBatch", "sources[e]", sources[e], k->cfg.source_size, true));
+            emp.push_back(buffer_of<std::uint8_t>("GtpBatch", "empties[e]", empties[e], k->n_items, true));
+        }
+        return GtpBatch(std::move(ks), std::move(src), std::move(emp),
+                        std::vector<std::int64_t>(manager_idx.data(), manager_idx.data() + manager_idx.size()));
+    }
+
+    py::tuple keep;  // first: destroyed after batch (members are destroyed in reverse order)
+    GtpBatch batch;
+};
 
 py::tuple counters(const GtpCounters& c) {
     return py::make_tuple(c.clashes, c.stucks, c.agv_dist, c.picker_dist, c.agv_moves, c.picker_moves, c.loads,
@@ -116,4 +167,42 @@ void bind_gtp(py::module_& m) {
         .def_property_readonly("stuck_count", [](const GtpKernel& k) { return k.stuck_count; })
         .def_property_readonly("fixing", [](const GtpKernel& k) { return k.fixing; })
         .def_property_readonly("paths", [](const GtpKernel& k) { return k.path; });
+
+    py::class_<PyGtpBatch>(m, "GtpBatch", "K GtpKernels stepped by one call, outputs written into stacked arrays")
+        .def(py::init<const py::list&, const py::list&, const py::list&,
+                      const py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>&>(),
+             py::arg("kernels"), py::arg("sources"), py::arg("empties"), py::arg("manager_idx"))
+        .def("__len__", [](const PyGtpBatch& b) { return b.batch.size(); })
+        .def("step", [](PyGtpBatch& b, const py::object& active, const py::object& agv, const py::object& picker,
+                        bool enforce_mask, const py::object& counters) {
+            const GtpKernel& k0 = b.batch.kernel(0);
+            const py::ssize_t K = b.batch.size();
+            const char* w = "GtpBatch.step";
+            return b.batch.step(buffer_of<std::uint8_t>(w, "active", active, K, false),
+                                buffer_of<std::int64_t>(w, "agv actions", agv, K * k0.cfg.n_agvs, false),
+                                buffer_of<std::int64_t>(w, "picker actions", picker, K * k0.cfg.n_pickers, false),
+                                enforce_mask,
+                                buffer_of<std::int64_t>(w, "counters", counters, K * warehouse::kGtpCounterCount, true));
+        }, py::arg("active"), py::arg("agv"), py::arg("picker"), py::arg("enforce_mask"), py::arg("counters"))
+        .def("finish", [](PyGtpBatch& b, const py::object& active, const py::object& obs_agv,
+                          const py::object& obs_picker, const py::object& mask_agv, const py::object& mask_picker,
+                          const py::object& reward_agv, const py::object& reward_picker, const py::object& idle_agv,
+                          const py::object& idle_picker, const py::object& manager_obs) {
+            const GtpKernel& k0 = b.batch.kernel(0);
+            const py::ssize_t K = b.batch.size(), na = k0.cfg.n_agvs, np_ = k0.cfg.n_pickers, A = k0.n_actions;
+            const char* w = "GtpBatch.finish";
+            GtpBatchArrays o;
+            o.obs_agv = buffer_of<float>(w, "obs_agv", obs_agv, K * na * k0.cfg.obs_dim_agv, true);
+            o.obs_picker = buffer_of<float>(w, "obs_picker", obs_picker, K * np_ * k0.cfg.obs_dim_picker, true);
+            o.mask_agv = buffer_of<std::int8_t>(w, "mask_agv", mask_agv, K * na * A, true);
+            o.mask_picker = buffer_of<std::int8_t>(w, "mask_picker", mask_picker, K * np_ * A, true);
+            o.reward_agv = buffer_of<float>(w, "reward_agv", reward_agv, K * na, true);
+            o.reward_picker = buffer_of<float>(w, "reward_picker", reward_picker, K * np_, true);
+            o.idle_agv = buffer_of<std::uint8_t>(w, "idle_agv", idle_agv, K * na, true);
+            o.idle_picker = buffer_of<std::uint8_t>(w, "idle_picker", idle_picker, K * np_, true);
+            o.manager_obs = buffer_of<float>(w, "manager_obs", manager_obs, K * b.batch.manager_dim(), true, true);
+            b.batch.finish(buffer_of<std::uint8_t>(w, "active", active, K, false), o);
+        }, py::arg("active"), py::arg("obs_agv"), py::arg("obs_picker"), py::arg("mask_agv"), py::arg("mask_picker"),
+           py::arg("reward_agv"), py::arg("reward_picker"), py::arg("idle_agv"), py::arg("idle_picker"),
+           py::arg("manager_obs") = py::none());
 }

@@ -523,9 +523,27 @@ void GtpKernel::deliver(std::int32_t agv, std::int32_t new_shelf) {
 // -- outputs ----------------------------------------------------------------------------------
 void GtpKernel::write_outputs(float* S, float* obs_agv, float* obs_picker, std::int8_t* mask, float* rew,
                               std::uint8_t* busy_out, std::uint8_t* empty) {
+    GtpOutputs out;
+    out.source = S;
+    out.obs_agv = obs_agv;
+    out.obs_picker = obs_picker;
+    out.mask_agv = mask;
+    out.mask_picker = mask + static_cast<std::int64_t>(cfg.n_agvs) * n_actions;
+    out.reward_agv = rew;
+    out.reward_picker = rew + cfg.n_agvs;
+    out.busy = busy_out;
+    out.empty = empty;
+    write_outputs(out);
+}
+
+void GtpKernel::write_outputs(const GtpOutputs& out) {
+    if (!out.source || !out.mask_agv || !out.mask_picker || !out.empty)
+        throw std::invalid_argument("GtpKernel.write_outputs: source, masks and empty racks are required");
     const std::int32_t C = cfg.cols, nd = cfg.n_delivery, A = n_actions, na = cfg.n_agvs;
-    std::int8_t* mask_agv = mask;
-    std::int8_t* mask_picker = mask + static_cast<std::int64_t>(na) * A;
+    float* S = out.source;
+    std::int8_t* mask_agv = out.mask_agv;
+    std::int8_t* mask_picker = out.mask_picker;
+    std::uint8_t* empty = out.empty;
     std::fill(S, S + cfg.source_size, 0.0f);
     for (std::int32_t i = 0; i < n; ++i) {
         S[cfg.pos_idx[2 * i]] = static_cast<float>(pos[i] / C);
@@ -535,8 +553,13 @@ void GtpKernel::write_outputs(float* S, float* obs_agv, float* obs_picker, std::
             S[cfg.target_idx[2 * i]] = static_cast<float>(cell / C);
             S[cfg.target_idx[2 * i + 1]] = static_cast<float>(cell % C);
         }
-        rew[i] = static_cast<float>(reward[i]);
-        busy_out[i] = busy[i] ? 1 : 0;
+        const bool agv = i < na;
+        float* rew = agv ? out.reward_agv : out.reward_picker;
+        std::uint8_t* idle = agv ? out.idle_agv : out.idle_picker;
+        const std::int32_t j = agv ? i : i - na;
+        if (rew) rew[j] = static_cast<float>(reward[i]);
+        if (idle) idle[j] = busy[i] ? 0 : 1;
+        if (out.busy) out.busy[i] = busy[i] ? 1 : 0;
     }
     for (std::int32_t i = 0; i < na; ++i) {
         const bool carry = carrying[i] >= 0;
@@ -544,17 +567,18 @@ void GtpKernel::write_outputs(float* S, float* obs_agv, float* obs_picker, std::
         S[cfg.status_idx[3 * i + 1]] = (carry && requested[carrying[i]]) ? 1.0f : 0.0f;
         S[cfg.status_idx[3 * i + 2]] = req[i] == TOGGLE ? 1.0f : 0.0f;
     }
-    std::vector<std::uint8_t> occupied(n_items), req_loc(n_items);
+    occupied_.resize(n_items);
+    req_loc_.resize(n_items);
     for (std::int32_t l = 0; l < n_items; ++l) {
         const std::int32_t s = shelf_at_cell[cfg.loc_cell[nd + l]];
-        occupied[l] = s >= 0;
-        req_loc[l] = s >= 0 && requested[s];
-        empty[l] = !occupied[l];
+        occupied_[l] = s >= 0;
+        req_loc_[l] = s >= 0 && requested[s];
+        empty[l] = !occupied_[l];
     }
     for (std::int32_t k = 0; k < n_items; ++k) {
         const std::int64_t item = cfg.rack_order[k];
-        S[cfg.rack_offset + 2 * k] = occupied[item];
-        S[cfg.rack_offset + 2 * k + 1] = req_loc[item];
+        S[cfg.rack_offset + 2 * k] = occupied_[item];
+        S[cfg.rack_offset + 2 * k + 1] = req_loc_[item];
     }
     for (std::int32_t i = 0; i < na; ++i)  // a loaded AGV standing on a rack cell keeps it taken
         if (carrying[i] >= 0 && (req[i] == NOOP || req[i] == TOGGLE) && item_of_cell_[pos[i]] >= 0)
@@ -564,24 +588,28 @@ void GtpKernel::write_outputs(float* S, float* obs_agv, float* obs_picker, std::
         const bool carry = carrying[i] >= 0;
         row[0] = 1;
         for (std::int32_t d = 0; d < nd; ++d) row[1 + d] = carry ? 1 : 0;
-        for (std::int32_t l = 0; l < n_items; ++l) row[1 + nd + l] = carry ? empty[l] : req_loc[l];
+        for (std::int32_t l = 0; l < n_items; ++l) row[1 + nd + l] = carry ? empty[l] : req_loc_[l];
     }
-    std::vector<std::int8_t> pick_row(A, 0);
+    pick_row_.assign(A, 0);
     for (std::int32_t i = 0; i < na; ++i) {
         if (target[i] >= nd) {
             for (std::int32_t j = 0; j < na; ++j) mask_agv[static_cast<std::int64_t>(j) * A + 1 + target[i]] = 0;
-            pick_row[1 + target[i]] = 1;
+            pick_row_[1 + target[i]] = 1;
         }
     }
     for (std::int32_t i = na; i < n; ++i)
-        if (target[i] >= nd) pick_row[1 + target[i]] = 0;
-    pick_row[0] = 1;
+        if (target[i] >= nd) pick_row_[1 + target[i]] = 0;
+    pick_row_[0] = 1;
     for (std::int32_t p = 0; p < cfg.n_pickers; ++p)
-        std::copy(pick_row.begin(), pick_row.end(), mask_picker + static_cast<std::int64_t>(p) * A);
-    last_mask_.assign(mask, mask + static_cast<std::int64_t>(n) * A);
-    const std::size_t ga = cfg.gather_agv.size(), gp = cfg.gather_picker.size();
-    for (std::size_t j = 0; j < ga; ++j) obs_agv[j] = S[cfg.gather_agv[j]];
-    for (std::size_t j = 0; j < gp; ++j) obs_picker[j] = S[cfg.gather_picker[j]];
+        std::copy(pick_row_.begin(), pick_row_.end(), mask_picker + static_cast<std::int64_t>(p) * A);
+    const std::int64_t agv_cells = static_cast<std::int64_t>(na) * A;
+    last_mask_.resize(static_cast<std::size_t>(n) * A);
+    std::copy(mask_agv, mask_agv + agv_cells, last_mask_.begin());
+    std::copy(mask_picker, mask_picker + static_cast<std::int64_t>(cfg.n_pickers) * A, last_mask_.begin() + agv_cells);
+    if (out.obs_agv)
+        for (std::size_t j = 0; j < cfg.gather_agv.size(); ++j) out.obs_agv[j] = S[cfg.gather_agv[j]];
+    if (out.obs_picker)
+        for (std::size_t j = 0; j < cfg.gather_picker.size(); ++j) out.obs_picker[j] = S[cfg.gather_picker[j]];
 }
 
 }  // namespace warehouse

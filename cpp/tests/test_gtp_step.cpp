@@ -4,8 +4,11 @@
 #include <vector>
 
 #include "check.hpp"
+#include "warehouse/gtp_batch.hpp"
 #include "warehouse/gtp_step.hpp"
 
+using warehouse::GtpBatch;
+using warehouse::GtpBatchArrays;
 using warehouse::GtpConfig;
 using warehouse::GtpKernel;
 
@@ -90,6 +93,35 @@ int main() {
         GtpConfig c = corridor(1, 0);
         c.pos_idx.pop_back();
         CHECK(check::rejects([&] { GtpKernel broken(c); }));
+    }
+    {  // a batch steps only its active envs and writes each env's rows at its own offset
+        GtpKernel k0(corridor(1, 1)), k1(corridor(1, 1));
+        k0.reset({3, 5}, {1, 3}, {0});
+        k1.reset({3, 5}, {1, 3}, {0});
+        std::vector<float> s0(k0.cfg.source_size), s1(k1.cfg.source_size);
+        std::vector<std::uint8_t> e0(1), e1(1);
+        GtpBatch b({&k0, &k1}, {s0.data(), s1.data()}, {e0.data(), e1.data()}, {});
+        std::vector<std::int8_t> mask_agv(2 * 3, -1), mask_picker(2 * 3, -1);
+        std::vector<float> rew_agv(2, 9.0f), rew_picker(2, 9.0f);
+        std::vector<std::uint8_t> idle_agv(2, 9), idle_picker(2, 9);
+        GtpBatchArrays out;
+        out.mask_agv = mask_agv.data(); out.mask_picker = mask_picker.data();
+        out.reward_agv = rew_agv.data(); out.reward_picker = rew_picker.data();
+        out.idle_agv = idle_agv.data(); out.idle_picker = idle_picker.data();
+        const std::uint8_t only_second[2] = {0, 1};
+        const std::int64_t agv[2] = {2, 2}, picker[2] = {0, 0};
+        std::vector<std::int64_t> counters(2 * warehouse::kGtpCounterCount, -1);
+        b.step(only_second, agv, picker, false, counters.data());
+        b.finish(only_second, out);
+        CHECK(k0.pos[0] == 3 && k1.pos[0] == 4);         // env 1 moved onto the rack cell, env 0 did not
+        CHECK(mask_agv[0] == -1 && mask_agv[3] == 1);      // only env 1's rows were written
+        CHECK(rew_agv[0] == 9.0f && rew_agv[1] < 0.0f && idle_agv[1] == 0 && idle_picker[1] == 1);
+        CHECK(counters[0] == -1 && counters[warehouse::kGtpCounterCount + 8] == 0);  // env 1: its AGV not idle
+        const std::int64_t bad[2] = {0, 7};
+        const std::uint8_t both[2] = {1, 1};
+        const std::int32_t pos_before = k0.pos[0];
+        CHECK(check::rejects([&] { b.step(both, agv, bad, false, counters.data()); }));  // env 1's picker
+        CHECK(k0.pos[0] == pos_before && k1.pos[0] == 4);  // no env moved
     }
     return check::report("test_gtp_step");
 }

@@ -20,6 +20,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from warehouse.envs.gtp.batch import GtpEnvBatch
 from warehouse.envs.vector import close_workers
 from warehouse.errors import WarehouseError
 
@@ -61,6 +62,10 @@ class _Chunk:
 
     def __init__(self, envs: list, first: int, arrays: _Arrays, kinds, manager_obs: bool):
         self.envs, self.first, self.arrays, self.kinds, self.manager_obs = envs, first, arrays, kinds, manager_obs
+        self.rows = slice(first, first + len(envs))
+        # C++ GTP envs step together in one call that writes into the arrays (same episodes, less Python).
+        self.batch = (GtpEnvBatch(envs, {name: a[self.rows] for name, a in arrays.a.items()}, manager_obs)
+                      if GtpEnvBatch.supports(envs) else None)
 
     def _after(self, e: int, env, batch) -> None:
         self.arrays.put(e, batch, self.kinds)
@@ -75,6 +80,11 @@ class _Chunk:
             self._after(e, env, env.reset(seed=seed))
 
     def step(self, actions: dict[str, np.ndarray], active: np.ndarray) -> None:
+        if self.batch is not None:
+            a = self.arrays.a
+            self.batch.step({k: actions[k][self.rows] for k in self.kinds}, active[self.rows],
+                            a["done"][self.rows], a["pick_rate"][self.rows])
+            return
         for j, env in enumerate(self.envs):
             e = self.first + j
             if active[e]:

@@ -34,6 +34,23 @@ struct GtpConfig {
     std::int64_t obs_dim_agv = 0, obs_dim_picker = 0;
 };
 
+// Where write_outputs puts one env's step results. Per-kind arrays are row-major
+// ([n_agvs * obs_dim_agv], [n_agvs * A], ...); a null pointer skips that output.
+// `busy` is [n] (AGVs first); `idle_agv` / `idle_picker` are its complements per kind.
+struct GtpOutputs {
+    float* source = nullptr;
+    float* obs_agv = nullptr;
+    float* obs_picker = nullptr;
+    std::int8_t* mask_agv = nullptr;      // required: the kernel keeps a copy for enforce_mask
+    std::int8_t* mask_picker = nullptr;   // required
+    float* reward_agv = nullptr;
+    float* reward_picker = nullptr;
+    std::uint8_t* busy = nullptr;
+    std::uint8_t* idle_agv = nullptr;
+    std::uint8_t* idle_picker = nullptr;
+    std::uint8_t* empty = nullptr;        // required: [n_items]
+};
+
 struct GtpCounters {
     std::int32_t clashes = 0, stucks = 0, agv_dist = 0, picker_dist = 0;
     std::int32_t agv_moves = 0, picker_moves = 0, loads = 0, unloads = 0;
@@ -62,6 +79,8 @@ public:
     // masks [n * A] (AGVs first), rewards [n], busy flags [n], empty-rack flags [n_items].
     void write_outputs(float* source, float* obs_agv, float* obs_picker, std::int8_t* mask, float* reward,
                        std::uint8_t* busy, std::uint8_t* empty);
+    // The same with every output placed separately (GtpBatch writes straight into stacked arrays).
+    void write_outputs(const GtpOutputs& out);
     // Test hook: agents idle at cells/headings, the given requests, shelves lifted onto AGVs.
     void set_state(const std::vector<std::int32_t>& cells, const std::vector<std::int32_t>& headings,
                    const std::vector<std::int32_t>& requests, const std::vector<std::int32_t>& carry_agv,
@@ -98,6 +117,8 @@ private:
 
     std::vector<std::int32_t> item_of_cell_, delivery_order_;
     std::vector<std::int8_t> last_mask_;  // [n * n_actions], empty until outputs are written
+    std::vector<std::uint8_t> occupied_, req_loc_;  // write_outputs' scratch, kept to spare allocations
+    std::vector<std::int8_t> pick_row_;
     std::vector<std::int32_t> agv_at_, picker_at_, rep_, pos_start_;
     std::unordered_map<std::uint64_t, std::vector<std::int32_t>> cache_;
 };

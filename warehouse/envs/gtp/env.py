@@ -71,6 +71,9 @@ from warehouse.envs.gtp.types import (
 )
 
 _COUNTERS = ("agv_dist", "picker_dist", "agv_moves", "picker_moves", "loads", "unloads")
+# Episode totals, in the order of the C++ kernel's counters (GtpCounters), so a step's counters add in one go.
+TOTALS = ("clashes", "stucks", *_COUNTERS, "agv_idle", "picker_idle", "invalid_actions", "deliveries")
+_DELIVERIES = TOTALS.index("deliveries")
 
 
 class GtpEnv:
@@ -143,7 +146,7 @@ class GtpEnv:
         self._source: np.ndarray | None = None
         self._mask: dict[str, np.ndarray] | None = None
         self._steps = 0
-        self._totals: dict[str, float] = {}
+        self._totals = np.zeros(len(TOTALS), dtype=np.int64)   # updated in place: GtpEnvBatch holds views
         if backend not in ("auto", "cpp", "python"):
             raise ValueError(f"backend must be 'auto', 'cpp' or 'python', got {backend!r}")
         if backend == "cpp" and not fast.available():
@@ -178,8 +181,7 @@ class GtpEnv:
             self._core.reset([int(c) for c in cells], [int(h) for h in headings],
                              [int(s) for s in requests], self.n_items)
         self._steps = 0
-        self._totals = {k: 0 for k in ("deliveries", "clashes", "stucks", "invalid_actions",
-                                       "agv_idle", "picker_idle", *_COUNTERS)}
+        self._totals[:] = 0
         if self._kernel is not None:
             return self._batch_cpp(done=False, info={}, elapsed=0.0)
         zero = {k: np.zeros(v, dtype=np.float32) for k, v in self.n_agents.items()}
@@ -209,8 +211,7 @@ class GtpEnv:
         picker_idle = sum(1 for i in core.pickers if req[i] == 0 or req[i] == TOGGLE)
         info = {"deliveries": deliveries, "clashes": clashes, "stucks": stucks,
                 "invalid_actions": invalid, "agv_idle": agv_idle, "picker_idle": picker_idle, **counters}
-        for k, v in info.items():
-            self._totals[k] += v
+        self._totals += [info[k] for k in TOTALS]
         done = self._steps >= p.max_steps
         if done:
             info["episode"] = self.episode_stats()
@@ -241,9 +242,7 @@ class GtpEnv:
         info = {"deliveries": n_deliv, "clashes": c[0], "stucks": c[1], "invalid_actions": c[10],
                 "agv_idle": c[8], "picker_idle": c[9], "agv_dist": c[2], "picker_dist": c[3],
                 "agv_moves": c[4], "picker_moves": c[5], "loads": c[6], "unloads": c[7]}
-        t = self._totals
-        for key, v in info.items():
-            t[key] += v
+        self._totals += c
         done = self._steps >= p.max_steps
         if done:
             info["episode"] = self.episode_stats()
@@ -279,7 +278,7 @@ class GtpEnv:
     def pick_rate(self) -> float:
         if self._steps == 0:
             return 0.0
-        return self._totals["deliveries"] * 3600.0 / (self.params.step_seconds * self._steps)
+        return int(self._totals[_DELIVERIES]) * 3600.0 / (self.params.step_seconds * self._steps)
 
     # -- helpers for heuristics and tools -----------------------------------------------------
     @property
@@ -312,7 +311,7 @@ class GtpEnv:
         return self._empty
 
     def episode_stats(self) -> dict[str, float]:
-        t = dict(self._totals)
+        t = dict(zip(TOTALS, self._totals.tolist()))
         t["steps"] = self._steps
         t["pick_rate"] = self.pick_rate()
         return t
