@@ -57,6 +57,8 @@ class TrainConfig:
     entropy_schedule: str = _f("constant", "constant | linear: the worker and manager entropy bonuses fall linearly "
                                            "to 0 at the last episode (of --episodes: resuming with more stretches the rest)")
     lr_schedule: str = _f("constant", "constant | linear: the learning rate falls linearly to 0 at the last episode")
+    distance_features: bool = _f(False, "workers' actors also score each location by its travel distance from the "
+                                        "agent (the env's action_distances(); beyond the paper, see docs/learners.md)")
     worker_hidden: tuple[int, ...] = _f((64, 64), "hidden layers of each worker actor and critic")
     manager_hidden: tuple[int, ...] = _f((128, 128, 128), "hidden layers of the manager trunk")
     obs_norm: bool = _f(True, "normalise observations with running mean/std (saved with the model)")

@@ -15,6 +15,8 @@ import numpy as np
 import torch
 from torch import nn
 
+from warehouse.envs.distances import ActionDistances
+from warehouse.errors import WarehouseError
 from warehouse.learn.config import TrainConfig
 from warehouse.learn.manager import one_hot, restrict_to_zone, zone_mask, zone_table
 from warehouse.learn.networks import ManagerNet, RowGroups, RunningNorm, WorkerNets, sample_masked
@@ -29,25 +31,34 @@ class EnvSpec:
     n_zones: int
     manager_obs_dim: int
     action_zone: dict[str, list[int]]
+    # How to read an agent's position from its observation (ActionDistances.meta()), for envs that have
+    # action_distances(); the table itself comes from the env (training) or the model's state dict (a checkpoint).
+    distances: dict[str, Any] | None = None
+    distance_table: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     @classmethod
     def of(cls, env: Any) -> "EnvSpec":
+        dist = env.action_distances() if hasattr(env, "action_distances") else None
         return cls(kinds=tuple(env.kinds), n_agents={k: int(env.n_agents[k]) for k in env.kinds},
                    obs_dim={k: int(env.obs_dim[k]) for k in env.kinds},
                    n_actions={k: int(env.n_actions[k]) for k in env.kinds}, n_zones=int(env.n_zones),
                    manager_obs_dim=int(env.manager_obs_dim),
-                   action_zone={k: [int(z) for z in np.asarray(env.action_zone[k])] for k in env.kinds})
+                   action_zone={k: [int(z) for z in np.asarray(env.action_zone[k])] for k in env.kinds},
+                   distances=None if dist is None else dist.meta(),
+                   distance_table=None if dist is None else dist.table)
 
     def to_dict(self) -> dict[str, Any]:
         return {"kinds": list(self.kinds), "n_agents": dict(self.n_agents), "obs_dim": dict(self.obs_dim),
                 "n_actions": dict(self.n_actions), "n_zones": self.n_zones,
-                "manager_obs_dim": self.manager_obs_dim, "action_zone": {k: list(v) for k, v in self.action_zone.items()}}
+                "manager_obs_dim": self.manager_obs_dim, "action_zone": {k: list(v) for k, v in self.action_zone.items()},
+                "distances": self.distances}
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> "EnvSpec":
         return cls(kinds=tuple(d["kinds"]), n_agents=dict(d["n_agents"]), obs_dim=dict(d["obs_dim"]),
                    n_actions=dict(d["n_actions"]), n_zones=int(d["n_zones"]),
-                   manager_obs_dim=int(d["manager_obs_dim"]), action_zone=dict(d["action_zone"]))
+                   manager_obs_dim=int(d["manager_obs_dim"]), action_zone=dict(d["action_zone"]),
+                   distances=d.get("distances"))   # checkpoints before distance features have none
 
 
 @dataclass
@@ -77,10 +88,15 @@ class Learner(nn.Module):
         self.goal_noop = cfg.goal_noop
         self.n_choices = spec.n_zones + 1
         extra = self.n_choices if self.hierarchical else 0
+        self.distances = self._distances(cfg, spec)
+        table_shape = None if self.distances is None else tuple(self.distances.table.shape)
         self.workers = nn.ModuleDict({
             k: WorkerNets(1 if cfg.sharing == "shared" else spec.n_agents[k], spec.obs_dim[k] + extra,
-                          spec.n_actions[k], cfg.worker_hidden)
+                          spec.n_actions[k], cfg.worker_hidden, distance_table_shape=table_shape)
             for k in spec.kinds})
+        if self.distances is not None:
+            for k in spec.kinds:
+                self.workers[k].actor.set_table(self.distances.table)
         worker_obs = ({k: (spec.n_agents[k], spec.obs_dim[k]) for k in spec.kinds}
                       if cfg.manager_head_obs else None)
         self.manager = (ManagerNet(spec.manager_obs_dim, sum(spec.n_agents.values()), self.n_choices,
@@ -91,6 +107,26 @@ class Learner(nn.Module):
         self.manager_norm = RunningNorm(spec.manager_obs_dim, cfg.obs_norm) if self.hierarchical else None
         self.action_zone = {k: np.asarray(spec.action_zone[k], np.int64) for k in spec.kinds}
         self.zone_tables = {k: zone_table(self.action_zone[k], self.n_choices) for k in spec.kinds}
+
+    @staticmethod
+    def _distances(cfg: TrainConfig, spec: EnvSpec) -> ActionDistances | None:
+        if not cfg.distance_features:
+            return None
+        if spec.distances is None:
+            raise WarehouseError("distance_features needs an env with action_distances() (the GTP and PTG envs "
+                                 "have it); this env has none: leave distance_features off")
+        meta = spec.distances
+        table = (spec.distance_table if spec.distance_table is not None
+                 else np.zeros(meta["table_shape"], np.float32))   # a checkpoint's state dict fills it
+        if any(table.shape[1] != spec.n_actions[k] for k in spec.kinds):
+            raise WarehouseError("distance table and action counts disagree")
+        return ActionDistances(table, np.asarray(meta["position_of"], np.int64),
+                               {k: tuple(v) for k, v in meta["fields"].items()})
+
+    def worker_row_dim(self, kind: str) -> int:
+        """Width of a stored worker row: observation, goal one-hot (h*), position id (distance features)."""
+        return (self.spec.obs_dim[kind] + (self.n_choices if self.hierarchical else 0)
+                + (1 if self.distances is not None else 0))
 
     # ---- observation normalisation (raw observations are stored; networks see normalised ones) ----
     def normalise_worker(self, kind: str, x: np.ndarray) -> np.ndarray:
@@ -160,6 +196,9 @@ class Learner(nn.Module):
                 goal = one_hot(z, self.n_choices)
                 o, x = np.concatenate([o, goal], -1), np.concatenate([x, goal], -1)
                 m = restrict_to_zone(m, self.action_zone[k], z, keep_noop=self.goal_noop)
+            if self.distances is not None:   # the position rides at the end of the row, raw
+                pos = self.distances.positions(k, o[:, :self.spec.obs_dim[k]]).astype(np.float32)[:, None]
+                o, x = np.concatenate([o, pos], -1), np.concatenate([x, pos], -1)
             step.obs_rows[k], step.mask_rows[k] = o, m
             actions = np.zeros(choosers[k].shape, np.int64)
             if e.size:

@@ -107,14 +107,64 @@ def clip_per_member(modules: list[StackedMLP], max_norm: float) -> torch.Tensor:
     return norms
 
 
-class WorkerNets(nn.Module):
-    """Actor and critic of every agent of one kind (separate networks, as in the paper)."""
+class DistanceActor(nn.Module):
+    """An actor whose logits also score each action by its travel distance from the agent.
 
-    def __init__(self, members: int, obs_dim: int, n_actions: int, hidden: tuple[int, ...]):
+    Input rows are ``[observation..., position id]``. The trunk reads the observation; its
+    head gives the plain per-action logits and K gate values u(o); the distance d_a of
+    action a from the agent's position (``table[position, a]``, in [0, 1]) adds
+    ``u_1 d_a + u_2 sqrt(d_a) + u_3 d_a^2``. So "go near" (or far, or near only when
+    loaded) is a few weights that every action shares, not one learnt per output unit.
+    Starts like the plain actor: the gates begin near 0.
+    """
+
+    BASIS = 3
+
+    def __init__(self, members: int, obs_dim: int, n_actions: int, hidden: tuple[int, ...], table_shape):
+        super().__init__()
+        self.members, self.n_actions = members, n_actions
+        self.trunk = StackedMLP(members, [obs_dim, *hidden], out_gain=math.sqrt(2.0))
+        self.head = StackedMLP(members, [hidden[-1], n_actions + self.BASIS], out_gain=0.01)
+        self.register_buffer("basis", torch.zeros(*table_shape, self.BASIS))   # filled by set_table / a state dict
+
+    def set_table(self, table: np.ndarray) -> None:
+        d = torch.as_tensor(np.asarray(table, np.float32))
+        self.basis.copy_(torch.stack([d, d.sqrt(), d * d], -1))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        position = x[..., -1].long()
+        out = self.head(torch.relu(self.trunk(x[..., :-1])))
+        logits, gates = out[..., :self.n_actions], out[..., self.n_actions:]
+        return logits + (self.basis[position] * gates.unsqueeze(-2)).sum(-1)
+
+
+class DropPosition(nn.Module):
+    """A network that reads rows without their last column (the position a DistanceActor uses)."""
+
+    def __init__(self, net: StackedMLP):
+        super().__init__()
+        self.net, self.members = net, net.members
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.net(x[..., :-1])
+
+
+class WorkerNets(nn.Module):
+    """Actor and critic of every agent of one kind (separate networks, as in the paper).
+
+    ``distance_table_shape``: the actor is a ``DistanceActor`` and rows end with a position id.
+    """
+
+    def __init__(self, members: int, obs_dim: int, n_actions: int, hidden: tuple[int, ...],
+                 distance_table_shape: tuple[int, int] | None = None):
         super().__init__()
         self.members = members
-        self.actor = StackedMLP(members, [obs_dim, *hidden, n_actions], out_gain=0.01)
-        self.critic = StackedMLP(members, [obs_dim, *hidden, 1], out_gain=1.0)
+        if distance_table_shape is None:   # actor first, then critic: the order of the random init
+            self.actor = StackedMLP(members, [obs_dim, *hidden, n_actions], out_gain=0.01)
+            self.critic = StackedMLP(members, [obs_dim, *hidden, 1], out_gain=1.0)
+        else:
+            self.actor = DistanceActor(members, obs_dim, n_actions, hidden, distance_table_shape)
+            self.critic = DropPosition(StackedMLP(members, [obs_dim, *hidden, 1], out_gain=1.0))
 
     def value(self, x: torch.Tensor) -> torch.Tensor:
         return self.critic(x).squeeze(-1)

@@ -16,6 +16,8 @@ takes the most probable action instead.
 
 from __future__ import annotations
 
+import dataclasses
+
 from pathlib import Path
 from typing import Any
 
@@ -44,6 +46,8 @@ class TrainedPolicy:
 
     def reset(self, env: Any, seed: int | None = None) -> None:
         spec = EnvSpec.of(env)
+        if self.model.distances is None:   # a model without distance features does not depend on them
+            spec = dataclasses.replace(spec, distances=self.model.spec.distances)
         if spec != self.model.spec:
             raise WarehouseError(f"{self.source or 'policy'}: trained on a different env "
                                  f"(agents {self.model.spec.n_agents}, obs {self.model.spec.obs_dim}, "

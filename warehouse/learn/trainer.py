@@ -134,8 +134,7 @@ class Trainer:
         self.pick_rates: list[float] = []
         if ckpt is not None:
             self._restore(ckpt)
-        goal_dim = self.model.n_choices if cfg.hierarchical else 0   # the goal one-hot rides on the obs
-        self.bufs = {k: KindBuffer(cfg.envs, self.spec.n_agents[k], self.spec.obs_dim[k] + goal_dim,
+        self.bufs = {k: KindBuffer(cfg.envs, self.spec.n_agents[k], self.model.worker_row_dim(k),
                                    self.spec.n_actions[k]) for k in self.spec.kinds}
         # The manager's transitions: per decision (joint credit, eq. 1 as one reward) or per goal
         # (worker credit: a goal's transition mirrors its worker's macro action, in manager observations).

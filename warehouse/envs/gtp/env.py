@@ -56,6 +56,7 @@ import numpy as np
 
 from warehouse.compile.compiled import CellType, CompiledLayout
 from warehouse.envs.api import KINDS, StepBatch
+from warehouse.envs.distances import ActionDistances, normalised
 from warehouse.envs.gtp import fast
 from warehouse.envs.gtp.dynamics import GtpCore
 from warehouse.envs.gtp.masks import build_masks
@@ -268,6 +269,26 @@ class GtpEnv:
             deciding={"agv": idle[:na], "picker": idle[na:]},
             done=done, elapsed_s=elapsed, info=info,
         )
+
+    def action_distances(self) -> ActionDistances:
+        """Grid steps from each cell to each action's location (warehouse.envs.distances).
+
+        Measured on the free AGV's grid (it drives under racks), for every kind: headings, the
+        highway rules of loaded AGVs and pickers and other agents make real paths longer, but
+        the order of near and far is what a policy needs from it.
+        """
+        from warehouse.compile.graph import distance_matrix, grid_graph
+        R, C = self.grid_shape
+        passable = self.planner.passable[MODE_AGV_FREE].astype(bool)
+        node_cell, cell_node, indptr, indices, lengths = grid_graph(passable, np.ones(R), np.ones(C))
+        loc_node = cell_node[np.asarray(self._loc_cell)]
+        table = np.full((R * C, self.n_actions["agv"]), np.inf)
+        table[:, 0] = 0.0
+        reachable = loc_node >= 0
+        d = distance_matrix(indptr, indices, lengths, np.arange(node_cell.size), loc_node[reachable])
+        table[np.ix_(node_cell, 1 + np.flatnonzero(reachable))] = d
+        fields = {"agv": (3, 4, 1.0, 1.0), "picker": (0, 1, 1.0, 1.0)}   # own segment: see observations.py
+        return ActionDistances(normalised(table), np.arange(R * C).reshape(R, C), fields)
 
     def manager_obs(self) -> np.ndarray:
         return self._source[self._obs.manager_idx]

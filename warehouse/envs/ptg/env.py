@@ -40,6 +40,7 @@ import numpy as np
 
 from warehouse.compile.compiled import CompiledLayout
 from warehouse.envs.api import KINDS, StepBatch
+from warehouse.envs.distances import ActionDistances, normalised
 from warehouse.envs.ptg import observations as O
 from warehouse.envs.ptg.events import A_IDLE, P_IDLE, PTGSim
 from warehouse.envs.ptg.orders import OrderSampler
@@ -256,6 +257,19 @@ class PTGEnv:
         pk[:, A:A + na] = flat
         pk[:, A + na:] = sim.order_feat.reshape(1, -1)
         return {"agv": agv.copy(), "picker": pk.copy()}
+
+    def action_distances(self) -> ActionDistances:
+        """Travel metres from each aisle point to each action's location (warehouse.envs.distances)."""
+        layout = self.layout
+        di = np.asarray(layout.location_dist_index, dtype=np.int64)
+        table = np.zeros((layout.dist_m.shape[0], layout.n_locations + 1))
+        table[:, 1:] = np.asarray(layout.dist_m, dtype=np.float64)[:, di]
+        rows, cols = layout.grid_shape
+        position_of = np.full((rows, cols), -1, dtype=np.int64)
+        rc = np.asarray(layout.location_cell, dtype=np.int64)
+        position_of[rc[:, 0], rc[:, 1]] = di   # locations sharing a cell share its aisle point
+        scale = (float(max(rows - 1, 1)), float(max(cols - 1, 1)))   # the obs holds normalised (row, col)
+        return ActionDistances(normalised(table), position_of, {k: (0, 1, *scale) for k in KINDS})
 
     def manager_obs(self) -> np.ndarray:
         blk = self._agent_blocks()
