@@ -17,6 +17,7 @@ _REGISTRY: dict[str, tuple[Callable[..., Any] | str, tuple[str, ...]]] = {
     "random": ("warehouse.heuristics.random_policy:RandomPolicy", ("gtp", "ptg")),
     "fm": ("warehouse.heuristics.follow_me:FollowMe", ("ptg",)),
     "pdm": ("warehouse.heuristics.pick_dont_move:PickDontMove", ("ptg",)),
+    "nearest": ("warehouse.heuristics.nearest:NearestLocation", ("ptg",)),
 }
 
 

@@ -1,0 +1,51 @@
+"""Nearest Location (NL): every deciding agent goes to the nearest location its mask allows.
+
+A greedy baseline with no routing and no grouping: an AGV picks the nearest
+remaining line of its order (or, with the order complete, the nearest delivery
+location); a free picker walks to the nearest location where an AGV needs it.
+Distances are the layout's travel metres from where the agent stands; ties go
+to the lower location id, and two pickers deciding in one step never pick the
+same location. It shows how much of a heuristic's (or a learner's) pick rate
+"go near" alone explains.
+
+Reads the env's state through the ``PTGEnv`` it was reset with.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class NearestLocation:
+    def __init__(self) -> None:
+        self.env = None
+
+    def reset(self, env, seed: int | None = None) -> None:
+        if getattr(env, "paradigm", None) != "ptg":
+            raise ValueError("NL needs a PTG env (warehouse.envs.ptg.PTGEnv)")
+        self.env = env
+        lay = env.layout
+        di = np.asarray(lay.location_dist_index, dtype=np.int64)
+        self._from = np.asarray(lay.dist_m, dtype=np.float64)[di][:, di]   # [L, L] metres between locations
+
+    def act(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        if self.env is None:
+            raise RuntimeError("call reset(env, seed) before act()")
+        cur = self.env.sim.cur
+        V = self.env.n_agents["agv"]
+        out = {}
+        for kind, offset in (("agv", 0), ("picker", V)):
+            m = np.asarray(mask[kind]) != 0
+            actions = np.zeros(m.shape[0], dtype=np.int64)
+            taken = np.zeros(m.shape[1] - 1, dtype=bool)
+            for i in range(m.shape[0]):
+                valid = m[i, 1:] & ~taken
+                if not valid.any():
+                    continue
+                d = np.where(valid, self._from[int(cur[offset + i])], np.inf)
+                loc = int(np.argmin(d))           # first minimum: the lower location id
+                actions[i] = loc + 1
+                if kind == "picker":
+                    taken[loc] = True
+            out[kind] = actions
+        return out
