@@ -34,10 +34,10 @@ from warehouse.experiments.bootstrap import (
 )
 from warehouse.experiments.runners import HEURISTICS, LEARNERS
 
-ALGO_ORDER: tuple[str, ...] = ("fm", "pdm", "cta", "random") + LEARNERS
+ALGO_ORDER: tuple[str, ...] = ("fm", "pdm", "cta", "nearest", "random") + LEARNERS
 LAYOUT_ORDER: tuple[str, ...] = ("ptg_small", "ptg_medium", "ptg_large", "ptg_disjoint", "gtp_small", "gtp_large")
-BASELINES: tuple[str, ...] = tuple(h for h in HEURISTICS if h != "random")   # the paper's heuristics
-ALGO_LABEL = {"fm": "FM", "pdm": "PDM", "cta": "CTA", "random": "Random", "iac": "IAC", "snac": "SNAC",
+BASELINES: tuple[str, ...] = ("fm", "pdm", "cta")   # the paper's heuristics: the gains are over these
+ALGO_LABEL = {"fm": "FM", "pdm": "PDM", "cta": "CTA", "nearest": "NL", "random": "Random", "iac": "IAC", "snac": "SNAC",
               "seac": "SEAC", "hiac": "HIAC", "hsnac": "HSNAC", "hseac": "HSEAC"}
 AGGREGATES = ("norm_mean", "norm_iqm")
 AGGREGATE_LABEL = {"norm_mean": "Norm. mean", "norm_iqm": "Norm. IQM"}
