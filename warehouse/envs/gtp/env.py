@@ -147,7 +147,8 @@ class GtpEnv:
         self._source: np.ndarray | None = None
         self._mask: dict[str, np.ndarray] | None = None
         self._steps = 0
-        self._totals = np.zeros(len(TOTALS), dtype=np.int64)   # updated in place: GtpEnvBatch holds views
+        self._totals = np.zeros(len(TOTALS), dtype=np.int64)   # updated in place (GtpEnvBatch adds into it)
+        self._action_distances: ActionDistances | None = None
         if backend not in ("auto", "cpp", "python"):
             raise ValueError(f"backend must be 'auto', 'cpp' or 'python', got {backend!r}")
         if backend == "cpp" and not fast.available():
@@ -277,6 +278,8 @@ class GtpEnv:
         highway rules of loaded AGVs and pickers and other agents make real paths longer, but
         the order of near and far is what a policy needs from it.
         """
+        if self._action_distances is not None:   # static per layout; EnvSpec.of asks at every policy reset
+            return self._action_distances
         from warehouse.compile.graph import distance_matrix, grid_graph
         R, C = self.grid_shape
         passable = self.planner.passable[MODE_AGV_FREE].astype(bool)
@@ -288,7 +291,8 @@ class GtpEnv:
         d = distance_matrix(indptr, indices, lengths, np.arange(node_cell.size), loc_node[reachable])
         table[np.ix_(node_cell, 1 + np.flatnonzero(reachable))] = d
         fields = {"agv": (3, 4, 1.0, 1.0), "picker": (0, 1, 1.0, 1.0)}   # own segment: see observations.py
-        return ActionDistances(normalised(table), np.arange(R * C).reshape(R, C), fields)
+        self._action_distances = ActionDistances(normalised(table), np.arange(R * C).reshape(R, C), fields)
+        return self._action_distances
 
     def manager_obs(self) -> np.ndarray:
         return self._source[self._obs.manager_idx]

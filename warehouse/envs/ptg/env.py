@@ -124,6 +124,7 @@ class PTGEnv:
         self._rng: np.random.Generator | None = None
         self.steps = 0
         self.done = True
+        self._action_distances: ActionDistances | None = None
 
     # --------------------------------------------------------------- episode
     def reset(self, seed: int | None = None, *, orders: tuple[list, list] | None = None) -> StepBatch:
@@ -260,6 +261,8 @@ class PTGEnv:
 
     def action_distances(self) -> ActionDistances:
         """Travel metres from each aisle point to each action's location (warehouse.envs.distances)."""
+        if self._action_distances is not None:   # static per layout; EnvSpec.of asks at every policy reset
+            return self._action_distances
         layout = self.layout
         di = np.asarray(layout.location_dist_index, dtype=np.int64)
         table = np.zeros((layout.dist_m.shape[0], layout.n_locations + 1))
@@ -269,7 +272,8 @@ class PTGEnv:
         rc = np.asarray(layout.location_cell, dtype=np.int64)
         position_of[rc[:, 0], rc[:, 1]] = di   # locations sharing a cell share its aisle point
         scale = (float(max(rows - 1, 1)), float(max(cols - 1, 1)))   # the obs holds normalised (row, col)
-        return ActionDistances(normalised(table), position_of, {k: (0, 1, *scale) for k in KINDS})
+        self._action_distances = ActionDistances(normalised(table), position_of, {k: (0, 1, *scale) for k in KINDS})
+        return self._action_distances
 
     def manager_obs(self) -> np.ndarray:
         blk = self._agent_blocks()
