@@ -65,6 +65,9 @@ def main() -> int:
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--cache", default="results/eval_final")
     p.add_argument("--out", default=None)
+    p.add_argument("--no-greedy", action="store_true",
+                   help="sampled play only: on PTG a greedy policy can stall (every agent's most probable action is "
+                        "the no-op) until the episode's 24 h time cap, which takes long and means nothing")
     args = p.parse_args()
     runs_dir, cache = Path(args.runs), Path(args.cache) / Path(args.runs).name
     folders = sorted(f for f in runs_dir.glob("*/seed_*") if (f / "final.json").exists())
@@ -76,13 +79,14 @@ def main() -> int:
              f"# {layout}: {args.heuristic.upper()} {base.mean():.2f} over episodes with seeds 0-{args.episodes - 1}; "
              "every policy below on the same episodes. gain = paired mean difference, % of the heuristic, ± 95% CI; "
              "train final = the run's pick_rate_final (mean of its last final_window training episodes)",
-             f"{'run':14} {'train final':>13} {'sampled':>8} {'gain':>15} {'greedy':>8} {'gain':>15}"]
+             f"{'run':14} {'train final':>13} {'sampled':>8} {'gain':>15}"
+             + ("" if args.no_greedy else f" {'greedy':>8} {'gain':>15}")]
     for folder in folders:
         name = f"{folder.parent.name}/{folder.name}"
         train = float(json.loads((folder / "final.json").read_text())["pick_rate_final"])
         ckpt = str(folder / "checkpoints" / "latest.pt")
         cells = []
-        for greedy in (False, True):
+        for greedy in (False,) if args.no_greedy else (False, True):
             rates = evaluate(ckpt, layout, args.episodes, greedy, cache / f"{name.replace('/', '_')}_"
                              f"{'greedy' if greedy else 'sampled'}.json")
             gain, half = paired(rates, base)
