@@ -69,7 +69,10 @@ def main() -> int:
                    help="sampled play only: on PTG a greedy policy can stall (every agent's most probable action is "
                         "the no-op) until the episode's 24 h time cap, which takes long and means nothing")
     args = p.parse_args()
-    runs_dir, cache = Path(args.runs), Path(args.cache) / Path(args.runs).name
+    runs_dir = Path(args.runs)
+    # keyed by the run set's whole path: two sets may share a folder name (results/learn/gtp_small_lr1e-3 and
+    # results/learn_distance/gtp_small_lr1e-3), and their checkpoints must never share cached evaluations
+    cache = Path(args.cache) / runs_dir.as_posix().strip("/").replace("/", "__")
     folders = sorted(f for f in runs_dir.glob("*/seed_*") if (f / "final.json").exists())
     if not folders:
         raise SystemExit(f"{runs_dir}: no finished runs (ALGO/seed_S/final.json)")
