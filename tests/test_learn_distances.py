@@ -16,8 +16,9 @@ from warehouse.envs.ptg.env import PTGEnv  # noqa: E402
 from warehouse.errors import WarehouseError  # noqa: E402
 from warehouse.learn.checkpoint import load_checkpoint  # noqa: E402
 from warehouse.learn.config import TrainConfig  # noqa: E402
+from warehouse.learn.manager import zone_distances, zone_table  # noqa: E402
 from warehouse.learn.model import EnvSpec, Learner  # noqa: E402
-from warehouse.learn.networks import DistanceActor  # noqa: E402
+from warehouse.learn.networks import DistanceActor, ManagerNet  # noqa: E402
 from warehouse.learn.policy import load_policy  # noqa: E402
 from warehouse.learn.trainer import train  # noqa: E402
 
@@ -114,3 +115,72 @@ def test_distance_features_need_an_env_that_has_distances():
     cfg = TrainConfig(layout="toy", algo="iac", distance_features=True)
     with pytest.raises(WarehouseError, match="action_distances"):
         Learner(cfg, EnvSpec.of(ToyEnv()))
+
+
+# ---- zone distance features: the manager's zone heads -------------------------------------------------------
+
+def test_zone_distances_take_the_nearest_valid_location_of_each_zone():
+    dist = np.array([[0.0, 0.5, 0.2, 0.9, 0.4]], np.float32)          # no-op, then four locations
+    action_zone = np.array([-1, 0, 0, 1, 2])
+    table = zone_table(action_zone, 4)                                 # zones 0-2 and the delivery zone 3
+    mask = np.array([[True, True, False, True, False]])               # location 2 (0.2) is not allowed
+    np.testing.assert_array_equal(zone_distances(dist, mask, table), np.float32([[0.5, 0.9, 1.0, 1.0]]))
+
+
+def test_zone_logits_add_the_gated_zone_distances():
+    net = ManagerNet(6, 2, 3, (8,), per_worker_values=True, worker_obs={"agv": (2, 4)}, zone_distances=True)
+    out = torch.zeros(5, 3 + ManagerNet.BASIS)
+    out[:, 0] = 1.0                                                    # plain logit of zone 0
+    out[:, 3], out[:, 5] = -2.0, 4.0                                   # gates on d and d^2
+    d = torch.rand(5, 3)
+    expected = -2.0 * d + 4.0 * d * d
+    expected[:, 0] += 1.0
+    torch.testing.assert_close(net.zone_logits(out, d), expected)
+    torch.testing.assert_close(torch.from_numpy(net.zone_logits(out.numpy(), d.numpy())), expected)
+
+
+def test_acting_gives_zone_heads_the_distances_of_the_agents_own_cells():
+    env = GtpEnv(load_layout(str(GTP_TINY)))
+    model = Learner(TrainConfig(algo="hseac", zone_distance_features=True), EnvSpec.of(env))
+    table, rng, checked = env.action_distances().table, np.random.default_rng(0), 0
+    b = env.reset(seed=1)
+    for _ in range(60):
+        obs = {k: b.obs[k][None] for k in env.kinds}
+        mask = {k: (b.mask[k] != 0)[None] for k in env.kinds}
+        step = model.act(obs, mask, {k: b.deciding[k][None] for k in env.kinds}, lambda e: env.manager_obs(), rng)
+        cells = np.asarray(env._kernel.pos)
+        offset = {"agv": 0, "picker": env.n_agents["agv"]}
+        for k in env.kinds:
+            zones = np.asarray(env.action_zone[k])
+            for row, i in enumerate(step.rows[k][1].tolist()):   # brute force, one zone at a time
+                d = table[cells[offset[k] + i]]   # position ids are the kernel's cells (test above)
+                for z in range(env.n_zones + 1):
+                    valid = mask[k][0, i] & (zones == z)
+                    want = d[valid].min() if valid.any() else 1.0
+                    assert step.zone_dist[k][row, z] == pytest.approx(want)
+                    checked += 1
+        b = env.step({k: step.actions[k][0] for k in env.kinds})
+    assert checked > 50
+
+
+def test_training_with_zone_distances_resumes_exactly_and_the_checkpoint_carries_the_table(tmp_path):
+    base = dict(layout=str(GTP_TINY), algo="hseac", seed=0, envs=2, lr=1e-3, progress=False, tensorboard=False,
+                threads=1, final_window=2, checkpoint_every=1, zone_distance_features=True)
+    train(TrainConfig(episodes=4, **base), tmp_path / "full")
+    train(TrainConfig(episodes=2, **base), tmp_path / "part")
+    train(TrainConfig(episodes=4, **base), tmp_path / "part")
+    a, b = (load_checkpoint(tmp_path / run / "checkpoints" / "latest.pt")["model"] for run in ("full", "part"))
+    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+    rates = [[r["pick_rate"] for r in csv.DictReader(open(tmp_path / run / "progress.csv", newline=""))]
+             for run in ("full", "part")]
+    assert len(rates[0]) == 4 and rates[0] == rates[1]
+    env = GtpEnv(load_layout(str(GTP_TINY)))
+    policy = load_policy(tmp_path / "full" / "checkpoints" / "latest.pt")   # rebuilt from the checkpoint alone
+    policy.reset(env, seed=0)
+    assert policy.model.zone_distances and not policy.model.worker_distances
+    torch.testing.assert_close(policy.model.zone_distance_table, torch.from_numpy(env.action_distances().table))
+
+
+def test_zone_distances_need_the_worker_aware_heads():
+    with pytest.raises(WarehouseError, match="worker-aware zone heads"):
+        TrainConfig(algo="hiac", zone_distance_features=True, manager_head_obs=False)

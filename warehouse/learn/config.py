@@ -59,6 +59,9 @@ class TrainConfig:
     lr_schedule: str = _f("constant", "constant | linear: the learning rate falls linearly to 0 at the last episode")
     distance_features: bool = _f(False, "workers' actors also score each location by its travel distance from the "
                                         "agent (the env's action_distances(); beyond the paper, see docs/learners.md)")
+    zone_distance_features: bool = _f(False, "h*: the manager's worker-aware zone heads also score each zone by the "
+                                             "distance from the worker to its nearest valid location in that zone "
+                                             "(beyond the paper, see docs/learners.md)")
     worker_hidden: tuple[int, ...] = _f((64, 64), "hidden layers of each worker actor and critic")
     manager_hidden: tuple[int, ...] = _f((128, 128, 128), "hidden layers of the manager trunk")
     obs_norm: bool = _f(True, "normalise observations with running mean/std (saved with the model)")
@@ -90,6 +93,9 @@ class TrainConfig:
         if self.manager_head_obs and self.manager_credit != "worker":
             raise WarehouseError("manager_head_obs needs manager_credit=worker (its values are per worker); "
                                  "with manager_credit=joint leave manager_head_obs unset or false")
+        if self.zone_distance_features and self.hierarchical and not self.manager_head_obs:
+            raise WarehouseError("zone_distance_features needs the worker-aware zone heads (manager_head_obs, "
+                                 "the default with manager_credit=worker): the paper's plain heads have no worker row")
         if not 0.0 <= self.gamma <= 1.0 or not 0.0 <= self.gae_lambda <= 1.0:
             raise WarehouseError("gamma and gae_lambda must lie in [0, 1]")
 

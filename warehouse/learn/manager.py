@@ -34,6 +34,17 @@ def zone_mask(mask: np.ndarray, table: np.ndarray) -> np.ndarray:
     return (mask.astype(np.float32) @ table) > 0
 
 
+def zone_distances(dist: np.ndarray, mask: np.ndarray, table: np.ndarray) -> np.ndarray:
+    """Distance from each worker to the nearest location of each zone that its mask allows.
+
+    dist [N, A] (the worker's row of the env's distance table, in [0, 1]), mask bool [N, A],
+    table = ``zone_table`` [A, Z] -> float32 [N, Z]; a zone with no valid location gets 1 (the
+    farthest; the zone mask keeps the manager from choosing it anyway).
+    """
+    inside = mask[:, :, None] & (table[None] > 0)                  # [N, A, Z]
+    return np.where(inside, dist[:, :, None], np.float32(1.0)).min(1).astype(np.float32)
+
+
 def restrict_to_zone(mask: np.ndarray, action_zone: np.ndarray, zone: np.ndarray,
                      keep_noop: bool = False) -> np.ndarray:
     """Worker mask inside its goal: env mask AND (action in zone); the no-op (zone -1) only if kept."""

@@ -18,7 +18,7 @@ from torch import nn
 from warehouse.envs.distances import ActionDistances
 from warehouse.errors import WarehouseError
 from warehouse.learn.config import TrainConfig
-from warehouse.learn.manager import one_hot, restrict_to_zone, zone_mask, zone_table
+from warehouse.learn.manager import one_hot, restrict_to_zone, zone_distances, zone_mask, zone_table
 from warehouse.learn.networks import ManagerNet, RowGroups, RunningNorm, WorkerNets, sample_masked
 
 
@@ -78,6 +78,8 @@ class ActStep:
     zones: dict[str, np.ndarray] = field(default_factory=dict)
     # hierarchical: per env that got a manager decision: (env, manager obs, zones [W], zone mask [W, Z])
     decisions: list[tuple[int, np.ndarray, np.ndarray, np.ndarray]] = field(default_factory=list)
+    # zone distance features: each choosing row's distance to the nearest valid location per zone [N, Z]
+    zone_dist: dict[str, np.ndarray] = field(default_factory=dict)
 
 
 class Learner(nn.Module):
@@ -88,33 +90,37 @@ class Learner(nn.Module):
         self.goal_noop = cfg.goal_noop
         self.n_choices = spec.n_zones + 1
         extra = self.n_choices if self.hierarchical else 0
-        self.distances = self._distances(cfg, spec)
-        table_shape = None if self.distances is None else tuple(self.distances.table.shape)
+        # Distance features of the workers' actors (worker_distances) and of the manager's zone heads
+        # (zone_distances) read agents' positions through one ActionDistances.
+        self.worker_distances = cfg.distance_features
+        self.zone_distances = self.hierarchical and cfg.zone_distance_features
+        self.distances = self._distances(spec) if self.worker_distances or self.zone_distances else None
+        table_shape = tuple(self.distances.table.shape) if self.worker_distances else None
         self.workers = nn.ModuleDict({
             k: WorkerNets(1 if cfg.sharing == "shared" else spec.n_agents[k], spec.obs_dim[k] + extra,
                           spec.n_actions[k], cfg.worker_hidden, distance_table_shape=table_shape)
             for k in spec.kinds})
-        if self.distances is not None:
+        if self.worker_distances:
             for k in spec.kinds:
                 self.workers[k].actor.set_table(self.distances.table)
         worker_obs = ({k: (spec.n_agents[k], spec.obs_dim[k]) for k in spec.kinds}
                       if cfg.manager_head_obs else None)
         self.manager = (ManagerNet(spec.manager_obs_dim, sum(spec.n_agents.values()), self.n_choices,
                                    cfg.manager_hidden, per_worker_values=cfg.manager_credit == "worker",
-                                   worker_obs=worker_obs)
+                                   worker_obs=worker_obs, zone_distances=self.zone_distances)
                         if self.hierarchical else None)
+        if self.zone_distances:   # the zone heads' own copy of the table, so a checkpoint carries it
+            self.register_buffer("zone_distance_table", torch.from_numpy(np.array(self.distances.table, np.float32)))
         self.obs_norm = nn.ModuleDict({k: RunningNorm(spec.obs_dim[k], cfg.obs_norm) for k in spec.kinds})
         self.manager_norm = RunningNorm(spec.manager_obs_dim, cfg.obs_norm) if self.hierarchical else None
         self.action_zone = {k: np.asarray(spec.action_zone[k], np.int64) for k in spec.kinds}
         self.zone_tables = {k: zone_table(self.action_zone[k], self.n_choices) for k in spec.kinds}
 
     @staticmethod
-    def _distances(cfg: TrainConfig, spec: EnvSpec) -> ActionDistances | None:
-        if not cfg.distance_features:
-            return None
+    def _distances(spec: EnvSpec) -> ActionDistances:
         if spec.distances is None:
-            raise WarehouseError("distance_features needs an env with action_distances() (the GTP and PTG envs "
-                                 "have it); this env has none: leave distance_features off")
+            raise WarehouseError("distance_features and zone_distance_features need an env with action_distances() "
+                                 "(the GTP and PTG envs have it); this env has none: leave them off")
         meta = spec.distances
         table = (spec.distance_table if spec.distance_table is not None
                  else np.zeros(meta["table_shape"], np.float32))   # a checkpoint's state dict fills it
@@ -126,7 +132,7 @@ class Learner(nn.Module):
     def worker_row_dim(self, kind: str) -> int:
         """Width of a stored worker row: observation, goal one-hot (h*), position id (distance features)."""
         return (self.spec.obs_dim[kind] + (self.n_choices if self.hierarchical else 0)
-                + (1 if self.distances is not None else 0))
+                + (1 if self.worker_distances else 0))
 
     # ---- observation normalisation (raw observations are stored; networks see normalised ones) ----
     def normalise_worker(self, kind: str, x: np.ndarray) -> np.ndarray:
@@ -187,7 +193,7 @@ class Learner(nn.Module):
             if aware or self.workers[k].actor.members > 1:   # only per-agent networks need rows grouped by agent
                 groups[k] = RowGroups(i, self.spec.n_agents[k])
         if self.hierarchical:
-            self._assign_zones(step, mask, normed, groups, manager_obs, rng, greedy)
+            self._assign_zones(step, obs, mask, normed, groups, manager_obs, rng, greedy)
         for k in kinds:
             e, i = step.rows[k]
             o, m, x = obs[k][e, i], mask[k][e, i], normed[k]
@@ -196,7 +202,7 @@ class Learner(nn.Module):
                 goal = one_hot(z, self.n_choices)
                 o, x = np.concatenate([o, goal], -1), np.concatenate([x, goal], -1)
                 m = restrict_to_zone(m, self.action_zone[k], z, keep_noop=self.goal_noop)
-            if self.distances is not None:   # the position rides at the end of the row, raw
+            if self.worker_distances:   # the position rides at the end of the row, raw
                 pos = self.distances.positions(k, o[:, :self.spec.obs_dim[k]]).astype(np.float32)[:, None]
                 o, x = np.concatenate([o, pos], -1), np.concatenate([x, pos], -1)
             step.obs_rows[k], step.mask_rows[k] = o, m
@@ -211,7 +217,13 @@ class Learner(nn.Module):
             step.actions[k] = actions
         return step
 
-    def _assign_zones(self, step: ActStep, mask, normed, groups, manager_obs, rng, greedy) -> None:
+    def zone_distance_rows(self, kind: str, obs: np.ndarray, mask: np.ndarray) -> np.ndarray:
+        """Raw worker observations [N, obs_dim] and env masks [N, A] -> distance to each zone's nearest
+        valid location [N, Z] (the zone heads' extra input)."""
+        table = self.zone_distance_table.numpy()
+        return zone_distances(table[self.distances.positions(kind, obs)], mask, self.zone_tables[kind])
+
+    def _assign_zones(self, step: ActStep, obs, mask, normed, groups, manager_obs, rng, greedy) -> None:
         kinds = self.spec.kinds
         chooser_all = np.concatenate([step.choosers[k] for k in kinds], 1)          # [K, W]
         envs = np.flatnonzero(chooser_all.any(1))
@@ -237,7 +249,12 @@ class Learner(nn.Module):
                 if e.size:
                     j = np.searchsorted(envs, e)   # the row's env among those the manager decides for
                     x = np.concatenate([feats[j], normed[k]], -1)
-                    logits = groups[k].run(self.manager.kind_heads[k], x)
+                    zd = None
+                    if self.zone_distances:
+                        zd = self.zone_distance_rows(k, obs[k][e, i], mask[k][e, i])
+                        step.zone_dist[k] = zd
+                        x = np.concatenate([x, zd], -1)
+                    logits = self.manager.zone_logits(groups[k].run(self.manager.kind_heads[k], x), zd)
                     z[j, offset + i] = sample_masked(logits, zmask[j, offset + i], rng, greedy)
                 offset += self.spec.n_agents[k]
         offset = 0

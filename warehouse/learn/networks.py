@@ -179,11 +179,18 @@ class ManagerNet(nn.Module):
     (stacked per worker, as the workers' networks are), and so does its value. A plain head
     must find its worker's position among every agent's in the trunk; a worker-aware head has
     it at hand. Worker-aware heads go with per-worker credit (their values are per worker).
+
+    ``zone_distances``: a worker-aware head also reads the distance from its worker to the
+    nearest valid location of each zone (``manager.zone_distances``), and adds to zone z's
+    logit ``g_1 d_z + g_2 sqrt(d_z) + g_3 d_z^2`` with gates g from the head, as the
+    workers' ``DistanceActor`` does per location; ``zone_logits`` applies them.
     """
+
+    BASIS = DistanceActor.BASIS
 
     def __init__(self, obs_dim: int, n_workers: int, n_choices: int, hidden: tuple[int, ...],
                  per_worker_values: bool = False, worker_obs: dict[str, tuple[int, int]] | None = None,
-                 head_hidden: int = 64):
+                 head_hidden: int = 64, zone_distances: bool = False):
         super().__init__()
         layers: list[nn.Module] = []
         fan_in = obs_dim
@@ -196,10 +203,16 @@ class ManagerNet(nn.Module):
         self.trunk = nn.Sequential(*layers)
         self.n_workers, self.n_choices = n_workers, n_choices
         self.worker_aware = worker_obs is not None
+        self.zone_distances = zone_distances
+        if zone_distances and not self.worker_aware:
+            raise ValueError("zone distances need worker-aware heads")
         if self.worker_aware:
-            self.kind_heads = nn.ModuleDict({k: StackedMLP(n, [fan_in + d, head_hidden, n_choices], 0.01)
-                                             for k, (n, d) in worker_obs.items()})
-            self.kind_values = nn.ModuleDict({k: StackedMLP(n, [fan_in + d, head_hidden, 1], 1.0)
+            extra_in = n_choices if zone_distances else 0
+            extra_out = self.BASIS if zone_distances else 0
+            self.kind_heads = nn.ModuleDict({
+                k: StackedMLP(n, [fan_in + d + extra_in, head_hidden, n_choices + extra_out], 0.01)
+                for k, (n, d) in worker_obs.items()})
+            self.kind_values = nn.ModuleDict({k: StackedMLP(n, [fan_in + d + extra_in, head_hidden, 1], 1.0)
                                               for k, (n, d) in worker_obs.items()})
             return
         self.heads = nn.Linear(fan_in, n_workers * n_choices)
@@ -216,7 +229,17 @@ class ManagerNet(nn.Module):
         logits = self.heads(h).view(-1, self.n_workers, self.n_choices)
         return logits, self.value_head(h).squeeze(-1)
 
-    # Worker-aware heads take [trunk features, the worker's normalised observation] (model.py, trainer.py).
+    # Worker-aware heads take [trunk features, the worker's normalised observation (, its zone distances)]
+    # (model.py, trainer.py).
+
+    def zone_logits(self, out, zone_dist):
+        """A worker-aware head's output [N, Z (+ BASIS gates)] -> zone logits [N, Z]; numpy or torch alike.
+        ``zone_dist`` [N, Z] in [0, 1] is used only with zone distances."""
+        if not self.zone_distances:
+            return out
+        z, d = self.n_choices, zone_dist
+        return (out[..., :z] + out[..., z:z + 1] * d + out[..., z + 1:z + 2] * d ** 0.5
+                + out[..., z + 2:z + 3] * (d * d))
 
 
 class RunningNorm(nn.Module):

@@ -142,8 +142,11 @@ class Trainer:
         self.mbuf = ManagerBuffer(cfg.gamma) if joint else None
         # Worker credit: one goal buffer per kind; a goal's observation is the manager's (plus, for
         # worker-aware heads, the worker's own), its mask the zone mask, its action the zone.
+        # Zone distance features ride at the end of a goal's observation.
         self.hbufs = ({k: KindBuffer(cfg.envs, self.spec.n_agents[k], self.spec.manager_obs_dim
-                                     + (self.spec.obs_dim[k] if cfg.manager_head_obs else 0), self.model.n_choices)
+                                     + (self.spec.obs_dim[k] if cfg.manager_head_obs else 0)
+                                     + (self.model.n_choices if self.model.zone_distances else 0),
+                                     self.model.n_choices)
                        for k in self.spec.kinds} if cfg.hierarchical and not joint else None)
         self.head_offset = dict(zip(self.spec.kinds, np.cumsum([0] + [self.spec.n_agents[k] for k in self.spec.kinds])))
         self.rollout_steps = 0
@@ -262,6 +265,8 @@ class Trainer:
                 zmask = np.stack([by_env[env][1][h] for env, h in zip(e.tolist(), heads.tolist())])
                 if self.cfg.manager_head_obs:
                     x = np.concatenate([x, step.obs_rows[k][:, :self.spec.obs_dim[k]]], -1)
+                if self.model.zone_distances:
+                    x = np.concatenate([x, step.zone_dist[k]], -1)
                 self.hbufs[k].close_rows(e, i, x)
                 self.hbufs[k].open_rows(e, i, x, zmask, step.zones[k][e, i])
             return {}
@@ -381,10 +386,15 @@ class Trainer:
             logits, values = manager(mobs)
             rows, head = torch.arange(len(agent)), agent + int(self.head_offset[kind])
             return logits[rows, head], values[rows, head]
-        x = torch.cat([manager.trunk(mobs), torch.from_numpy(self.model.normalise_worker(kind, obs[:, mdim:]))], -1)
+        wend = mdim + self.spec.obs_dim[kind]
+        parts = [manager.trunk(mobs), torch.from_numpy(self.model.normalise_worker(kind, obs[:, mdim:wend]))]
+        zone_dist = None
+        if manager.zone_distances:
+            zone_dist = torch.from_numpy(np.ascontiguousarray(obs[:, wend:], np.float32))
+            parts.append(zone_dist)
         groups = RowGroups(agent, self.spec.n_agents[kind])
-        padded = groups.pack(x)   # the zone head and the value read the same rows
-        return (groups.unpack(manager.kind_heads[kind](padded)) if logits else None,
+        padded = groups.pack(torch.cat(parts, -1))   # the zone head and the value read the same rows
+        return (manager.zone_logits(groups.unpack(manager.kind_heads[kind](padded)), zone_dist) if logits else None,
                 groups.unpack(manager.kind_values[kind](padded)).squeeze(-1))
 
     def _manager_head_loss(self, kind: str, data: dict[str, np.ndarray], entropy_coef: float):
