@@ -145,6 +145,26 @@ def test_training_runs_join_their_layouts_column_whatever_their_folder_is_called
     assert [(r.layout, r.algo, r.seed) for r in recs] == [("ptg_small", "iac", 9)]
 
 
+def test_runs_with_options_beyond_the_paper_get_their_own_rows(tmp_path):
+    # The same algo with and without distance features must not pool into one cell.
+    root = tmp_path / "results"
+    shutil.copytree(TINY / "gtp_small" / "hseac", root / "gtp_small" / "hseac")
+    for seed, flags in ((0, {"distance_features": True}),
+                        (1, {"distance_features": True, "zone_distance_features": True})):
+        run = root / "gtp_small" / "hseac" / f"seed_{seed}"
+        config = json.loads((run / "config.json").read_text())
+        (run / "config.json").write_text(json.dumps({**config, **flags}))
+    recs = report.load_results([root])
+    assert sorted((r.algo, r.seed) for r in recs) == [("hseac", 2), ("hseac+dist", 0), ("hseac+dist+zone", 1)]
+    t = report.build_report([root], reps=REPS).table
+    assert t.algos == ["hseac", "hseac+dist", "hseac+dist+zone"]
+    assert t.cell("hseac+dist", "gtp_small").point == pytest.approx(_finals("gtp_small", "hseac")[0])
+    assert table.algo_label("hseac+dist+zone") == "HSEAC +dist +zone"
+    assert table.variant_of("iac", {"distance_features": True, "zone_distance_features": True}) == "iac+dist"
+    assert table.ordered({"hseac+dist", "fm", "iac", "iac+dist", "hseac"}, table.ALGO_ORDER) == [
+        "fm", "iac", "iac+dist", "hseac", "hseac+dist"]
+
+
 def test_cli_prints_the_table_and_writes_the_folder(tmp_path, capsys):
     assert main(["report", str(TINY), "--reps", "300"]) == 0
     text = capsys.readouterr().out

@@ -7,8 +7,7 @@
 # Phase 2: the learners, through benchmarks/results/train_learning.sh (10,000-episode runs bounded by time,
 #          lr 1e-3; see that script for the job list). Every phase is bounded by `timeout` and resumes
 #          when this script is rerun (learners checkpoint on SIGTERM).
-# Phase 3: the report over both, and a compact copy of the run folders (no checkpoints) that the
-#          committed report can be rebuilt from.
+# Phase 3: a compact copy of the run folders (no checkpoints; committed), and the report built from it.
 set -u
 WAREHOUSE=${WAREHOUSE:-"python -m warehouse"}   # or the installed `warehouse` script
 
@@ -40,20 +39,11 @@ echo "table1: learner runs exit $?"
 fi
 has report || exit 0
 
-# 3. report from whatever there is (unfinished learner runs are scored on their last 50 episodes, marked *)
-$WAREHOUSE report "$OUT" "$LEARN" -o "$REPORT" --include-partial
+# 3. a compact copy of the run folders, then the report from it (unfinished learner runs are scored on
+# their last 50 episodes, marked *). compact_runs.sh overwrites what it copies and keeps the rest, so
+# runs whose git-ignored folders are gone still count as they were copied.
+sh benchmarks/results/compact_runs.sh "$OUT" "$COMPACT/table1"
+sh benchmarks/results/compact_runs.sh "$LEARN" "$COMPACT/learn"
+$WAREHOUSE report "$COMPACT/table1" "$COMPACT/learn" -o "$REPORT" --include-partial
 echo "table1: report exit $?"
-rm -rf "$COMPACT"
-mkdir -p "$COMPACT/table1" "$COMPACT/learn"
-for pair in "$OUT:table1" "$LEARN:learn"; do
-    src=${pair%%:*}; dst=$(cd "$COMPACT/${pair##*:}" && pwd)
-    (cd "$src" && find . \( -name progress.csv -o -name final.json -o -name config.json -o -name spec.json \
-        -o -name error.txt -o -name sweep.json \) -exec cp --parents {} "$dst/" \;)
-done
-# learner progress files: only the columns the report and the curves read (10,000 rows each)
-find "$COMPACT/learn" -name progress.csv | while read -r f; do
-    awk -F, '{ sub(/\r$/, "") } NR == 1 { for (i = 1; i <= NF; i++) col[$i] = i }
-             { print $col["episode"] "," $col["env_steps"] "," $col["pick_rate"] "," $col["entropy"] "," $col["manager_entropy"] }' \
-        "$f" > "$f.tmp" && mv "$f.tmp" "$f"
-done
 echo "table1: done $(date -u +%FT%TZ); report in $REPORT, run files in $COMPACT"

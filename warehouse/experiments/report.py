@@ -3,7 +3,8 @@
 ``load_results(roots)`` finds every run folder under the roots (any folder with a
 ``final.json``, ``progress.csv``, ``spec.json`` or ``config.json``), identified as
 ``<layout>/<algo>/seed_<s>`` by its ``spec.json`` (written by the sweep) or else
-its path. A run's score is ``final.json``'s ``pick_rate_final`` (the mean of its
+its path; a learner run with options beyond the paper gets its own row
+(``hseac+dist``, ``table.variant_of``). A run's score is ``final.json``'s ``pick_rate_final`` (the mean of its
 last 50 episodes, per the run-folder contract); with ``last=K`` it is recomputed
 from the last K rows of ``progress.csv``. Unfinished runs are left out of the
 table unless ``include_partial`` (then their progress so far counts, flagged).
@@ -36,7 +37,7 @@ from warehouse.experiments.runners import (
     read_json,
     read_progress,
 )
-from warehouse.experiments.table import algo_label, layout_label
+from warehouse.experiments.table import algo_label, layout_label, variant_of
 
 RUN_FILES = ("final.json", "progress.csv", "spec.json", "config.json")
 _SEED_DIR = re.compile(r"^seed_(\d+)$")
@@ -63,14 +64,15 @@ class RunRecord:
 
 
 def _identify(folder: Path) -> tuple[str, str, int] | None:
+    # A learner run's options beyond the paper (distance features) make it its own row: variant_of.
+    config = read_json(folder / "config.json") or {}
     spec = read_json(folder / "spec.json")
     if spec and {"algo", "layout", "seed"} <= spec.keys():
-        return str(spec["algo"]).lower(), layout_key(str(spec["layout"])), int(spec["seed"])
+        return variant_of(str(spec["algo"]).lower(), config), layout_key(str(spec["layout"])), int(spec["seed"])
     # A run's own config names its layout, so runs of one layout land in one column whatever the
     # folders around them are called (e.g. train_learning.sh's <layout>_lr<lr>/<algo>/seed_<s>).
-    config = read_json(folder / "config.json") or {}
     if {"algo", "layout", "seed"} <= config.keys() and config["layout"]:
-        return str(config["algo"]).lower(), layout_key(str(config["layout"])), int(config["seed"])
+        return variant_of(str(config["algo"]).lower(), config), layout_key(str(config["layout"])), int(config["seed"])
     m = _SEED_DIR.match(folder.name)
     if m and folder.parent != folder and folder.parent.parent != folder.parent:
         return folder.parent.name.lower(), folder.parent.parent.name, int(m.group(1))

@@ -70,8 +70,23 @@ class Record(Protocol):
     score: float | None    # the run's final pick rate; None when it has none
 
 
+# Learner options beyond the paper that make a run a different row of the table ("hseac+dist"),
+# so that runs with and without them never pool into one cell: (config field, suffix, h* only).
+VARIANT_FLAGS: tuple[tuple[str, str, bool], ...] = (("distance_features", "dist", False),
+                                                    ("zone_distance_features", "zone", True))
+
+
+def variant_of(algo: str, config: dict) -> str:
+    """``algo`` plus a ``+suffix`` for each variant option the run's config.json turns on."""
+    suffixes = [suffix for name, suffix, hier_only in VARIANT_FLAGS
+                if config.get(name) and (algo.startswith("h") or not hier_only)]
+    return "+".join([algo, *suffixes])
+
+
 def algo_label(algo: str) -> str:
-    return ALGO_LABEL.get(algo, algo.upper())
+    """``hseac`` -> ``HSEAC``; a variant ``hseac+dist`` -> ``HSEAC +dist``."""
+    base, *suffixes = algo.split("+")
+    return " ".join([ALGO_LABEL.get(base, base.upper()), *("+" + s for s in suffixes)])
 
 
 def layout_label(layout: str) -> str:
@@ -84,8 +99,11 @@ def layout_label(layout: str) -> str:
 
 
 def ordered(values: Iterable[str], order: tuple[str, ...]) -> list[str]:
-    vals = set(values)
-    return [v for v in order if v in vals] + sorted(vals - set(order))
+    """In ``order``; a variant (``base+suffix``) right after its base; the unknown last, by name."""
+    def key(v: str) -> tuple[int, str]:
+        base = v.split("+", 1)[0]
+        return (order.index(base) if base in order else len(order), "" if v == base else v)
+    return sorted(set(values), key=key)
 
 
 def ordered_layouts(values: Iterable[str]) -> list[str]:
