@@ -23,12 +23,15 @@ from pathlib import Path
 
 import numpy as np
 
+from warehouse.experiments.table import ALGO_ORDER, algo_label, ordered, variant_of
+
 
 def load_run(folder: Path) -> tuple[str, int, np.ndarray, bool]:
+    """(algo with its variant suffixes, e.g. hseac+dist; seed; pick rate per episode; finished?)"""
     cfg = json.loads((folder / "config.json").read_text())
     with open(folder / "progress.csv", newline="") as fh:
         rates = np.array([float(r["pick_rate"]) for r in csv.DictReader(fh)])
-    return cfg["algo"], int(cfg["seed"]), rates, (folder / "final.json").exists()
+    return variant_of(cfg["algo"], cfg), int(cfg["seed"]), rates, (folder / "final.json").exists()
 
 
 def trailing_mean(x: np.ndarray, w: int) -> np.ndarray:
@@ -59,7 +62,8 @@ def main() -> int:
         print("no runs with progress.csv", file=sys.stderr)
         return 1
     baselines = {b.split("=")[0]: float(b.split("=")[1]) for b in args.baseline}
-    order = [a for a in ("iac", "snac", "seac", "hiac", "hsnac", "hseac") if a in runs]
+    order = ordered(runs, ALGO_ORDER)      # a variant (hseac+dist) right after its algo
+    w = max(6, *(len(a) for a in order))  # column width
 
     curves, finals = {}, {}
     for algo in order:
@@ -71,27 +75,27 @@ def main() -> int:
     lines = [f"# {' '.join(sys.argv)}",
              f"# final = mean pick rate of each run's last {args.window} episodes; mean ± sd over seeds; "
              f"curves smoothed over {args.smooth} episodes",
-             f"{'algo':6} {'seeds':>5} {'episodes':>15} {'final':>16} {'per seed':40}"]
+             f"{'algo':{w}} {'seeds':>5} {'episodes':>15} {'final':>16} {'per seed':40}"]
     for name, value in baselines.items():
-        lines.append(f"{name:6} {'':>5} {'':>15} {value:>16.2f}")
+        lines.append(f"{name:{w}} {'':>5} {'':>15} {value:>16.2f}")
     for algo in order:
         eps = [len(r) for _, r, _ in runs[algo]]
         f = finals[algo]
         sd = f.std(ddof=1) if len(f) > 1 else 0.0
         per = ", ".join(f"s{s}:{v:.1f}{'' if d else '*'}" for (s, _, d), v in zip(runs[algo], f))
         eps_s = f"{min(eps)}-{max(eps)}" if min(eps) != max(eps) else str(eps[0])
-        lines.append(f"{algo:6} {len(f):>5} {eps_s:>15} {f.mean():>9.2f} ± {sd:5.2f} {per}")
+        lines.append(f"{algo:{w}} {len(f):>5} {eps_s:>15} {f.mean():>9.2f} ± {sd:5.2f} {per}")
         for name, value in baselines.items():
-            lines.append(f"{'':6} {'':>5} {'':>15} {'vs ' + name:>9} {100 * (f.mean() / value - 1):+6.1f}%")
+            lines.append(f"{'':{w}} {'':>5} {'':>15} {'vs ' + name:>9} {100 * (f.mean() / value - 1):+6.1f}%")
     lines.append("# reach: first episode where the row's smoothed mean curve reaches the column's final value")
-    lines.append(f"{'reach':6} " + " ".join(f"{a:>8}" for a in order))
+    lines.append(f"{'reach':{w}} " + " ".join(f"{a:>{w}}" for a in order))
     for a in order:
         mean_curve = curves[a].mean(0)
         cells = []
         for b in order:
             hit = np.flatnonzero(mean_curve >= finals[b].mean())
-            cells.append(f"{int(hit[0]) + 1:>8}" if hit.size else f"{'never':>8}")
-        lines.append(f"{a:6} " + " ".join(cells))
+            cells.append(f"{int(hit[0]) + 1:>{w}}" if hit.size else f"{'never':>{w}}")
+        lines.append(f"{a:{w}} " + " ".join(cells))
     lines.append("# (* = run not finished: its budget was cut)")
     text = "\n".join(lines)
     print(text)
@@ -108,7 +112,7 @@ def main() -> int:
         for algo in order:
             sm = curves[algo]
             x = np.arange(1, sm.shape[1] + 1)
-            line, = ax.plot(x, sm.mean(0), label=f"{algo.upper()} ({sm.shape[0]} seed{'s' if sm.shape[0] > 1 else ''})",
+            line, = ax.plot(x, sm.mean(0), label=f"{algo_label(algo)} ({sm.shape[0]} seed{'s' if sm.shape[0] > 1 else ''})",
                             ls="-" if algo.startswith("h") else "--")
             if sm.shape[0] > 1:
                 ax.fill_between(x, sm.min(0), sm.max(0), color=line.get_color(), alpha=0.15)
