@@ -13,6 +13,8 @@ WAREHOUSE=${WAREHOUSE:-"python -m warehouse"}   # or the installed `warehouse` s
 
 OUT=${OUT:-results/table1}                                  # heuristic run folders (git-ignored)
 LEARN=${LEARN:-results/learn}                               # learner run folders (git-ignored)
+# runs with options beyond the paper (distance features, zone distance features): rows of their own ("HSEAC +dist +zone")
+VARIANTS=${VARIANTS:-"learn_distance learn_zone"}           # folders under results/, as train_learning.sh's OUT
 REPORT=${REPORT:-benchmarks/results/table1_report}         # committed report
 COMPACT=${COMPACT:-benchmarks/results/table1_runs}         # committed small files of every run
 HEUR_EPISODES=${HEUR_EPISODES:-50}
@@ -44,6 +46,12 @@ has report || exit 0
 # runs whose git-ignored folders are gone still count as they were copied.
 sh benchmarks/results/compact_runs.sh "$OUT" "$COMPACT/table1"
 sh benchmarks/results/compact_runs.sh "$LEARN" "$COMPACT/learn"
-$WAREHOUSE report "$COMPACT/table1" "$COMPACT/learn" -o "$REPORT" --include-partial
+sources="$COMPACT/table1 $COMPACT/learn"
+for v in $VARIANTS; do
+    sh benchmarks/results/compact_runs.sh "results/$v" "$COMPACT/$v"
+    [ -d "$COMPACT/$v" ] && sources="$sources $COMPACT/$v"
+done
+# shellcheck disable=SC2086
+$WAREHOUSE report $sources -o "$REPORT" --include-partial
 echo "table1: report exit $?"
 echo "table1: done $(date -u +%FT%TZ); report in $REPORT, run files in $COMPACT"
