@@ -66,8 +66,7 @@ def main() -> int:
     p.add_argument("--cache", default="results/eval_final")
     p.add_argument("--out", default=None)
     p.add_argument("--no-greedy", action="store_true",
-                   help="sampled play only: on PTG a greedy policy can stall (every agent's most probable action is "
-                        "the no-op) until the episode's 24 h time cap, which takes long and means nothing")
+                   help="sampled play only (half the evaluation time)")
     args = p.parse_args()
     runs_dir = Path(args.runs)
     # keyed by the run set's whole path: two sets may share a folder name (results/learn/gtp_small_lr1e-3 and

@@ -313,20 +313,26 @@ def test_act_batch_evaluates_only_deciding_agents(tmp_path):
 
     run_toy(toy_config("hseac", episodes=2), tmp_path)
     policy = load_policy(tmp_path / "checkpoints/latest.pt", greedy=True)
+    twin = load_policy(tmp_path / "checkpoints/latest.pt", greedy=True)
     env = ToyEnv()
     b = env.reset(seed=3)
     policy.reset(env, seed=3)
-    busy_seen = 0
+    twin.reset(env, seed=3)
+    busy_seen = compared = 0
     while not b.done:
         actions = policy_actions(policy, b)
-        everyone = policy.act(b.obs, b.mask)       # greedy: the same choice for every deciding agent
+        everyone = twin.act(b.obs, b.mask)       # greedy: the same choice for every deciding agent
+        # unless every deciding agent's greedy choice is the no-op: the stall guard may then move one
+        guarded = all(np.all(everyone[k][b.deciding[k]] == 0) for k in env.kinds)
         for k in env.kinds:
             busy = ~b.deciding[k]
             busy_seen += int(busy.sum())
             assert np.all(actions[k][busy] == 0)
-            assert np.array_equal(actions[k][~busy], everyone[k][~busy])
+            if not guarded:
+                assert np.array_equal(actions[k][~busy], everyone[k][~busy])
+        compared += not guarded
         b = env.step(actions)
-    assert busy_seen > 0
+    assert busy_seen > 0 and compared > 0
 
 
 class NotATensor:  # a pickled object: refused by weights_only loading
@@ -396,3 +402,56 @@ def test_env_worker_processes_give_the_same_run(tmp_path):
     run_toy(toy_config("hseac", episodes=4, envs=3, env_workers=2), tmp_path / "workers")
     assert_same_params(params(tmp_path / "inproc/checkpoints/latest.pt"), params(tmp_path / "workers/checkpoints/latest.pt"))
     assert pick_rates(tmp_path / "inproc") == pick_rates(tmp_path / "workers")
+
+
+def test_greedy_policy_that_prefers_waiting_still_finishes_ptg_episodes():
+    # Every worker's no-op logit is raised far above the rest. Taken greedily on every step, the
+    # waits repeat (nothing is pending, 5 s pass, the same state comes back) until the time cap;
+    # the greedy policy retakes a repeated wait without the no-op, so the episode ends with every
+    # order done.
+    from warehouse.envs.api import policy_actions
+    from warehouse.envs.registry import make_env
+    from warehouse.learn.model import EnvSpec, Learner
+    from warehouse.learn.policy import TrainedPolicy
+
+    env = make_env(str(REPO / "tests" / "data" / "layouts" / "valid" / "ptg_tiny.json"), n_orders=6)
+    cfg = TrainConfig(layout="ptg_tiny", algo="iac")
+    model = Learner(cfg, EnvSpec.of(env))
+    with torch.no_grad():
+        for kind in env.kinds:
+            model.workers[kind].actor.biases[-1][..., 0] += 50.0
+
+    def episode(choose) -> tuple[list, dict]:
+        b = env.reset(seed=4)
+        trace = []
+        while not b.done:
+            actions = choose(b)
+            trace.append(({k: actions[k].tolist() for k in env.kinds},
+                          b"".join(b.obs[k].tobytes() for k in env.kinds)))
+            b = env.step(actions)
+        return trace, env.episode_summary()
+
+    rng = np.random.default_rng(0)
+
+    def always_greedy(b):
+        step = model.act({k: b.obs[k][None] for k in env.kinds}, {k: b.mask[k][None] != 0 for k in env.kinds},
+                         {k: b.deciding[k][None] for k in env.kinds}, lambda e: env.manager_obs(), rng, greedy=True)
+        return {k: step.actions[k][0] for k in env.kinds}
+
+    _, stalled = episode(always_greedy)
+    assert stalled["truncated"] and stalled["orders"] == 0
+
+    policy = TrainedPolicy(model, cfg, greedy=True)
+
+    def guarded(b):
+        return policy_actions(policy, b)
+
+    policy.reset(env, seed=4)
+    trace, finished = episode(guarded)
+    assert not finished["truncated"] and finished["orders"] == 6
+    waits = [all(a == 0 for k in env.kinds for a in acts[k]) for acts, _ in trace]
+    assert any(waits) and not all(waits)
+    # a wait that changed nothing (the same observations next step) is never repeated
+    assert not any(w0 and w1 and s0[1] == s1[1] for w0, w1, s0, s1 in zip(waits, waits[1:], trace, trace[1:]))
+    policy.reset(env, seed=4)
+    assert episode(guarded) == (trace, finished)   # deterministic: the same episode again

@@ -11,7 +11,12 @@ is treated as choosing (the env ignores the actions of busy agents; same
 actions, many more network rows). Hierarchical policies read ``env.manager_obs()`` from
 the env given to ``reset``. Actions are sampled from the policy, as during
 training (pick rates comparable with the training curves); ``greedy=True``
-takes the most probable action instead.
+takes the most probable action instead. One exception keeps greedy play from
+stalling: when every choosing agent waits (the no-op) and the observations are
+those of the previous such step, the wait changed nothing and, being
+deterministic, would repeat until the env's time cap (a PTG env passes 5 s per
+such step); that step is retaken with the no-op removed from the choosing
+agents' masks.
 """
 
 from __future__ import annotations
@@ -39,6 +44,7 @@ class TrainedPolicy:
         self.source = source
         self.rng = np.random.default_rng(0)
         self.env: Any = None
+        self._waited_on: dict[str, np.ndarray] | None = None   # observations of the last all-wait greedy step
 
     @property
     def name(self) -> str:
@@ -55,6 +61,7 @@ class TrainedPolicy:
                                  f"obs {spec.obs_dim}, actions {spec.n_actions}")
         self.env = env
         self.rng = np.random.default_rng(0 if seed is None else int(seed))
+        self._waited_on = None
 
     def act(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray],
             deciding: dict[str, np.ndarray] | None = None) -> dict[str, np.ndarray]:
@@ -70,11 +77,28 @@ class TrainedPolicy:
         with torch.no_grad():
             step = self.model.act(o, m, deciding, lambda e: self.env.manager_obs(), self.rng,
                                   greedy=self.greedy)
+            if self.greedy and everyone_waits(step.actions, step.choosers):
+                if self._waited_on is not None and all(np.array_equal(o[k], self._waited_on[k]) for k in kinds):
+                    moving = {k: m[k] & ~(step.choosers[k][..., None] & (np.arange(m[k].shape[-1]) == 0))
+                              for k in kinds}
+                    step = self.model.act(o, moving, deciding, lambda e: self.env.manager_obs(), self.rng,
+                                          greedy=True)
+                    self._waited_on = None
+                else:
+                    self._waited_on = {k: o[k].copy() for k in kinds}
+            else:
+                self._waited_on = None
         return {k: step.actions[k][0] for k in kinds}
 
     def act_batch(self, batch: Any) -> dict[str, np.ndarray]:
         """Actions for a StepBatch: only its deciding agents are evaluated."""
         return self.act(batch.obs, batch.mask, batch.deciding)
+
+
+def everyone_waits(actions: dict[str, np.ndarray], choosers: dict[str, np.ndarray]) -> bool:
+    """True when some agent chooses and every choosing agent took the no-op (action 0)."""
+    chose = [actions[k][choosers[k]] for k in choosers]
+    return sum(a.size for a in chose) > 0 and not any(np.any(a != 0) for a in chose)
 
 
 def load_policy(path: str | Path, *, greedy: bool = False, threads: int | None = None) -> TrainedPolicy:
