@@ -70,16 +70,20 @@ class Record(Protocol):
     score: float | None    # the run's final pick rate; None when it has none
 
 
-# Learner options beyond the paper that make a run a different row of the table ("hseac+dist"),
-# so that runs with and without them never pool into one cell: (config field, suffix, h* only).
-VARIANT_FLAGS: tuple[tuple[str, str, bool], ...] = (("distance_features", "dist", False),
-                                                    ("zone_distance_features", "zone", True))
+# Learner options that make a run a different row of the table ("hseac+dist"), so that runs with
+# and without them never pool into one cell: (config field, value that marks the variant, suffix,
+# h* only). A config.json without the field has the config's default, which is never a variant.
+VARIANT_FLAGS: tuple[tuple[str, object, str, bool], ...] = (
+    ("distance_features", True, "dist", False),
+    ("zone_distance_features", True, "zone", True),
+    ("goal_noop", False, "nowait", True),   # workers given a zone must move (the paper's goals)
+)
 
 
 def variant_of(algo: str, config: dict) -> str:
-    """``algo`` plus a ``+suffix`` for each variant option the run's config.json turns on."""
-    suffixes = [suffix for name, suffix, hier_only in VARIANT_FLAGS
-                if config.get(name) and (algo.startswith("h") or not hier_only)]
+    """``algo`` plus a ``+suffix`` for each variant option set in the run's config.json."""
+    suffixes = [suffix for name, marked, suffix, hier_only in VARIANT_FLAGS
+                if name in config and config[name] == marked and (algo.startswith("h") or not hier_only)]
     return "+".join([algo, *suffixes])
 
 
