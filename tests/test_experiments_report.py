@@ -164,6 +164,7 @@ def test_runs_with_options_beyond_the_paper_get_their_own_rows(tmp_path):
     assert table.variant_of("hiac", {"goal_noop": False, "distance_features": True}) == "hiac+dist+nowait"
     assert table.variant_of("hiac", {"goal_noop": True}) == table.variant_of("hiac", {}) == "hiac"
     assert table.variant_of("iac", {"goal_noop": False}) == "iac"   # flat learners have no goals
+    assert table.variant_of("iac", {"worker_noop": False, "distance_features": True}) == "iac+dist+nowait"
     assert table.ordered({"hseac+dist", "fm", "iac", "iac+dist", "hseac"}, table.ALGO_ORDER) == [
         "fm", "iac", "iac+dist", "hseac", "hseac+dist"]
 

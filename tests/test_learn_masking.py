@@ -52,3 +52,35 @@ def test_log_probs_and_entropy_ignore_masked_actions():
     assert ent.item() == pytest.approx(np.log(2.0))
     ent.sum().backward()
     assert torch.isfinite(logits.grad).all()
+
+
+def test_flat_workers_without_the_noop_always_move_when_they_choose():
+    from toy_env import ToyEnv
+    from warehouse.errors import WarehouseError
+    from warehouse.learn.config import TrainConfig
+    from warehouse.learn.model import EnvSpec, Learner
+
+    env = ToyEnv()
+    rng = np.random.default_rng(0)
+    counts = {}
+    for worker_noop in (True, False):
+        model = Learner(TrainConfig(algo="iac", worker_noop=worker_noop), EnvSpec.of(env))
+        with torch.no_grad():   # the no-op would win most draws
+            for kind in env.kinds:
+                model.workers[kind].actor.biases[-1][..., 0] += 5.0
+        waits = chosen = 0
+        for ep in range(3):
+            b = env.reset(seed=ep)
+            while not b.done:
+                step = model.act({k: b.obs[k][None] for k in env.kinds}, {k: (b.mask[k] != 0)[None] for k in env.kinds},
+                                 {k: b.deciding[k][None] for k in env.kinds}, lambda e: env.manager_obs(), rng)
+                for k in env.kinds:
+                    acts = step.actions[k][0][step.choosers[k][0]]
+                    waits += int((acts == 0).sum())
+                    chosen += acts.size
+                    assert not step.mask_rows[k][:, 0].any() if not worker_noop else step.mask_rows[k][:, 0].all()
+                b = env.step({k: step.actions[k][0] for k in env.kinds})
+        counts[worker_noop] = (waits, chosen)
+    assert counts[True][0] > counts[True][1] // 2 and counts[False][0] == 0 and counts[False][1] > 0
+    with pytest.raises(WarehouseError, match="goal_noop"):
+        TrainConfig(algo="hiac", worker_noop=False)

@@ -72,18 +72,21 @@ class Record(Protocol):
 
 # Learner options that make a run a different row of the table ("hseac+dist"), so that runs with
 # and without them never pool into one cell: (config field, value that marks the variant, suffix,
-# h* only). A config.json without the field has the config's default, which is never a variant.
-VARIANT_FLAGS: tuple[tuple[str, object, str, bool], ...] = (
-    ("distance_features", True, "dist", False),
-    ("zone_distance_features", True, "zone", True),
-    ("goal_noop", False, "nowait", True),   # workers given a zone must move (the paper's goals)
+# the learners it applies to: "all", "h" or "flat"). A config.json without the field has the
+# config's default, which is never a variant.
+VARIANT_FLAGS: tuple[tuple[str, object, str, str], ...] = (
+    ("distance_features", True, "dist", "all"),
+    ("zone_distance_features", True, "zone", "h"),
+    ("goal_noop", False, "nowait", "h"),       # workers given a zone must move (the paper's goals)
+    ("worker_noop", False, "nowait", "flat"),  # deciding workers must move
 )
 
 
 def variant_of(algo: str, config: dict) -> str:
     """``algo`` plus a ``+suffix`` for each variant option set in the run's config.json."""
-    suffixes = [suffix for name, marked, suffix, hier_only in VARIANT_FLAGS
-                if name in config and config[name] == marked and (algo.startswith("h") or not hier_only)]
+    kind = "h" if algo.startswith("h") else "flat"
+    suffixes = [suffix for name, marked, suffix, applies in VARIANT_FLAGS
+                if name in config and config[name] == marked and applies in ("all", kind)]
     return "+".join([algo, *suffixes])
 
 

@@ -46,6 +46,8 @@ class TrainConfig:
     seac_lambda: float = _f(1.0, "SEAC shared-experience loss weight (seac/hseac only)")
     goal_noop: bool = _f(True, "h*: a worker given a zone may also choose the no-op (the paper: only a location in the "
                                "zone; keeping the no-op learnt faster, see benchmarks/results/train_probes_gtp_small.txt)")
+    worker_noop: bool = _f(True, "flat learners (iac, snac, seac): a deciding worker may also choose the no-op, waiting "
+                                 "for the next event; off: it must pick a location (h*: --no-goal-noop)")
     manager_credit: str = _f("worker", "h*: 'joint' = the paper's eq. 1 as one reward for the manager's joint action, one "
                                        "value; 'worker' = the same reward split by goal: each head is credited with its "
                                        "own worker's goal returns against its own value head (less variance; sums to eq. 1)")
@@ -96,6 +98,9 @@ class TrainConfig:
         if self.zone_distance_features and self.hierarchical and not self.manager_head_obs:
             raise WarehouseError("zone_distance_features needs the worker-aware zone heads (manager_head_obs, "
                                  "the default with manager_credit=worker): the paper's plain heads have no worker row")
+        if not self.worker_noop and self.hierarchical:
+            raise WarehouseError("worker_noop is for the flat learners; an h* worker's no-op is goal_noop "
+                                 "(--no-goal-noop)")
         if not 0.0 <= self.gamma <= 1.0 or not 0.0 <= self.gae_lambda <= 1.0:
             raise WarehouseError("gamma and gae_lambda must lie in [0, 1]")
 

@@ -88,6 +88,7 @@ class Learner(nn.Module):
         self.spec = spec
         self.hierarchical = cfg.hierarchical
         self.goal_noop = cfg.goal_noop
+        self.worker_noop = cfg.worker_noop
         self.n_choices = spec.n_zones + 1
         extra = self.n_choices if self.hierarchical else 0
         # Distance features of the workers' actors (worker_distances) and of the manager's zone heads
@@ -202,6 +203,9 @@ class Learner(nn.Module):
                 goal = one_hot(z, self.n_choices)
                 o, x = np.concatenate([o, goal], -1), np.concatenate([x, goal], -1)
                 m = restrict_to_zone(m, self.action_zone[k], z, keep_noop=self.goal_noop)
+            elif not self.worker_noop:   # a choosing agent has a valid location, so its row keeps one
+                m = m.copy()
+                m[:, 0] = False
             if self.worker_distances:   # the position rides at the end of the row, raw
                 pos = self.distances.positions(k, o[:, :self.spec.obs_dim[k]]).astype(np.float32)[:, None]
                 o, x = np.concatenate([o, pos], -1), np.concatenate([x, pos], -1)
