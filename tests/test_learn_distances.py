@@ -184,3 +184,30 @@ def test_training_with_zone_distances_resumes_exactly_and_the_checkpoint_carries
 def test_zone_distances_need_the_worker_aware_heads():
     with pytest.raises(WarehouseError, match="worker-aware zone heads"):
         TrainConfig(algo="hiac", zone_distance_features=True, manager_head_obs=False)
+
+
+def test_distance_prior_starts_the_policy_near_the_nearest_location():
+    env = PTGEnv(load_layout("ptg/medium"))
+    b = _random_steps(env, 40, seed=2)
+    dist = env.action_distances()
+
+    def first_policy(prior):
+        model = Learner(TrainConfig(algo="iac", distance_features=True, distance_prior=prior), EnvSpec.of(env))
+        obs = b.obs["agv"]
+        rows = np.concatenate([obs, dist.positions("agv", obs).astype(np.float32)[:, None]], -1)
+        with torch.no_grad():
+            logits = model.workers["agv"].actor(torch.from_numpy(rows).unsqueeze(1))   # [agent, 1 row, A]
+        return model, logits[:, 0].numpy(), dist.table[dist.positions("agv", obs)]
+
+    _, flat, d = first_policy(0.0)
+    assert np.ptp(flat[:, 1:], axis=1).max() < 0.5           # the plain start: near uniform
+    model, logits, d = first_policy(50.0)
+    gap = logits[:, 1:] - flat[:, 1:]                         # the prior's part: -50 d, up to the tiny init noise
+    np.testing.assert_allclose(gap, -50.0 * d[:, 1:], atol=0.5)
+    hmodel = Learner(TrainConfig(algo="hseac", distance_features=True, zone_distance_features=True,
+                                 distance_prior=50.0), EnvSpec.of(env))
+    for k in env.kinds:
+        assert torch.all(hmodel.manager.kind_heads[k].biases[-1][..., hmodel.n_choices] == -50.0)
+        assert torch.all(hmodel.workers[k].actor.head.biases[-1][..., env.n_actions[k]] == -50.0)
+    with pytest.raises(WarehouseError, match="distance_features"):
+        TrainConfig(algo="iac", distance_prior=50.0)

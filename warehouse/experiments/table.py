@@ -19,9 +19,9 @@ import io
 import math
 import re
 import zlib
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -71,22 +71,23 @@ class Record(Protocol):
 
 
 # Learner options that make a run a different row of the table ("hseac+dist"), so that runs with
-# and without them never pool into one cell: (config field, value that marks the variant, suffix,
-# the learners it applies to: "all", "h" or "flat"). A config.json without the field has the
-# config's default, which is never a variant.
-VARIANT_FLAGS: tuple[tuple[str, object, str, str], ...] = (
-    ("distance_features", True, "dist", "all"),
-    ("zone_distance_features", True, "zone", "h"),
-    ("goal_noop", False, "nowait", "h"),       # workers given a zone must move (the paper's goals)
-    ("worker_noop", False, "nowait", "flat"),  # deciding workers must move
+# and without them never pool into one cell: (config field, test of its value that marks the
+# variant, suffix, the learners it applies to: "all", "h" or "flat"). A config.json without the
+# field has the config's default, which is never a variant.
+VARIANT_FLAGS: tuple[tuple[str, Callable[[Any], bool], str, str], ...] = (
+    ("distance_features", lambda v: v is True, "dist", "all"),
+    ("distance_prior", lambda v: bool(v), "prior", "all"),         # the distance gates start at -prior
+    ("zone_distance_features", lambda v: v is True, "zone", "h"),
+    ("goal_noop", lambda v: v is False, "nowait", "h"),            # workers given a zone must move (the paper's goals)
+    ("worker_noop", lambda v: v is False, "nowait", "flat"),       # deciding workers must move
 )
 
 
 def variant_of(algo: str, config: dict) -> str:
     """``algo`` plus a ``+suffix`` for each variant option set in the run's config.json."""
     kind = "h" if algo.startswith("h") else "flat"
-    suffixes = [suffix for name, marked, suffix, applies in VARIANT_FLAGS
-                if name in config and config[name] == marked and applies in ("all", kind)]
+    suffixes = [suffix for name, marks, suffix, applies in VARIANT_FLAGS
+                if name in config and marks(config[name]) and applies in ("all", kind)]
     return "+".join([algo, *suffixes])
 
 

@@ -61,6 +61,10 @@ class TrainConfig:
     lr_schedule: str = _f("constant", "constant | linear: the learning rate falls linearly to 0 at the last episode")
     distance_features: bool = _f(False, "workers' actors also score each location by its travel distance from the "
                                         "agent (the env's action_distances(); beyond the paper, see docs/learners.md)")
+    distance_prior: float = _f(0.0, "with distance features: the gates of the distance terms start at -this (logits per unit "
+                                    "of normalised distance) instead of 0, so the first policy already prefers near locations "
+                                    "(and near zones): 0 = the plain start; about 50 starts close to the NL heuristic on PTG "
+                                    "(beyond the paper, see docs/learners.md)")
     zone_distance_features: bool = _f(False, "h*: the manager's worker-aware zone heads also score each zone by the "
                                              "distance from the worker to its nearest valid location in that zone "
                                              "(beyond the paper, see docs/learners.md)")
@@ -98,6 +102,9 @@ class TrainConfig:
         if self.zone_distance_features and self.hierarchical and not self.manager_head_obs:
             raise WarehouseError("zone_distance_features needs the worker-aware zone heads (manager_head_obs, "
                                  "the default with manager_credit=worker): the paper's plain heads have no worker row")
+        if self.distance_prior and not self.distance_features:
+            raise WarehouseError("distance_prior sets the start of the distance features' gates: "
+                                 "turn on distance_features (--distance-features) or leave it at 0")
         if not self.worker_noop and self.hierarchical:
             raise WarehouseError("worker_noop is for the flat learners; an h* worker's no-op is goal_noop "
                                  "(--no-goal-noop)")

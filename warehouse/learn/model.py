@@ -110,12 +110,22 @@ class Learner(nn.Module):
                                    cfg.manager_hidden, per_worker_values=cfg.manager_credit == "worker",
                                    worker_obs=worker_obs, zone_distances=self.zone_distances)
                         if self.hierarchical else None)
+        if cfg.distance_prior:
+            self._start_distance_gates(-float(cfg.distance_prior))
         if self.zone_distances:   # the zone heads' own copy of the table, so a checkpoint carries it
             self.register_buffer("zone_distance_table", torch.from_numpy(np.array(self.distances.table, np.float32)))
         self.obs_norm = nn.ModuleDict({k: RunningNorm(spec.obs_dim[k], cfg.obs_norm) for k in spec.kinds})
         self.manager_norm = RunningNorm(spec.manager_obs_dim, cfg.obs_norm) if self.hierarchical else None
         self.action_zone = {k: np.asarray(spec.action_zone[k], np.int64) for k in spec.kinds}
         self.zone_tables = {k: zone_table(self.action_zone[k], self.n_choices) for k in spec.kinds}
+
+    @torch.no_grad()
+    def _start_distance_gates(self, value: float) -> None:
+        """Bias of the linear distance gate (d, not sqrt(d) or d^2) = value, in every actor and zone head."""
+        for k in self.spec.kinds:
+            self.workers[k].actor.head.biases[-1][..., self.spec.n_actions[k]] = value
+            if self.zone_distances:
+                self.manager.kind_heads[k].biases[-1][..., self.n_choices] = value
 
     @staticmethod
     def _distances(spec: EnvSpec) -> ActionDistances:
