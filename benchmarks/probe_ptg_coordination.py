@@ -1,0 +1,123 @@
+"""How much do simple picker-AGV coordination rules add to NL on PTG? A probe of the headroom above FM.
+
+    PYTHONPATH=. python benchmarks/probe_ptg_coordination.py --episodes 100 \
+        --out benchmarks/results/ptg_coordination_probe.txt
+
+NL (warehouse.heuristics.nearest) sends every deciding agent to its nearest allowed location.
+Under NL the pickers are the bottleneck on PTG Medium: busy (walking or picking) about 91% of the
+time, 8 s picking and about 8 s walking per line. A pick rate 10% above FM's needs about a quarter
+less walking per line. Two rules that use what a coordinating learner could see:
+
+* ``nl+agv``: an AGV picks the remaining line that minimises its own travel plus W times the walk of
+  the nearest picker to it (from where that picker stands, or is walking to);
+* ``nl+agv+picker``: besides, a free picker goes where the pick can start soonest: the later of its
+  own arrival and the AGV's, instead of the nearest location.
+
+Every policy plays the same seeded episodes (seed i for episode i), so the gains are paired.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from warehouse.compile import load_layout
+from warehouse.envs.ptg.env import PTGEnv
+from warehouse.heuristics import make_policy
+from warehouse.heuristics.nearest import NearestLocation
+
+
+class NearestPickerAware(NearestLocation):
+    """NL, but an AGV weighs each item line by its own travel + ``weight`` x the nearest picker's walk."""
+
+    def __init__(self, weight: float, soonest_pick: bool = False) -> None:
+        super().__init__()
+        self.weight, self.soonest_pick = weight, soonest_pick
+
+    def act(self, obs, mask):
+        out = super().act(obs, mask)
+        env, sim = self.env, self.env.sim
+        V = env.n_agents["agv"]
+        stands = np.where(sim.pk_tgt >= 0, sim.pk_tgt, sim.pk_loc)
+        picker_walk = self._from[stands].min(0)                  # [L] metres from the nearest picker
+        m = np.asarray(mask["agv"]) != 0
+        for v in range(V):
+            valid = m[v, 1:]
+            if not valid[env.layout.n_delivery:].any():          # delivering (or nothing to do): NL's choice
+                continue
+            score = np.where(valid, self._from[int(sim.cur[v])] + self.weight * picker_walk, np.inf)
+            out["agv"][v] = int(np.argmin(score)) + 1
+        if self.soonest_pick:
+            out["picker"] = self._soonest_picks(np.asarray(mask["picker"]) != 0)
+        return out
+
+    def _soonest_picks(self, m: np.ndarray) -> np.ndarray:
+        sim, V = self.env.sim, self.env.n_agents["agv"]
+        agv_there = np.full(sim.L, np.inf)                       # when an AGV targeting the location is there
+        for v in np.flatnonzero(sim.agv_tgt >= 0):
+            t = int(sim.agv_tgt[v])
+            agv_there[t] = min(agv_there[t], max(float(sim.agv_arrive_t[v]), sim.t))
+        agv_there = np.where(np.isfinite(agv_there), agv_there, sim.t)
+        actions = np.zeros(m.shape[0], np.int64)
+        taken = np.zeros(sim.L, bool)
+        for p in range(m.shape[0]):
+            valid = m[p, 1:] & ~taken
+            if not valid.any():
+                continue
+            arrive = sim.t + self._from[int(sim.cur[V + p])] / sim.p.picker_speed
+            loc = int(np.argmin(np.where(valid, np.maximum(arrive, agv_there), np.inf)))
+            actions[p] = loc + 1
+            taken[loc] = True
+        return actions
+
+
+def play(env: PTGEnv, policy, episodes: int) -> tuple[np.ndarray, np.ndarray]:
+    rates, walks = np.zeros(episodes), np.zeros(episodes)
+    for s in range(episodes):
+        b = env.reset(seed=s)
+        policy.reset(env, seed=s)
+        while not b.done:
+            b = env.step(policy.act(b.obs, b.mask))
+        summary = env.episode_summary()
+        rates[s], walks[s] = summary["pick_rate"], summary["picker_distance_m"]
+    return rates, walks
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--layouts", nargs="+", default=["medium", "large"])
+    p.add_argument("--episodes", type=int, default=100)
+    p.add_argument("--weight", type=float, default=2.0, help="W: metres of picker walk per metre of AGV travel")
+    p.add_argument("--out", default=None)
+    args = p.parse_args()
+    lines = [f"# {' '.join(['benchmarks/probe_ptg_coordination.py', *sys.argv[1:]])}",
+             f"# {platform.node()} {platform.machine()}; {args.episodes} seeded episodes per policy (seed i for "
+             f"episode i, the same for every policy); gain = paired mean difference against FM, ± 95% CI",
+             f"{'layout':<9} {'policy':<15} {'pick rate':>10} {'gain vs FM':>15} {'picker m/episode':>17}"]
+    for name in args.layouts:
+        env = PTGEnv(load_layout(f"ptg/{name}"))
+        fm = None
+        for label, policy in (("fm", make_policy("fm", paradigm="ptg")), ("nl", NearestLocation()),
+                              ("nl+agv", NearestPickerAware(args.weight)),
+                              ("nl+agv+picker", NearestPickerAware(args.weight, soonest_pick=True))):
+            rates, walks = play(env, policy, args.episodes)
+            fm = rates if fm is None else fm
+            diff = 100.0 * (rates - fm) / fm.mean()
+            half = 1.96 * diff.std(ddof=1) / np.sqrt(len(diff)) if len(diff) > 1 else 0.0
+            lines.append(f"{name:<9} {label:<15} {rates.mean():>10.1f} {diff.mean():>+9.1f}% ±{half:>4.1f} "
+                         f"{walks.mean():>17.0f}")
+            print(lines[-1], flush=True)
+    text = "\n".join(lines) + "\n"
+    if args.out:
+        Path(args.out).write_text(text)
+    else:
+        print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
