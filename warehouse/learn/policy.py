@@ -79,8 +79,9 @@ class TrainedPolicy:
                                   greedy=self.greedy)
             if self.greedy and everyone_waits(step.actions, step.choosers):
                 if self._waited_on is not None and all(np.array_equal(o[k], self._waited_on[k]) for k in kinds):
-                    moving = {k: m[k] & ~(step.choosers[k][..., None] & (np.arange(m[k].shape[-1]) == 0))
-                              for k in kinds}
+                    moving = {k: m[k].copy() for k in kinds}
+                    for k in kinds:
+                        moving[k][..., 0] &= ~step.choosers[k]
                     step = self.model.act(o, moving, deciding, lambda e: self.env.manager_obs(), self.rng,
                                           greedy=True)
                     self._waited_on = None
@@ -97,8 +98,8 @@ class TrainedPolicy:
 
 def everyone_waits(actions: dict[str, np.ndarray], choosers: dict[str, np.ndarray]) -> bool:
     """True when some agent chooses and every choosing agent took the no-op (action 0)."""
-    chose = [actions[k][choosers[k]] for k in choosers]
-    return sum(a.size for a in chose) > 0 and not any(np.any(a != 0) for a in chose)
+    chose = np.concatenate([actions[k][choosers[k]] for k in choosers])
+    return chose.size > 0 and not chose.any()
 
 
 def load_policy(path: str | Path, *, greedy: bool = False, threads: int | None = None) -> TrainedPolicy:
