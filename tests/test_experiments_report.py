@@ -168,6 +168,8 @@ def test_runs_with_options_beyond_the_paper_get_their_own_rows(tmp_path):
     assert table.variant_of("hseac", {"distance_features": True, "distance_prior": 50.0, "zone_distance_features": True,
                                       "goal_noop": False}) == "hseac+dist+prior+zone+nowait"
     assert table.variant_of("iac", {"distance_features": True, "distance_prior": 0.0}) == "iac+dist"
+    assert table.variant_of("iac", {"distance_features": True, "coordination_features": True, "coordination_prior": 50.0,
+                                    "worker_noop": False}) == "iac+dist+coord+cprior+nowait"
     assert table.ordered({"hseac+dist", "fm", "iac", "iac+dist", "hseac"}, table.ALGO_ORDER) == [
         "fm", "iac", "iac+dist", "hseac", "hseac+dist"]
 

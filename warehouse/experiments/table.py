@@ -77,6 +77,8 @@ class Record(Protocol):
 VARIANT_FLAGS: tuple[tuple[str, Callable[[Any], bool], str, str], ...] = (
     ("distance_features", lambda v: v is True, "dist", "all"),
     ("distance_prior", lambda v: bool(v), "prior", "all"),         # the distance gates start at -prior
+    ("coordination_features", lambda v: v is True, "coord", "all"),  # PTG: the other kind's travel per action
+    ("coordination_prior", lambda v: bool(v), "cprior", "all"),     # the coordination gates start at -prior
     ("zone_distance_features", lambda v: v is True, "zone", "h"),
     ("goal_noop", lambda v: v is False, "nowait", "h"),            # workers given a zone must move (the paper's goals)
     ("worker_noop", lambda v: v is False, "nowait", "flat"),       # deciding workers must move

@@ -65,6 +65,14 @@ class TrainConfig:
                                     "of normalised distance) instead of 0, so the first policy already prefers near locations "
                                     "(and near zones): 0 = the plain start; about 50 starts close to the NL heuristic on PTG "
                                     "(beyond the paper, see docs/learners.md)")
+    coordination_features: bool = _f(False, "PTG, with distance features: the workers' actors also score each location by the "
+                                            "other kind's travel: an AGV by the walk of the nearest picker to it, a picker by "
+                                            "how long it would wait there for the AGV headed to it (beyond the paper, see "
+                                            "docs/learners.md)")
+    coordination_prior: float = _f(0.0, "with coordination features: the gate of the coordination term starts at -this "
+                                        "(as distance_prior does for the own-distance term); 0 = the plain start. The no-op "
+                                        "scores 0 on both terms, so either prior favours waiting: use them with "
+                                        "--no-goal-noop (h*) or --no-worker-noop")
     zone_distance_features: bool = _f(False, "h*: the manager's worker-aware zone heads also score each zone by the "
                                              "distance from the worker to its nearest valid location in that zone "
                                              "(beyond the paper, see docs/learners.md)")
@@ -105,6 +113,12 @@ class TrainConfig:
         if self.distance_prior and not self.distance_features:
             raise WarehouseError("distance_prior sets the start of the distance features' gates: "
                                  "turn on distance_features (--distance-features) or leave it at 0")
+        if self.coordination_features and not self.distance_features:
+            raise WarehouseError("coordination_features extends the distance features' scoring: turn on "
+                                 "distance_features (--distance-features) too")
+        if self.coordination_prior and not self.coordination_features:
+            raise WarehouseError("coordination_prior sets the start of the coordination term's gate: "
+                                 "turn on coordination_features (--coordination-features) or leave it at 0")
         if not self.worker_noop and self.hierarchical:
             raise WarehouseError("worker_noop is for the flat learners; an h* worker's no-op is goal_noop "
                                  "(--no-goal-noop)")

@@ -16,6 +16,7 @@ import torch
 from torch import nn
 
 from warehouse.envs.distances import ActionDistances
+from warehouse.envs.ptg.coordination import Coordination
 from warehouse.errors import WarehouseError
 from warehouse.learn.config import TrainConfig
 from warehouse.learn.manager import one_hot, restrict_to_zone, zone_distances, zone_mask, zone_table
@@ -35,30 +36,34 @@ class EnvSpec:
     # action_distances(); the table itself comes from the env (training) or the model's state dict (a checkpoint).
     distances: dict[str, Any] | None = None
     distance_table: np.ndarray | None = field(default=None, repr=False, compare=False)
+    # What the coordination features read from observations (Coordination.meta()), for envs with coordination().
+    coordination: dict[str, Any] | None = None
 
     @classmethod
     def of(cls, env: Any) -> "EnvSpec":
         dist = env.action_distances() if hasattr(env, "action_distances") else None
+        coordination = env.coordination().meta() if hasattr(env, "coordination") else None
         return cls(kinds=tuple(env.kinds), n_agents={k: int(env.n_agents[k]) for k in env.kinds},
                    obs_dim={k: int(env.obs_dim[k]) for k in env.kinds},
                    n_actions={k: int(env.n_actions[k]) for k in env.kinds}, n_zones=int(env.n_zones),
                    manager_obs_dim=int(env.manager_obs_dim),
                    action_zone={k: [int(z) for z in np.asarray(env.action_zone[k])] for k in env.kinds},
                    distances=None if dist is None else dist.meta(),
-                   distance_table=None if dist is None else dist.table)
+                   distance_table=None if dist is None else dist.table, coordination=coordination)
 
     def to_dict(self) -> dict[str, Any]:
         return {"kinds": list(self.kinds), "n_agents": dict(self.n_agents), "obs_dim": dict(self.obs_dim),
                 "n_actions": dict(self.n_actions), "n_zones": self.n_zones,
                 "manager_obs_dim": self.manager_obs_dim, "action_zone": {k: list(v) for k, v in self.action_zone.items()},
-                "distances": self.distances}
+                "distances": self.distances, "coordination": self.coordination}
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> "EnvSpec":
         return cls(kinds=tuple(d["kinds"]), n_agents=dict(d["n_agents"]), obs_dim=dict(d["obs_dim"]),
                    n_actions=dict(d["n_actions"]), n_zones=int(d["n_zones"]),
                    manager_obs_dim=int(d["manager_obs_dim"]), action_zone=dict(d["action_zone"]),
-                   distances=d.get("distances"))   # checkpoints before distance features have none
+                   distances=d.get("distances"),   # checkpoints before distance features have none
+                   coordination=d.get("coordination"))
 
 
 @dataclass
@@ -97,9 +102,11 @@ class Learner(nn.Module):
         self.zone_distances = self.hierarchical and cfg.zone_distance_features
         self.distances = self._distances(spec) if self.worker_distances or self.zone_distances else None
         table_shape = tuple(self.distances.table.shape) if self.worker_distances else None
+        self.coordination = self._coordination(spec) if cfg.coordination_features else None
         self.workers = nn.ModuleDict({
             k: WorkerNets(1 if cfg.sharing == "shared" else spec.n_agents[k], spec.obs_dim[k] + extra,
-                          spec.n_actions[k], cfg.worker_hidden, distance_table_shape=table_shape)
+                          spec.n_actions[k], cfg.worker_hidden, distance_table_shape=table_shape,
+                          coordination=self.coordination is not None)
             for k in spec.kinds})
         if self.worker_distances:
             for k in spec.kinds:
@@ -112,6 +119,11 @@ class Learner(nn.Module):
                         if self.hierarchical else None)
         if cfg.distance_prior:
             self._start_distance_gates(-float(cfg.distance_prior))
+        if cfg.coordination_prior:
+            with torch.no_grad():   # the linear gate of the coordination term (after the three distance gates)
+                for k in spec.kinds:
+                    gate = spec.n_actions[k] + self.workers[k].actor.BASIS
+                    self.workers[k].actor.head.biases[-1][..., gate] = -float(cfg.coordination_prior)
         if self.zone_distances:   # the zone heads' own copy of the table, so a checkpoint carries it
             self.register_buffer("zone_distance_table", torch.from_numpy(np.array(self.distances.table, np.float32)))
         self.obs_norm = nn.ModuleDict({k: RunningNorm(spec.obs_dim[k], cfg.obs_norm) for k in spec.kinds})
@@ -140,9 +152,17 @@ class Learner(nn.Module):
         return ActionDistances(table, np.asarray(meta["position_of"], np.int64),
                                {k: tuple(v) for k, v in meta["fields"].items()})
 
+    def _coordination(self, spec: EnvSpec) -> Coordination:
+        if spec.coordination is None:
+            raise WarehouseError("coordination_features needs an env with coordination() (the PTG env has it; "
+                                 "GTP has none): leave it off")
+        return Coordination.from_meta(spec.coordination, self.distances)
+
     def worker_row_dim(self, kind: str) -> int:
-        """Width of a stored worker row: observation, goal one-hot (h*), position id (distance features)."""
+        """Width of a stored worker row: observation, goal one-hot (h*), coordination quantities per action
+        (coordination features), position id (distance features)."""
         return (self.spec.obs_dim[kind] + (self.n_choices if self.hierarchical else 0)
+                + (self.spec.n_actions[kind] if self.coordination is not None else 0)
                 + (1 if self.worker_distances else 0))
 
     # ---- observation normalisation (raw observations are stored; networks see normalised ones) ----
@@ -217,8 +237,11 @@ class Learner(nn.Module):
                 m = m.copy()
                 m[:, 0] = False
             if self.worker_distances:   # the position rides at the end of the row, raw
-                pos = self.distances.positions(k, o[:, :self.spec.obs_dim[k]]).astype(np.float32)[:, None]
-                o, x = np.concatenate([o, pos], -1), np.concatenate([x, pos], -1)
+                raw = o[:, :self.spec.obs_dim[k]]
+                tail = [self.distances.positions(k, raw).astype(np.float32)[:, None]]
+                if self.coordination is not None:
+                    tail.insert(0, self.coordination.channel(k, raw))
+                o, x = np.concatenate([o, *tail], -1), np.concatenate([x, *tail], -1)
             step.obs_rows[k], step.mask_rows[k] = o, m
             actions = np.zeros(choosers[k].shape, np.int64)
             if e.size:

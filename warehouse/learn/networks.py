@@ -116,15 +116,23 @@ class DistanceActor(nn.Module):
     ``u_1 d_a + u_2 sqrt(d_a) + u_3 d_a^2``. So "go near" (or far, or near only when
     loaded) is a few weights that every action shares, not one learnt per output unit.
     Starts like the plain actor: the gates begin near 0.
+
+    ``coordination``: rows are ``[observation..., c_1..c_A, position id]`` with a second
+    per-action quantity c in [0, 1] (warehouse.envs.ptg.coordination), scored by three
+    more gates the same way; the trunk does not read it.
     """
 
     BASIS = 3
 
-    def __init__(self, members: int, obs_dim: int, n_actions: int, hidden: tuple[int, ...], table_shape):
+    def __init__(self, members: int, obs_dim: int, n_actions: int, hidden: tuple[int, ...], table_shape,
+                 coordination: bool = False):
         super().__init__()
         self.members, self.n_actions = members, n_actions
+        self.coordination = coordination
+        self.tail = 1 + (n_actions if coordination else 0)   # columns after the observation
         self.trunk = StackedMLP(members, [obs_dim, *hidden], out_gain=math.sqrt(2.0))
-        self.head = StackedMLP(members, [hidden[-1], n_actions + self.BASIS], out_gain=0.01)
+        n_gates = self.BASIS * (2 if coordination else 1)
+        self.head = StackedMLP(members, [hidden[-1], n_actions + n_gates], out_gain=0.01)
         self.register_buffer("basis", torch.zeros(*table_shape, self.BASIS))   # filled by set_table / a state dict
 
     def set_table(self, table: np.ndarray) -> None:
@@ -133,38 +141,45 @@ class DistanceActor(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         position = x[..., -1].long()
-        out = self.head(torch.relu(self.trunk(x[..., :-1])))
-        logits, gates = out[..., :self.n_actions], out[..., self.n_actions:]
-        return logits + (self.basis[position] * gates.unsqueeze(-2)).sum(-1)
+        out = self.head(torch.relu(self.trunk(x[..., :-self.tail])))
+        A, K = self.n_actions, self.BASIS
+        logits, gates = out[..., :A], out[..., A:]
+        logits = logits + (self.basis[position] * gates[..., :K].unsqueeze(-2)).sum(-1)
+        if self.coordination:
+            c = x[..., -self.tail:-1]
+            g = gates[..., K:]
+            logits = logits + g[..., :1] * c + g[..., 1:2] * c.sqrt() + g[..., 2:3] * (c * c)
+        return logits
 
 
 class DropPosition(nn.Module):
-    """A network that reads rows without their last column (the position a DistanceActor uses)."""
+    """A network that reads rows without their last ``tail`` columns (what only a DistanceActor uses)."""
 
-    def __init__(self, net: StackedMLP):
+    def __init__(self, net: StackedMLP, tail: int = 1):
         super().__init__()
-        self.net, self.members = net, net.members
+        self.net, self.members, self.tail = net, net.members, tail
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return self.net(x[..., :-1])
+        return self.net(x[..., :-self.tail])
 
 
 class WorkerNets(nn.Module):
     """Actor and critic of every agent of one kind (separate networks, as in the paper).
 
-    ``distance_table_shape``: the actor is a ``DistanceActor`` and rows end with a position id.
+    ``distance_table_shape``: the actor is a ``DistanceActor`` and rows end with a position id
+    (after the coordination quantities, with ``coordination``).
     """
 
     def __init__(self, members: int, obs_dim: int, n_actions: int, hidden: tuple[int, ...],
-                 distance_table_shape: tuple[int, int] | None = None):
+                 distance_table_shape: tuple[int, int] | None = None, coordination: bool = False):
         super().__init__()
         self.members = members
         if distance_table_shape is None:   # actor first, then critic: the order of the random init
             self.actor = StackedMLP(members, [obs_dim, *hidden, n_actions], out_gain=0.01)
             self.critic = StackedMLP(members, [obs_dim, *hidden, 1], out_gain=1.0)
         else:
-            self.actor = DistanceActor(members, obs_dim, n_actions, hidden, distance_table_shape)
-            self.critic = DropPosition(StackedMLP(members, [obs_dim, *hidden, 1], out_gain=1.0))
+            self.actor = DistanceActor(members, obs_dim, n_actions, hidden, distance_table_shape, coordination)
+            self.critic = DropPosition(StackedMLP(members, [obs_dim, *hidden, 1], out_gain=1.0), self.actor.tail)
 
     def value(self, x: torch.Tensor) -> torch.Tensor:
         return self.critic(x).squeeze(-1)

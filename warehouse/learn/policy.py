@@ -54,6 +54,8 @@ class TrainedPolicy:
         spec = EnvSpec.of(env)
         if self.model.distances is None:   # a model without distance features does not depend on them
             spec = dataclasses.replace(spec, distances=self.model.spec.distances)
+        if self.model.coordination is None:   # nor one without coordination features on those
+            spec = dataclasses.replace(spec, coordination=self.model.spec.coordination)
         if spec != self.model.spec:
             raise WarehouseError(f"{self.source or 'policy'}: trained on a different env "
                                  f"(agents {self.model.spec.n_agents}, obs {self.model.spec.obs_dim}, "

@@ -42,6 +42,7 @@ from warehouse.compile.compiled import CompiledLayout
 from warehouse.envs.api import KINDS, StepBatch
 from warehouse.envs.distances import ActionDistances, normalised
 from warehouse.envs.ptg import observations as O
+from warehouse.envs.ptg.coordination import Coordination
 from warehouse.envs.ptg.events import A_IDLE, P_IDLE, PTGSim
 from warehouse.envs.ptg.orders import OrderSampler
 from warehouse.envs.ptg.params import (
@@ -125,6 +126,7 @@ class PTGEnv:
         self.steps = 0
         self.done = True
         self._action_distances: ActionDistances | None = None
+        self._coordination: Coordination | None = None
 
     # --------------------------------------------------------------- episode
     def reset(self, seed: int | None = None, *, orders: tuple[list, list] | None = None) -> StepBatch:
@@ -274,6 +276,14 @@ class PTGEnv:
         scale = (float(max(rows - 1, 1)), float(max(cols - 1, 1)))   # the obs holds normalised (row, col)
         self._action_distances = ActionDistances(normalised(table), position_of, {k: (0, 1, *scale) for k in KINDS})
         return self._action_distances
+
+    def coordination(self) -> Coordination:
+        """Per-action facts about the other kind, read from observations (warehouse.envs.ptg.coordination)."""
+        if self._coordination is None:   # static per env, asked at every policy reset like action_distances()
+            point = np.concatenate(([-1], np.asarray(self.layout.location_dist_index, dtype=np.int64)))
+            self._coordination = Coordination(self.action_distances(), self.n_agents["agv"], self.n_agents["picker"],
+                                              point, self.params.picker_speed / self.params.agv_speed)
+        return self._coordination
 
     def manager_obs(self) -> np.ndarray:
         blk = self._agent_blocks()
