@@ -17,7 +17,7 @@ from warehouse.errors import WarehouseError  # noqa: E402
 from warehouse.learn.checkpoint import load_checkpoint  # noqa: E402
 from warehouse.learn.config import TrainConfig  # noqa: E402
 from warehouse.learn.model import EnvSpec, Learner  # noqa: E402
-from warehouse.learn.networks import DistanceActor  # noqa: E402
+from warehouse.learn.networks import DistanceActor, ManagerNet  # noqa: E402
 from warehouse.learn.policy import load_policy  # noqa: E402
 from warehouse.learn.trainer import train  # noqa: E402
 
@@ -93,11 +93,13 @@ def test_distance_actor_adds_the_gated_coordination_term():
 def test_coordination_prior_starts_the_gate_and_needs_its_features():
     env = PTGEnv(load_layout("ptg/medium"))
     model = Learner(TrainConfig(algo="hseac", distance_features=True, coordination_features=True,
+                                zone_distance_features=True, zone_coordination_features=True,
                                 distance_prior=50.0, coordination_prior=100.0), EnvSpec.of(env))
     for k in env.kinds:
-        bias = model.workers[k].actor.head.biases[-1][..., env.n_actions[k]:]
-        assert torch.all(bias[..., 0] == -50.0) and torch.all(bias[..., 3] == -100.0)
-        assert torch.all(bias[..., [1, 2, 4, 5]] == 0.0)
+        for bias in (model.workers[k].actor.head.biases[-1][..., env.n_actions[k]:],
+                     model.manager.kind_heads[k].biases[-1][..., model.n_choices:]):   # actor, zone head
+            assert torch.all(bias[..., 0] == -50.0) and torch.all(bias[..., 3] == -100.0)
+            assert torch.all(bias[..., [1, 2, 4, 5]] == 0.0)
     with pytest.raises(WarehouseError, match="distance_features"):
         TrainConfig(algo="iac", coordination_features=True)
     with pytest.raises(WarehouseError, match="coordination_features"):
@@ -107,12 +109,49 @@ def test_coordination_prior_starts_the_gate_and_needs_its_features():
                 EnvSpec.of(GtpEnv(load_layout("gtp/small"))))
 
 
-@pytest.mark.parametrize("algo", ["iac", "hseac"])
+def test_zone_heads_read_the_best_combined_cost_of_each_zone():
+    env = PTGEnv(load_layout("ptg/medium"))
+    b = None
+    for b in _random_play(env, 120, seed=6):
+        pass
+    cfg = TrainConfig(algo="hseac", distance_features=True, coordination_features=True, zone_distance_features=True,
+                      zone_coordination_features=True)
+    model = Learner(cfg, EnvSpec.of(env))
+    coordination, dist = env.coordination(), env.action_distances()
+    for k in env.kinds:
+        obs, mask = b.obs[k], np.asarray(b.mask[k]) != 0
+        rows = model.zone_distance_rows(k, obs, mask, coordination.channel(k, obs))
+        Z = model.n_choices
+        assert rows.shape == (len(obs), 2 * Z)
+        combined = 0.5 * (dist.table[dist.positions(k, obs)] + coordination.channel(k, obs))
+        zone = np.asarray(env.action_zone[k])
+        for n in range(len(obs)):
+            for z in range(Z):
+                inside = mask[n] & (zone == z)
+                assert rows[n, z] == pytest.approx(dist.table[dist.positions(k, obs)][n][inside].min() if inside.any()
+                                                   else 1.0)
+                assert rows[n, Z + z] == pytest.approx(combined[n][inside].min() if inside.any() else 1.0)
+    with pytest.raises(WarehouseError, match="zone_distance_features"):
+        TrainConfig(algo="hseac", distance_features=True, coordination_features=True, zone_coordination_features=True)
+
+
+def test_zone_logits_add_both_gated_channels():
+    net = ManagerNet(obs_dim=3, n_workers=2, n_choices=2, hidden=(4,), per_worker_values=True,
+                     worker_obs={"agv": (2, 3)}, zone_distances=True, zone_channels=2)
+    out = torch.tensor([[0.5, -0.5, -2.0, 0.0, 1.0, -3.0, 0.0, 0.0]])   # logits, 3 distance gates, 3 coordination gates
+    zone = torch.tensor([[0.25, 0.64, 0.5, 0.09]])                        # distances, then the combined costs
+    d, c = zone[:, :2], zone[:, 2:]
+    want = out[:, :2] - 2.0 * d + d * d - 3.0 * c
+    torch.testing.assert_close(net.zone_logits(out, zone), want)
+
+
+@pytest.mark.parametrize("algo", ["iac", "hseac", "hseac+zonecoord"])
 def test_training_with_coordination_resumes_exactly_and_the_policy_rebuilds(tmp_path, algo):
     def factory():
         return PTGEnv(load_layout(str(PTG_TINY)), n_orders=6)
 
-    base = dict(layout=str(PTG_TINY), algo=algo, seed=0, envs=2, lr=1e-3, progress=False, tensorboard=False,
+    algo, _, zone_coordination = algo.partition("+")
+    base = dict(layout=str(PTG_TINY), algo=algo, seed=0, zone_coordination_features=bool(zone_coordination), envs=2, lr=1e-3, progress=False, tensorboard=False,
                 threads=1, final_window=2, checkpoint_every=1, distance_features=True, coordination_features=True,
                 coordination_prior=20.0, zone_distance_features=algo.startswith("h"))
     # the no-op scores 0 on both terms, so a prior favours it: the prior goes with moving workers

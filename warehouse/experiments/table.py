@@ -80,6 +80,7 @@ VARIANT_FLAGS: tuple[tuple[str, Callable[[Any], bool], str, str], ...] = (
     ("coordination_features", lambda v: v is True, "coord", "all"),  # PTG: the other kind's travel per action
     ("coordination_prior", lambda v: bool(v), "cprior", "all"),     # the coordination gates start at -prior
     ("zone_distance_features", lambda v: v is True, "zone", "h"),
+    ("zone_coordination_features", lambda v: v is True, "zonecoord", "h"),
     ("goal_noop", lambda v: v is False, "nowait", "h"),            # workers given a zone must move (the paper's goals)
     ("worker_noop", lambda v: v is False, "nowait", "flat"),       # deciding workers must move
 )

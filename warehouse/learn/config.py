@@ -76,6 +76,9 @@ class TrainConfig:
     zone_distance_features: bool = _f(False, "h*: the manager's worker-aware zone heads also score each zone by the "
                                              "distance from the worker to its nearest valid location in that zone "
                                              "(beyond the paper, see docs/learners.md)")
+    zone_coordination_features: bool = _f(False, "h*, with zone distance and coordination features: each zone head also "
+                                                 "reads, per zone, the best (own distance + coordination quantity) / 2 over "
+                                                 "the zone's valid locations, as input and as gated terms (beyond the paper)")
     worker_hidden: tuple[int, ...] = _f((64, 64), "hidden layers of each worker actor and critic")
     manager_hidden: tuple[int, ...] = _f((128, 128, 128), "hidden layers of the manager trunk")
     obs_norm: bool = _f(True, "normalise observations with running mean/std (saved with the model)")
@@ -119,6 +122,9 @@ class TrainConfig:
         if self.coordination_prior and not self.coordination_features:
             raise WarehouseError("coordination_prior sets the start of the coordination term's gate: "
                                  "turn on coordination_features (--coordination-features) or leave it at 0")
+        if self.zone_coordination_features and not (self.coordination_features and self.zone_distance_features):
+            raise WarehouseError("zone_coordination_features extends the zone distance features with the coordination "
+                                 "ones: turn on coordination_features and zone_distance_features too")
         if not self.worker_noop and self.hierarchical:
             raise WarehouseError("worker_noop is for the flat learners; an h* worker's no-op is goal_noop "
                                  "(--no-goal-noop)")

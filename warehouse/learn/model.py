@@ -103,6 +103,7 @@ class Learner(nn.Module):
         self.distances = self._distances(spec) if self.worker_distances or self.zone_distances else None
         table_shape = tuple(self.distances.table.shape) if self.worker_distances else None
         self.coordination = self._coordination(spec) if cfg.coordination_features else None
+        self.zone_coordination = self.zone_distances and cfg.zone_coordination_features
         self.workers = nn.ModuleDict({
             k: WorkerNets(1 if cfg.sharing == "shared" else spec.n_agents[k], spec.obs_dim[k] + extra,
                           spec.n_actions[k], cfg.worker_hidden, distance_table_shape=table_shape,
@@ -115,7 +116,8 @@ class Learner(nn.Module):
                       if cfg.manager_head_obs else None)
         self.manager = (ManagerNet(spec.manager_obs_dim, sum(spec.n_agents.values()), self.n_choices,
                                    cfg.manager_hidden, per_worker_values=cfg.manager_credit == "worker",
-                                   worker_obs=worker_obs, zone_distances=self.zone_distances)
+                                   worker_obs=worker_obs, zone_distances=self.zone_distances,
+                                   zone_channels=2 if self.zone_coordination else 1)
                         if self.hierarchical else None)
         if cfg.distance_prior:
             self._start_distance_gates(-float(cfg.distance_prior))
@@ -124,6 +126,9 @@ class Learner(nn.Module):
                 for k in spec.kinds:
                     gate = spec.n_actions[k] + self.workers[k].actor.BASIS
                     self.workers[k].actor.head.biases[-1][..., gate] = -float(cfg.coordination_prior)
+                    if self.zone_coordination:
+                        gate = self.n_choices + self.manager.BASIS
+                        self.manager.kind_heads[k].biases[-1][..., gate] = -float(cfg.coordination_prior)
         if self.zone_distances:   # the zone heads' own copy of the table, so a checkpoint carries it
             self.register_buffer("zone_distance_table", torch.from_numpy(np.array(self.distances.table, np.float32)))
         self.obs_norm = nn.ModuleDict({k: RunningNorm(spec.obs_dim[k], cfg.obs_norm) for k in spec.kinds})
@@ -215,16 +220,18 @@ class Learner(nn.Module):
         kinds = self.spec.kinds
         choosers = {k: deciding[k] & mask[k][:, :, 1:].any(-1) for k in kinds}
         step = ActStep(actions={}, choosers=choosers, rows={}, obs_rows={}, mask_rows={})
-        normed, groups = {}, {}
+        normed, groups, coord = {}, {}, {}
         aware = self.hierarchical and self.manager.worker_aware
         for k in kinds:
             e, i = np.nonzero(choosers[k])
             step.rows[k] = (e, i)
             normed[k] = self.normalise_worker(k, obs[k][e, i])
+            if self.coordination is not None:   # per-action facts about the other kind: actors and zone heads
+                coord[k] = self.coordination.channel(k, obs[k][e, i])
             if aware or self.workers[k].actor.members > 1:   # only per-agent networks need rows grouped by agent
                 groups[k] = RowGroups(i, self.spec.n_agents[k])
         if self.hierarchical:
-            self._assign_zones(step, obs, mask, normed, groups, manager_obs, rng, greedy)
+            self._assign_zones(step, obs, mask, normed, groups, coord, manager_obs, rng, greedy)
         for k in kinds:
             e, i = step.rows[k]
             o, m, x = obs[k][e, i], mask[k][e, i], normed[k]
@@ -240,7 +247,7 @@ class Learner(nn.Module):
                 raw = o[:, :self.spec.obs_dim[k]]
                 tail = [self.distances.positions(k, raw).astype(np.float32)[:, None]]
                 if self.coordination is not None:
-                    tail.insert(0, self.coordination.channel(k, raw))
+                    tail.insert(0, coord[k])
                 o, x = np.concatenate([o, *tail], -1), np.concatenate([x, *tail], -1)
             step.obs_rows[k], step.mask_rows[k] = o, m
             actions = np.zeros(choosers[k].shape, np.int64)
@@ -254,13 +261,20 @@ class Learner(nn.Module):
             step.actions[k] = actions
         return step
 
-    def zone_distance_rows(self, kind: str, obs: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    def zone_distance_rows(self, kind: str, obs: np.ndarray, mask: np.ndarray,
+                           coord: np.ndarray | None = None) -> np.ndarray:
         """Raw worker observations [N, obs_dim] and env masks [N, A] -> distance to each zone's nearest
-        valid location [N, Z] (the zone heads' extra input)."""
+        valid location [N, Z] (the zone heads' extra input). With zone coordination (``coord`` = the rows'
+        coordination channel [N, A]) also, per zone, the best (own distance + coordination) / 2 over its
+        valid locations: [N, 2Z]."""
         table = self.zone_distance_table.numpy()
-        return zone_distances(table[self.distances.positions(kind, obs)], mask, self.zone_tables[kind])
+        d = table[self.distances.positions(kind, obs)]
+        near = zone_distances(d, mask, self.zone_tables[kind])
+        if not self.zone_coordination:
+            return near
+        return np.concatenate([near, zone_distances(0.5 * (d + coord), mask, self.zone_tables[kind])], -1)
 
-    def _assign_zones(self, step: ActStep, obs, mask, normed, groups, manager_obs, rng, greedy) -> None:
+    def _assign_zones(self, step: ActStep, obs, mask, normed, groups, coord, manager_obs, rng, greedy) -> None:
         kinds = self.spec.kinds
         chooser_all = np.concatenate([step.choosers[k] for k in kinds], 1)          # [K, W]
         envs = np.flatnonzero(chooser_all.any(1))
@@ -288,7 +302,7 @@ class Learner(nn.Module):
                     x = np.concatenate([feats[j], normed[k]], -1)
                     zd = None
                     if self.zone_distances:
-                        zd = self.zone_distance_rows(k, obs[k][e, i], mask[k][e, i])
+                        zd = self.zone_distance_rows(k, obs[k][e, i], mask[k][e, i], coord.get(k))
                         step.zone_dist[k] = zd
                         x = np.concatenate([x, zd], -1)
                     logits = self.manager.zone_logits(groups[k].run(self.manager.kind_heads[k], x), zd)

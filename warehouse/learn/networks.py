@@ -198,14 +198,16 @@ class ManagerNet(nn.Module):
     ``zone_distances``: a worker-aware head also reads the distance from its worker to the
     nearest valid location of each zone (``manager.zone_distances``), and adds to zone z's
     logit ``g_1 d_z + g_2 sqrt(d_z) + g_3 d_z^2`` with gates g from the head, as the
-    workers' ``DistanceActor`` does per location; ``zone_logits`` applies them.
+    workers' ``DistanceActor`` does per location; ``zone_logits`` applies them. With
+    ``zone_channels = 2`` a second per-zone quantity (zone coordination, ``Learner.zone_distance_rows``)
+    follows the distances in the input and gets three gates of its own.
     """
 
     BASIS = DistanceActor.BASIS
 
     def __init__(self, obs_dim: int, n_workers: int, n_choices: int, hidden: tuple[int, ...],
                  per_worker_values: bool = False, worker_obs: dict[str, tuple[int, int]] | None = None,
-                 head_hidden: int = 64, zone_distances: bool = False):
+                 head_hidden: int = 64, zone_distances: bool = False, zone_channels: int = 1):
         super().__init__()
         layers: list[nn.Module] = []
         fan_in = obs_dim
@@ -219,11 +221,12 @@ class ManagerNet(nn.Module):
         self.n_workers, self.n_choices = n_workers, n_choices
         self.worker_aware = worker_obs is not None
         self.zone_distances = zone_distances
+        self.zone_channels = zone_channels if zone_distances else 0
         if zone_distances and not self.worker_aware:
             raise ValueError("zone distances need worker-aware heads")
         if self.worker_aware:
-            extra_in = n_choices if zone_distances else 0
-            extra_out = self.BASIS if zone_distances else 0
+            extra_in = n_choices * self.zone_channels
+            extra_out = self.BASIS * self.zone_channels
             self.kind_heads = nn.ModuleDict({
                 k: StackedMLP(n, [fan_in + d + extra_in, head_hidden, n_choices + extra_out], 0.01)
                 for k, (n, d) in worker_obs.items()})
@@ -252,9 +255,12 @@ class ManagerNet(nn.Module):
         ``zone_dist`` [N, Z] in [0, 1] is used only with zone distances."""
         if not self.zone_distances:
             return out
-        z, d = self.n_choices, zone_dist
-        return (out[..., :z] + out[..., z:z + 1] * d + out[..., z + 1:z + 2] * d ** 0.5
-                + out[..., z + 2:z + 3] * (d * d))
+        z, K = self.n_choices, self.BASIS
+        logits = out[..., :z]
+        for c in range(self.zone_channels):   # channel c: zone_dist[..., cZ:(c+1)Z], gates after the logits
+            d, g = zone_dist[..., c * z:(c + 1) * z], z + c * K
+            logits = logits + out[..., g:g + 1] * d + out[..., g + 1:g + 2] * d ** 0.5 + out[..., g + 2:g + 3] * (d * d)
+        return logits
 
 
 class RunningNorm(nn.Module):

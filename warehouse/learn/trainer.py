@@ -145,7 +145,7 @@ class Trainer:
         # Zone distance features ride at the end of a goal's observation.
         self.hbufs = ({k: KindBuffer(cfg.envs, self.spec.n_agents[k], self.spec.manager_obs_dim
                                      + (self.spec.obs_dim[k] if cfg.manager_head_obs else 0)
-                                     + (self.model.n_choices if self.model.zone_distances else 0),
+                                     + self.model.n_choices * self.model.manager.zone_channels,
                                      self.model.n_choices)
                        for k in self.spec.kinds} if cfg.hierarchical and not joint else None)
         self.head_offset = dict(zip(self.spec.kinds, np.cumsum([0] + [self.spec.n_agents[k] for k in self.spec.kinds])))
