@@ -168,7 +168,9 @@ def test_training_with_coordination_resumes_exactly_and_the_policy_rebuilds(tmp_
     env = factory()
     b = env.reset(seed=1)
     policy.reset(env, seed=1)                       # rebuilt from the checkpoint; its spec matches the env's
-    assert policy.model.coordination is not None
+    for k in env.kinds:   # the policy's channel reads the checkpoint's distances, not zeros
+        np.testing.assert_array_equal(policy.model.coordination.channel(k, b.obs[k]), env.coordination().channel(k, b.obs[k]))
+    assert any(env.coordination().channel(k, b.obs[k]).any() for k in env.kinds)
     while not b.done:
         b = env.step(policy.act(b.obs, b.mask))
     summary = env.episode_summary()

@@ -8,6 +8,7 @@ one manager call for all envs (hierarchical), one stacked worker call per kind.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -102,16 +103,19 @@ class Learner(nn.Module):
         self.zone_distances = self.hierarchical and cfg.zone_distance_features
         self.distances = self._distances(spec) if self.worker_distances or self.zone_distances else None
         table_shape = tuple(self.distances.table.shape) if self.worker_distances else None
-        self.coordination = self._coordination(spec) if cfg.coordination_features else None
+        if cfg.coordination_features and spec.coordination is None:
+            raise WarehouseError("coordination_features needs an env with coordination() (the PTG env has it; "
+                                 "GTP has none): leave it off")
         self.zone_coordination = self.zone_distances and cfg.zone_coordination_features
         self.workers = nn.ModuleDict({
             k: WorkerNets(1 if cfg.sharing == "shared" else spec.n_agents[k], spec.obs_dim[k] + extra,
                           spec.n_actions[k], cfg.worker_hidden, distance_table_shape=table_shape,
-                          coordination=self.coordination is not None)
+                          coordination=cfg.coordination_features)
             for k in spec.kinds})
         if self.worker_distances:
             for k in spec.kinds:
                 self.workers[k].actor.set_table(self.distances.table)
+        self.coordination = self._coordination(spec) if cfg.coordination_features else None
         worker_obs = ({k: (spec.n_agents[k], spec.obs_dim[k]) for k in spec.kinds}
                       if cfg.manager_head_obs else None)
         self.manager = (ManagerNet(spec.manager_obs_dim, sum(spec.n_agents.values()), self.n_choices,
@@ -158,10 +162,10 @@ class Learner(nn.Module):
                                {k: tuple(v) for k, v in meta["fields"].items()})
 
     def _coordination(self, spec: EnvSpec) -> Coordination:
-        if spec.coordination is None:
-            raise WarehouseError("coordination_features needs an env with coordination() (the PTG env has it; "
-                                 "GTP has none): leave it off")
-        return Coordination.from_meta(spec.coordination, self.distances)
+        # Its distances are a view of the actors' basis (d, the first of its three terms): set from the env
+        # above, or loaded in place from a checkpoint's state dict, where self.distances.table stays zeros.
+        table = self.workers[spec.kinds[0]].actor.basis.numpy()[..., 0]
+        return Coordination.from_meta(spec.coordination, dataclasses.replace(self.distances, table=table))
 
     def worker_row_dim(self, kind: str) -> int:
         """Width of a stored worker row: observation, goal one-hot (h*), coordination quantities per action
