@@ -1,6 +1,5 @@
 """Coordination features (PTG): what each kind's observation says about the other kind's travel, per action."""
 
-import csv
 from pathlib import Path
 
 import numpy as np
@@ -9,17 +8,16 @@ import pytest
 torch = pytest.importorskip("torch")
 torch.set_num_threads(1)
 
+from resume_check import assert_resume_is_exact  # noqa: E402
 from warehouse.compile import load_layout  # noqa: E402
 from warehouse.envs.gtp.env import GtpEnv  # noqa: E402
 from warehouse.envs.ptg.env import PTGEnv  # noqa: E402
 from warehouse.envs.ptg.events import A_IDLE, A_RETIRED  # noqa: E402
 from warehouse.errors import WarehouseError  # noqa: E402
-from warehouse.learn.checkpoint import load_checkpoint  # noqa: E402
 from warehouse.learn.config import TrainConfig  # noqa: E402
 from warehouse.learn.model import EnvSpec, Learner  # noqa: E402
 from warehouse.learn.networks import DistanceActor, ManagerNet  # noqa: E402
 from warehouse.learn.policy import load_policy  # noqa: E402
-from warehouse.learn.trainer import train  # noqa: E402
 
 PTG_TINY = Path(__file__).resolve().parent / "data" / "layouts" / "valid" / "ptg_tiny.json"
 
@@ -156,14 +154,7 @@ def test_training_with_coordination_resumes_exactly_and_the_policy_rebuilds(tmp_
                 coordination_prior=20.0, zone_distance_features=algo.startswith("h"))
     # the no-op scores 0 on both terms, so a prior favours it: the prior goes with moving workers
     base["goal_noop" if algo.startswith("h") else "worker_noop"] = False
-    train(TrainConfig(episodes=4, **base), tmp_path / "full", env_factory=factory)
-    train(TrainConfig(episodes=2, **base), tmp_path / "part", env_factory=factory)
-    assert train(TrainConfig(episodes=4, **base), tmp_path / "part", env_factory=factory)["episodes"] == 4
-    a, b = (load_checkpoint(tmp_path / run / "checkpoints" / "latest.pt")["model"] for run in ("full", "part"))
-    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
-    rates = [[r["pick_rate"] for r in csv.DictReader(open(tmp_path / run / "progress.csv", newline=""))]
-             for run in ("full", "part")]
-    assert len(rates[0]) == 4 and rates[0] == rates[1]
+    assert_resume_is_exact(tmp_path, base, env_factory=factory)
     policy = load_policy(tmp_path / "full" / "checkpoints" / "latest.pt")
     env = factory()
     b = env.reset(seed=1)

@@ -1,6 +1,5 @@
 """Distance features: the env's travel-distance table, positions read from observations, the actor that uses them."""
 
-import csv
 from pathlib import Path
 
 import numpy as np
@@ -9,18 +8,17 @@ import pytest
 torch = pytest.importorskip("torch")
 torch.set_num_threads(1)
 
+from resume_check import assert_resume_is_exact  # noqa: E402
 from toy_env import ToyEnv  # noqa: E402
 from warehouse.compile import load_layout  # noqa: E402
 from warehouse.envs.gtp.env import GtpEnv  # noqa: E402
 from warehouse.envs.ptg.env import PTGEnv  # noqa: E402
 from warehouse.errors import WarehouseError  # noqa: E402
-from warehouse.learn.checkpoint import load_checkpoint  # noqa: E402
 from warehouse.learn.config import TrainConfig  # noqa: E402
 from warehouse.learn.manager import zone_distances, zone_table  # noqa: E402
 from warehouse.learn.model import EnvSpec, Learner  # noqa: E402
 from warehouse.learn.networks import DistanceActor, ManagerNet  # noqa: E402
 from warehouse.learn.policy import load_policy  # noqa: E402
-from warehouse.learn.trainer import train  # noqa: E402
 
 GTP_TINY = Path(__file__).resolve().parents[1] / "tests" / "data" / "layouts" / "valid" / "gtp_tiny.json"
 
@@ -95,14 +93,7 @@ def test_distance_actor_adds_the_gated_distance_to_the_logits():
 def test_training_with_distance_features_saves_the_table_and_resumes_exactly(tmp_path):
     base = dict(layout=str(GTP_TINY), algo="hiac", seed=0, envs=2, lr=1e-3, progress=False, tensorboard=False,
                 threads=1, final_window=2, checkpoint_every=1, distance_features=True)
-    train(TrainConfig(episodes=4, **base), tmp_path / "full")
-    train(TrainConfig(episodes=2, **base), tmp_path / "part")
-    assert train(TrainConfig(episodes=4, **base), tmp_path / "part")["episodes"] == 4   # resumed from 2
-    a, b = (load_checkpoint(tmp_path / run / "checkpoints" / "latest.pt")["model"] for run in ("full", "part"))
-    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
-    rates = [[r["pick_rate"] for r in csv.DictReader(open(tmp_path / run / "progress.csv", newline=""))]
-             for run in ("full", "part")]
-    assert len(rates[0]) == 4 and rates[0] == rates[1]
+    assert_resume_is_exact(tmp_path, base)
     policy = load_policy(tmp_path / "full" / "checkpoints" / "latest.pt")
     env = GtpEnv(load_layout(str(GTP_TINY)))
     policy.reset(env, seed=0)                                    # the model rebuilt from the checkpoint alone
@@ -166,14 +157,7 @@ def test_acting_gives_zone_heads_the_distances_of_the_agents_own_cells():
 def test_training_with_zone_distances_resumes_exactly_and_the_checkpoint_carries_the_table(tmp_path):
     base = dict(layout=str(GTP_TINY), algo="hseac", seed=0, envs=2, lr=1e-3, progress=False, tensorboard=False,
                 threads=1, final_window=2, checkpoint_every=1, zone_distance_features=True)
-    train(TrainConfig(episodes=4, **base), tmp_path / "full")
-    train(TrainConfig(episodes=2, **base), tmp_path / "part")
-    train(TrainConfig(episodes=4, **base), tmp_path / "part")
-    a, b = (load_checkpoint(tmp_path / run / "checkpoints" / "latest.pt")["model"] for run in ("full", "part"))
-    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
-    rates = [[r["pick_rate"] for r in csv.DictReader(open(tmp_path / run / "progress.csv", newline=""))]
-             for run in ("full", "part")]
-    assert len(rates[0]) == 4 and rates[0] == rates[1]
+    assert_resume_is_exact(tmp_path, base)
     env = GtpEnv(load_layout(str(GTP_TINY)))
     policy = load_policy(tmp_path / "full" / "checkpoints" / "latest.pt")   # rebuilt from the checkpoint alone
     policy.reset(env, seed=0)
