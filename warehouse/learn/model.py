@@ -124,15 +124,9 @@ class Learner(nn.Module):
                                    zone_channels=2 if self.zone_coordination else 1)
                         if self.hierarchical else None)
         if cfg.distance_prior:
-            self._start_distance_gates(-float(cfg.distance_prior))
+            self._start_linear_gates(0, -float(cfg.distance_prior), zone_heads=self.zone_distances)
         if cfg.coordination_prior:
-            with torch.no_grad():   # the linear gate of the coordination term (after the three distance gates)
-                for k in spec.kinds:
-                    gate = spec.n_actions[k] + self.workers[k].actor.BASIS
-                    self.workers[k].actor.head.biases[-1][..., gate] = -float(cfg.coordination_prior)
-                    if self.zone_coordination:
-                        gate = self.n_choices + self.manager.BASIS
-                        self.manager.kind_heads[k].biases[-1][..., gate] = -float(cfg.coordination_prior)
+            self._start_linear_gates(1, -float(cfg.coordination_prior), zone_heads=self.zone_coordination)
         if self.zone_distances:   # the zone heads' own copy of the table, so a checkpoint carries it
             self.register_buffer("zone_distance_table", torch.from_numpy(np.array(self.distances.table, np.float32)))
         self.obs_norm = nn.ModuleDict({k: RunningNorm(spec.obs_dim[k], cfg.obs_norm) for k in spec.kinds})
@@ -141,12 +135,14 @@ class Learner(nn.Module):
         self.zone_tables = {k: zone_table(self.action_zone[k], self.n_choices) for k in spec.kinds}
 
     @torch.no_grad()
-    def _start_distance_gates(self, value: float) -> None:
-        """Bias of the linear distance gate (d, not sqrt(d) or d^2) = value, in every actor and zone head."""
+    def _start_linear_gates(self, channel: int, value: float, zone_heads: bool) -> None:
+        """Bias of the linear gate (d, not sqrt(d) or d^2) of gate set ``channel`` (0: the distance, 1: the
+        coordination quantity) = value, in every actor and, with ``zone_heads``, every zone head."""
         for k in self.spec.kinds:
-            self.workers[k].actor.head.biases[-1][..., self.spec.n_actions[k]] = value
-            if self.zone_distances:
-                self.manager.kind_heads[k].biases[-1][..., self.n_choices] = value
+            actor = self.workers[k].actor
+            actor.head.biases[-1][..., self.spec.n_actions[k] + channel * actor.BASIS] = value
+            if zone_heads:
+                self.manager.kind_heads[k].biases[-1][..., self.n_choices + channel * self.manager.BASIS] = value
 
     @staticmethod
     def _distances(spec: EnvSpec) -> ActionDistances:

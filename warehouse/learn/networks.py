@@ -107,6 +107,12 @@ def clip_per_member(modules: list[StackedMLP], max_norm: float) -> torch.Tensor:
     return norms
 
 
+def add_gated_terms(logits, gates, d):
+    """``logits + g_1 d + g_2 sqrt(d) + g_3 d^2`` per action (or zone): logits and d [..., n], gates [..., 3];
+    numpy or torch alike (summed left to right, as the actor and the zone heads always have)."""
+    return logits + gates[..., 0:1] * d + gates[..., 1:2] * d ** 0.5 + gates[..., 2:3] * (d * d)
+
+
 class DistanceActor(nn.Module):
     """An actor whose logits also score each action by its travel distance from the agent.
 
@@ -146,9 +152,7 @@ class DistanceActor(nn.Module):
         logits, gates = out[..., :A], out[..., A:]
         logits = logits + (self.basis[position] * gates[..., :K].unsqueeze(-2)).sum(-1)
         if self.coordination:
-            c = x[..., -self.tail:-1]
-            g = gates[..., K:]
-            logits = logits + g[..., :1] * c + g[..., 1:2] * c.sqrt() + g[..., 2:3] * (c * c)
+            logits = add_gated_terms(logits, gates[..., K:], x[..., -self.tail:-1])
         return logits
 
 
@@ -258,8 +262,8 @@ class ManagerNet(nn.Module):
         z, K = self.n_choices, self.BASIS
         logits = out[..., :z]
         for c in range(self.zone_channels):   # channel c: zone_dist[..., cZ:(c+1)Z], gates after the logits
-            d, g = zone_dist[..., c * z:(c + 1) * z], z + c * K
-            logits = logits + out[..., g:g + 1] * d + out[..., g + 1:g + 2] * d ** 0.5 + out[..., g + 2:g + 3] * (d * d)
+            g = z + c * K
+            logits = add_gated_terms(logits, out[..., g:g + K], zone_dist[..., c * z:(c + 1) * z])
         return logits
 
 
