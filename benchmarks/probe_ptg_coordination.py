@@ -13,7 +13,9 @@ less walking per line. Two rules that use what a coordinating learner could see:
 * ``nl+agv+picker``: besides, a free picker goes where the pick can start soonest: the later of its
   own arrival and the AGV's, instead of the nearest location.
 
-Every policy plays the same seeded episodes (seed i for episode i), so the gains are paired.
+Both are the shipped ``coordinated`` heuristic (CN, ``warehouse.heuristics.coordinated_nearest``);
+the second is its default. Every policy plays the same seeded episodes (seed i for episode i), so
+the gains are paired.
 """
 
 from __future__ import annotations
@@ -28,51 +30,8 @@ import numpy as np
 from warehouse.compile import load_layout
 from warehouse.envs.ptg.env import PTGEnv
 from warehouse.heuristics import make_policy
+from warehouse.heuristics.coordinated_nearest import CoordinatedNearest
 from warehouse.heuristics.nearest import NearestLocation
-
-
-class NearestPickerAware(NearestLocation):
-    """NL, but an AGV weighs each item line by its own travel + ``weight`` x the nearest picker's walk."""
-
-    def __init__(self, weight: float, soonest_pick: bool = False) -> None:
-        super().__init__()
-        self.weight, self.soonest_pick = weight, soonest_pick
-
-    def act(self, obs, mask):
-        out = super().act(obs, mask)
-        env, sim = self.env, self.env.sim
-        V = env.n_agents["agv"]
-        stands = np.where(sim.pk_tgt >= 0, sim.pk_tgt, sim.pk_loc)
-        picker_walk = self._from[stands].min(0)                  # [L] metres from the nearest picker
-        m = np.asarray(mask["agv"]) != 0
-        for v in range(V):
-            valid = m[v, 1:]
-            if not valid[env.layout.n_delivery:].any():          # delivering (or nothing to do): NL's choice
-                continue
-            score = np.where(valid, self._from[int(sim.cur[v])] + self.weight * picker_walk, np.inf)
-            out["agv"][v] = int(np.argmin(score)) + 1
-        if self.soonest_pick:
-            out["picker"] = self._soonest_picks(np.asarray(mask["picker"]) != 0)
-        return out
-
-    def _soonest_picks(self, m: np.ndarray) -> np.ndarray:
-        sim, V = self.env.sim, self.env.n_agents["agv"]
-        agv_there = np.full(sim.L, np.inf)                       # when an AGV targeting the location is there
-        for v in np.flatnonzero(sim.agv_tgt >= 0):
-            t = int(sim.agv_tgt[v])
-            agv_there[t] = min(agv_there[t], max(float(sim.agv_arrive_t[v]), sim.t))
-        agv_there = np.where(np.isfinite(agv_there), agv_there, sim.t)
-        actions = np.zeros(m.shape[0], np.int64)
-        taken = np.zeros(sim.L, bool)
-        for p in range(m.shape[0]):
-            valid = m[p, 1:] & ~taken
-            if not valid.any():
-                continue
-            arrive = sim.t + self._from[int(sim.cur[V + p])] / sim.p.picker_speed
-            loc = int(np.argmin(np.where(valid, np.maximum(arrive, agv_there), np.inf)))
-            actions[p] = loc + 1
-            taken[loc] = True
-        return actions
 
 
 def play(env: PTGEnv, policy, episodes: int) -> tuple[np.ndarray, np.ndarray]:
@@ -102,8 +61,8 @@ def main() -> int:
         env = PTGEnv(load_layout(f"ptg/{name}"))
         fm = None
         for label, policy in (("fm", make_policy("fm", paradigm="ptg")), ("nl", NearestLocation()),
-                              ("nl+agv", NearestPickerAware(args.weight)),
-                              ("nl+agv+picker", NearestPickerAware(args.weight, soonest_pick=True))):
+                              ("nl+agv", CoordinatedNearest(args.weight, soonest_pick=False)),
+                              ("nl+agv+picker", CoordinatedNearest(args.weight))):
             rates, walks = play(env, policy, args.episodes)
             fm = rates if fm is None else fm
             diff = 100.0 * (rates - fm) / fm.mean()

@@ -1,4 +1,4 @@
-"""FM, PDM and NL finish every order on every shipped PTG layout; NL goes nearest; policy plumbing."""
+"""FM, PDM, NL and CN finish every order on every shipped PTG layout; NL goes nearest; CN coordinates; plumbing."""
 
 from __future__ import annotations
 
@@ -8,6 +8,8 @@ import pytest
 from warehouse.compile import load_layout
 from warehouse.envs.ptg.env import PTGEnv
 from warehouse.envs.ptg.testing import aisle_ascii, ptg_from_ascii
+from warehouse.heuristics import make_policy
+from warehouse.heuristics.coordinated_nearest import CoordinatedNearest
 from warehouse.heuristics.follow_me import FollowMe
 from warehouse.heuristics.nearest import NearestLocation
 from warehouse.heuristics.pick_dont_move import PickDontMove
@@ -34,7 +36,7 @@ def run_episode(env, policy, seed):
 
 
 @pytest.mark.parametrize("path", LAYOUTS)
-@pytest.mark.parametrize("policy", [FollowMe, PickDontMove, NearestLocation])
+@pytest.mark.parametrize("policy", [FollowMe, PickDontMove, NearestLocation, CoordinatedNearest])
 def test_heuristic_finishes_every_order(path, policy):
     env = PTGEnv(load_layout(path))
     ep = run_episode(env, policy(), seed=0)
@@ -53,14 +55,14 @@ def test_aisle_routing_variants_finish(routing):
 
 def test_heuristics_are_deterministic():
     env = PTGEnv(load_layout("layouts/ptg/small.json"), n_orders=20)
-    for pol in (FollowMe(), PickDontMove(), NearestLocation()):
+    for pol in (FollowMe(), PickDontMove(), NearestLocation(), CoordinatedNearest()):
         assert run_episode(env, pol, 5) == run_episode(env, pol, 5)
 
 
 def test_heuristics_reject_gtp_envs():
     class Fake:
         paradigm = "gtp"
-    for pol in (FollowMe(), PickDontMove(), NearestLocation()):
+    for pol in (FollowMe(), PickDontMove(), NearestLocation(), CoordinatedNearest()):
         with pytest.raises(ValueError, match="PTG"):
             pol.reset(Fake())
 
@@ -88,3 +90,66 @@ def test_nearest_location_goes_to_the_nearest_allowed_location():
                 checked += 1
         b = env.step(a)
     assert checked > 100
+
+
+def test_coordinated_nearest_without_coordination_is_nl_move_for_move():
+    env = PTGEnv(load_layout("layouts/ptg/small.json"), n_orders=20)
+    plain, nl = CoordinatedNearest(weight=0.0, soonest_pick=False), NearestLocation()
+    b = env.reset(seed=3)
+    plain.reset(env, 3)
+    nl.reset(env, 3)
+    steps = 0
+    while not b.done:
+        a, ref = plain.act(b.obs, b.mask), nl.act(b.obs, b.mask)
+        for k in env.kinds:
+            np.testing.assert_array_equal(a[k], ref[k])
+        b = env.step(a)
+        steps += 1
+    assert steps > 100
+
+
+def test_coordinated_nearest_weighs_the_pickers_and_the_agvs_arrivals():
+    """Every AGV choice minimises own travel + W x nearest picker's walk; every picker choice
+    starts its pick soonest; recomputed here from the simulator's own travel_m."""
+    env = PTGEnv(load_layout("layouts/ptg/small.json"), n_orders=20)
+    pol = CoordinatedNearest(weight=2.0)
+    b = env.reset(seed=4)
+    pol.reset(env, 4)
+    sim, V, n_delivery = env.sim, env.n_agents["agv"], env.layout.n_delivery
+    agv_checks = picker_checks = differs_from_nl = 0
+    nl = NearestLocation()
+    nl.reset(env, 4)
+    while not b.done:
+        a, ref = pol.act(b.obs, b.mask), nl.act(b.obs, b.mask)
+        stands = [int(t) if t >= 0 else int(c) for t, c in zip(sim.pk_tgt, sim.pk_loc)]
+        for v in np.flatnonzero(b.deciding["agv"] & (a["agv"] > 0)):
+            valid = np.flatnonzero(b.mask["agv"][v, 1:])
+            if not (valid >= n_delivery).any():
+                continue
+            score = {loc: sim.travel_m(int(sim.cur[v]), loc) + 2.0 * min(sim.travel_m(s, loc) for s in stands)
+                     for loc in valid}
+            assert score[a["agv"][v] - 1] == pytest.approx(min(score.values()))
+            agv_checks += 1
+            differs_from_nl += int(a["agv"][v] != ref["agv"][v])
+        chosen = []
+        for p in np.flatnonzero(b.deciding["picker"] & (a["picker"] > 0)):
+            valid = [loc for loc in np.flatnonzero(b.mask["picker"][p, 1:]) if loc not in chosen]
+            agv_at = {}
+            for v in np.flatnonzero(sim.agv_tgt >= 0):
+                agv_at[int(sim.agv_tgt[v])] = min(agv_at.get(int(sim.agv_tgt[v]), np.inf),
+                                                  max(float(sim.agv_arrive_t[v]), sim.t))
+            start = {loc: max(sim.t + sim.travel_m(int(sim.cur[V + p]), loc) / sim.p.picker_speed,
+                              agv_at.get(loc, sim.t)) for loc in valid}
+            assert start[a["picker"][p] - 1] == pytest.approx(min(start.values()))
+            chosen.append(a["picker"][p] - 1)
+            picker_checks += 1
+        b = env.step(a)
+    assert agv_checks > 50 and picker_checks > 50 and differs_from_nl > 0
+
+
+def test_coordinated_nearest_is_registered_and_checks_its_weight():
+    assert isinstance(make_policy("coordinated", paradigm="ptg"), CoordinatedNearest)
+    with pytest.raises(ValueError, match="does not support 'gtp'"):
+        make_policy("coordinated", paradigm="gtp")
+    with pytest.raises(ValueError, match="weight"):
+        CoordinatedNearest(weight=-1.0)

@@ -3,7 +3,7 @@
 # Run from the repository root (venv active):   sh benchmarks/results/table1_run.sh
 # Background:  nohup sh benchmarks/results/table1_run.sh > results/table1.log 2>&1 &
 #
-# Phase 1: the heuristics on all six layouts (FM, PDM and NL on PTG; CTA on GTP), through `warehouse sweep`.
+# Phase 1: the heuristics on all six layouts (FM, PDM, NL and CN on PTG; CTA on GTP), through `warehouse sweep`.
 # Phase 2: the learners, through benchmarks/results/train_learning.sh (10,000-episode runs bounded by time,
 #          lr 1e-3; see that script for the job list). Every phase is bounded by `timeout` and resumes
 #          when this script is rerun (learners checkpoint on SIGTERM).
@@ -27,7 +27,7 @@ has() { case " $PHASES " in *" $1 "*) return 0;; esac; return 1; }
 echo "table1: start $(date -u +%FT%TZ) out=$OUT learn=$LEARN"
 # 1. heuristics (evaluation episodes per seed; seeds of the episodes derive from the run seed)
 if has heuristics; then
-timeout -k 60 "$HEUR_LIMIT" $WAREHOUSE sweep --algos fm pdm nearest --layouts ptg/small ptg/medium ptg/large ptg/disjoint \
+timeout -k 60 "$HEUR_LIMIT" $WAREHOUSE sweep --algos fm pdm nearest coordinated --layouts ptg/small ptg/medium ptg/large ptg/disjoint \
     --seeds "$HEUR_SEEDS" --episodes "$HEUR_EPISODES" --workers "$WORKERS" --out "$OUT"
 echo "table1: FM/PDM sweep exit $?"
 timeout -k 60 "$HEUR_LIMIT" $WAREHOUSE sweep --algos cta --layouts gtp/small gtp/large \

@@ -6,6 +6,7 @@ import argparse
 import sys
 
 from warehouse.cli.options import parse_key_values
+from warehouse.experiments.runners import ALGOS
 
 EXIT_RUNS_FAILED = 3
 
@@ -18,7 +19,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                     f"Exit status {EXIT_RUNS_FAILED} when some run failed (its error.txt holds the traceback).",
     )
     p.add_argument("--algos", nargs="+", required=True, metavar="ALGO",
-                   help="fm pdm cta random iac snac seac hiac hsnac hseac (space- or comma-separated)")
+                   help=f"{' '.join(ALGOS)} (space- or comma-separated)")
     p.add_argument("--layouts", nargs="+", required=True, metavar="LAYOUT",
                    help="layout files or names (ptg/small, gtp_large, ...)")
     p.add_argument("--seeds", default="0-4", help="run seeds, e.g. 0-4 or 0,2,5 (default 0-4)")

@@ -18,6 +18,7 @@ _REGISTRY: dict[str, tuple[Callable[..., Any] | str, tuple[str, ...]]] = {
     "fm": ("warehouse.heuristics.follow_me:FollowMe", ("ptg",)),
     "pdm": ("warehouse.heuristics.pick_dont_move:PickDontMove", ("ptg",)),
     "nearest": ("warehouse.heuristics.nearest:NearestLocation", ("ptg",)),
+    "coordinated": ("warehouse.heuristics.coordinated_nearest:CoordinatedNearest", ("ptg",)),
 }
 
 
