@@ -455,3 +455,39 @@ def test_greedy_policy_that_prefers_waiting_still_finishes_ptg_episodes():
     assert not any(w0 and w1 and s0[1] == s1[1] for w0, w1, s0, s1 in zip(waits, waits[1:], trace, trace[1:]))
     policy.reset(env, seed=4)
     assert episode(guarded) == (trace, finished)   # deterministic: the same episode again
+
+
+def _ptg_tiny_config(**kw) -> TrainConfig:
+    base = dict(layout=str(REPO / "tests" / "data" / "layouts" / "valid" / "ptg_tiny.json"), algo="iac",
+                episodes=2, seed=0, envs=2, update_every=20, progress=False, tensorboard=False, threads=1,
+                checkpoint_every=1)
+    return TrainConfig(**{**base, **kw})
+
+
+@pytest.mark.parametrize("dropped", [("coordination",), ("coordination", "distances")])
+def test_checkpoint_from_before_newer_env_readouts_resumes_and_plays(tmp_path, dropped):
+    """A checkpoint written before the env offered coordination (or distance) read-outs lacks them in
+    its env spec; a model that does not use them must still resume and load."""
+    from warehouse.envs.registry import make_env
+
+    cfg = _ptg_tiny_config()
+    train(cfg, tmp_path)
+    path = tmp_path / "checkpoints" / "latest.pt"
+    raw = torch.load(path, weights_only=True)
+    for key in dropped:
+        del raw["env_spec"][key]
+    torch.save(raw, path)
+    assert train(TrainConfig(**{**cfg.to_dict(), "episodes": 4}), tmp_path)["episodes"] == 4
+    policy = load_policy(path)
+    policy.reset(make_env(cfg.layout), seed=0)
+
+
+def test_checkpoint_whose_coordination_read_out_differs_is_refused(tmp_path):
+    cfg = _ptg_tiny_config(distance_features=True, coordination_features=True, worker_noop=False)
+    train(cfg, tmp_path)
+    path = tmp_path / "checkpoints" / "latest.pt"
+    raw = torch.load(path, weights_only=True)
+    raw["env_spec"]["coordination"]["picker_per_agv_m"] *= 2
+    torch.save(raw, path)
+    with pytest.raises(WarehouseError, match="different env"):
+        train(TrainConfig(**{**cfg.to_dict(), "episodes": 4}), tmp_path)

@@ -58,6 +58,16 @@ class EnvSpec:
                 "manager_obs_dim": self.manager_obs_dim, "action_zone": {k: list(v) for k, v in self.action_zone.items()},
                 "distances": self.distances, "coordination": self.coordination}
 
+    def same_env_for(self, other: "EnvSpec", *, distances: bool, coordination: bool) -> bool:
+        """Whether a model built on ``other`` fits this env: the read-outs a model does not use (distance
+        features off, coordination features off) are left out, so a checkpoint from before the env
+        offered them still resumes and plays."""
+        mine = dataclasses.replace(self, distances=self.distances if distances else None,
+                                   coordination=self.coordination if coordination else None)
+        theirs = dataclasses.replace(other, distances=other.distances if distances else None,
+                                     coordination=other.coordination if coordination else None)
+        return mine == theirs
+
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> "EnvSpec":
         return cls(kinds=tuple(d["kinds"]), n_agents=dict(d["n_agents"]), obs_dim=dict(d["obs_dim"]),

@@ -21,8 +21,6 @@ agents' masks.
 
 from __future__ import annotations
 
-import dataclasses
-
 from pathlib import Path
 from typing import Any
 
@@ -52,11 +50,8 @@ class TrainedPolicy:
 
     def reset(self, env: Any, seed: int | None = None) -> None:
         spec = EnvSpec.of(env)
-        if self.model.distances is None:   # a model without distance features does not depend on them
-            spec = dataclasses.replace(spec, distances=self.model.spec.distances)
-        if self.model.coordination is None:   # nor one without coordination features on those
-            spec = dataclasses.replace(spec, coordination=self.model.spec.coordination)
-        if spec != self.model.spec:
+        if not spec.same_env_for(self.model.spec, distances=self.model.distances is not None,
+                                 coordination=self.model.coordination is not None):
             raise WarehouseError(f"{self.source or 'policy'}: trained on a different env "
                                  f"(agents {self.model.spec.n_agents}, obs {self.model.spec.obs_dim}, "
                                  f"actions {self.model.spec.n_actions}); got agents {spec.n_agents}, "

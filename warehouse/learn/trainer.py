@@ -433,7 +433,8 @@ class Trainer:
 
     def _restore(self, ckpt: dict[str, Any]) -> None:
         spec = EnvSpec.from_dict(ckpt["env_spec"])
-        if spec != self.spec:
+        if not self.spec.same_env_for(spec, distances=self.cfg.distance_features,
+                                      coordination=self.cfg.coordination_features):
             raise WarehouseError(f"{self.ckpt_path}: the checkpoint was trained on a different env "
                                  "(agents, observation or action sizes differ)")
         self.model.load_state_dict(ckpt["model"])
