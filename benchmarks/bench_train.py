@@ -56,11 +56,14 @@ def main() -> int:
              f"{'updates':>7} {'wall s':>7} {'steps/s':>8} {'load':>5}"]
     print("\n".join(lines), flush=True)
     cells = [(spec, envs, workers) for spec in args.algos for envs in args.envs for workers in args.env_workers]
+    parsed = {}   # every spec's overrides before the first run, so a typo fails at once
+    for spec in args.algos:
+        algo, *sets = spec.split("+")
+        parsed[spec] = algo, parse_key_values(sets, flag="--algos ALGO+KEY=VALUE")
     sps: dict[tuple, list[float]] = {cell: [] for cell in cells}
     for _round in range(args.repeats):
         for spec, envs, workers in cells:
-            algo, *sets = spec.split("+")
-            overrides = parse_key_values(sets, flag="--algos ALGO+KEY=VALUE")
+            algo, overrides = parsed[spec]
             tmp = Path(tempfile.mkdtemp(prefix="bench_train_"))
             try:
                 cfg = TrainConfig(layout=args.layout, algo=algo, episodes=args.episodes, envs=envs,

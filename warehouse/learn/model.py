@@ -62,11 +62,10 @@ class EnvSpec:
         """Whether a model built on ``other`` fits this env: the read-outs a model does not use (distance
         features off, coordination features off) are left out, so a checkpoint from before the env
         offered them still resumes and plays."""
-        mine = dataclasses.replace(self, distances=self.distances if distances else None,
-                                   coordination=self.coordination if coordination else None)
-        theirs = dataclasses.replace(other, distances=other.distances if distances else None,
-                                     coordination=other.coordination if coordination else None)
-        return mine == theirs
+        def used(spec: "EnvSpec") -> "EnvSpec":
+            return dataclasses.replace(spec, distances=spec.distances if distances else None,
+                                       coordination=spec.coordination if coordination else None)
+        return used(self) == used(other)
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> "EnvSpec":
