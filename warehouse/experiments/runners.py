@@ -40,7 +40,7 @@ import numpy as np
 
 from warehouse.atomic import atomic_write_json, atomic_write_text
 
-HEURISTICS: tuple[str, ...] = ("fm", "pdm", "cta", "nearest", "coordinated", "random")
+HEURISTICS: tuple[str, ...] = ("fm", "pdm", "cta", "nearest", "coordinated", "rollout", "random")
 LEARNERS: tuple[str, ...] = ("iac", "snac", "seac", "hiac", "hsnac", "hseac")
 ALGOS: tuple[str, ...] = HEURISTICS + LEARNERS
 PARADIGMS: tuple[str, ...] = ("ptg", "gtp")
@@ -221,7 +221,7 @@ def final_summary(pick_rates: list[float], **extra: Any) -> dict[str, Any]:
 # ---------------------------------------------------------------------------
 # the synthetic runner (tests, dry runs)
 
-_SYNTHETIC_LEVEL = {"fm": 0.85, "pdm": 0.80, "cta": 0.80, "nearest": 0.83, "coordinated": 0.86, "random": 0.30,
+_SYNTHETIC_LEVEL = {"fm": 0.85, "pdm": 0.80, "cta": 0.80, "nearest": 0.83, "coordinated": 0.86, "rollout": 0.9, "random": 0.30,
                     "iac": 1.00, "snac": 0.95, "seac": 1.00, "hiac": 1.05, "hsnac": 1.05, "hseac": 1.06}
 
 

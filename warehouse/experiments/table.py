@@ -34,11 +34,11 @@ from warehouse.experiments.bootstrap import (
 )
 from warehouse.experiments.runners import HEURISTICS, LEARNERS
 
-ALGO_ORDER: tuple[str, ...] = ("fm", "pdm", "cta", "nearest", "coordinated", "random") + LEARNERS
+ALGO_ORDER: tuple[str, ...] = ("fm", "pdm", "cta", "nearest", "coordinated", "rollout", "random") + LEARNERS
 LAYOUT_ORDER: tuple[str, ...] = ("ptg_small", "ptg_medium", "ptg_large", "ptg_disjoint", "gtp_small", "gtp_large")
 BASELINES: tuple[str, ...] = ("fm", "pdm", "cta")   # the paper's heuristics: the gains are over these
-ALGO_LABEL = {"fm": "FM", "pdm": "PDM", "cta": "CTA", "nearest": "NL", "coordinated": "CN", "random": "Random",
-              "iac": "IAC", "snac": "SNAC", "seac": "SEAC", "hiac": "HIAC", "hsnac": "HSNAC", "hseac": "HSEAC"}
+ALGO_LABEL = {"fm": "FM", "pdm": "PDM", "cta": "CTA", "nearest": "NL", "coordinated": "CN", "rollout": "Rollout",
+              "random": "Random", "iac": "IAC", "snac": "SNAC", "seac": "SEAC", "hiac": "HIAC", "hsnac": "HSNAC", "hseac": "HSEAC"}
 AGGREGATES = ("norm_mean", "norm_iqm")
 AGGREGATE_LABEL = {"norm_mean": "Norm. mean", "norm_iqm": "Norm. IQM"}
 

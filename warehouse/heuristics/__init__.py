@@ -19,6 +19,7 @@ _REGISTRY: dict[str, tuple[Callable[..., Any] | str, tuple[str, ...]]] = {
     "pdm": ("warehouse.heuristics.pick_dont_move:PickDontMove", ("ptg",)),
     "nearest": ("warehouse.heuristics.nearest:NearestLocation", ("ptg",)),
     "coordinated": ("warehouse.heuristics.coordinated_nearest:CoordinatedNearest", ("ptg",)),
+    "rollout": ("warehouse.heuristics.rollout:RolloutCN", ("ptg",)),
 }
 
 

@@ -34,37 +34,54 @@ class CoordinatedNearest(NearestLocation):
         self.weight, self.soonest_pick = float(weight), bool(soonest_pick)
 
     def act(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        out = super().act(obs, mask)   # NL's choices; replaced below where coordination has a say
-        env, sim = self.env, self.env.sim
-        stands = np.where(sim.pk_tgt >= 0, sim.pk_tgt, sim.pk_loc)
-        picker_walk = self._from[stands].min(0)                  # [L] metres from the nearest picker
-        m = np.asarray(mask["agv"]) != 0
-        first_item = env.layout.n_delivery                       # locations 0..n_delivery-1 are delivery points
-        for v in range(env.n_agents["agv"]):
-            valid = m[v, 1:]
-            if not valid[first_item:].any():                     # delivering, or nothing to do: NL's choice
-                continue
-            score = np.where(valid, self._from[int(sim.cur[v])] + self.weight * picker_walk, np.inf)
-            out["agv"][v] = int(np.argmin(score)) + 1
-        if self.soonest_pick:
-            out["picker"] = self._soonest_picks(np.asarray(mask["picker"]) != 0)
-        return out
+        if self.env is None:
+            raise RuntimeError("call reset(env, seed) before act()")
+        cur, V = self.env.sim.cur, self.env.n_agents["agv"]
+        m_agv, m_pk = np.asarray(mask["agv"]) != 0, np.asarray(mask["picker"]) != 0
+        agv = self.nearest(m_agv, cur[:V], unique=False)      # NL's choices; replaced where coordination has a say
+        walk = self.picker_walk()
+        for v in np.flatnonzero(m_agv[:, 1:].any(1)).tolist():
+            score = self.agv_scores(v, m_agv[v, 1:], walk)
+            if score is not None:                                # None: delivering: NL's choice
+                agv[v] = int(np.argmin(score)) + 1
+        picker = self._soonest_picks(m_pk) if self.soonest_pick else self.nearest(m_pk, cur[V:], unique=True)
+        return {"agv": agv, "picker": picker}
+
+    def picker_walk(self) -> np.ndarray:
+        """[L] metres from each location to the nearest picker (from its target, or where it stands)."""
+        sim = self.env.sim
+        return self._from[np.where(sim.pk_tgt >= 0, sim.pk_tgt, sim.pk_loc)].min(0)
+
+    def agv_scores(self, v: int, valid: np.ndarray, picker_walk: np.ndarray) -> np.ndarray | None:
+        """AGV ``v``'s score per location (lower is better, inf where ``valid`` [L] is False); None
+        when it has no item line to choose (delivering, or nothing to do)."""
+        if not valid[self.env.layout.n_delivery:].any():        # locations 0..n_delivery-1 are delivery points
+            return None
+        return np.where(valid, self._from[int(self.env.sim.cur[v])] + self.weight * picker_walk, np.inf)
+
+    def agv_there(self) -> np.ndarray:
+        """[L] when an AGV headed to each location is there (now, where none is headed)."""
+        sim = self.env.sim
+        there = np.full(sim.L, np.inf)
+        headed = sim.agv_tgt >= 0
+        np.minimum.at(there, sim.agv_tgt[headed], np.maximum(sim.agv_arrive_t[headed], sim.t))
+        return np.where(np.isfinite(there), there, sim.t)
+
+    def pick_starts(self, p: int, valid: np.ndarray, agv_there: np.ndarray) -> np.ndarray:
+        """Picker ``p``'s pick start time per location (inf where ``valid`` [L] is False)."""
+        sim = self.env.sim
+        arrive = sim.t + self._from[int(sim.cur[self.env.n_agents["agv"] + p])] / sim.p.picker_speed
+        return np.where(valid, np.maximum(arrive, agv_there), np.inf)
 
     def _soonest_picks(self, m: np.ndarray) -> np.ndarray:
-        sim, V = self.env.sim, self.env.n_agents["agv"]
-        agv_there = np.full(sim.L, np.inf)                       # when an AGV headed to the location is there
-        for v in np.flatnonzero(sim.agv_tgt >= 0):
-            t = int(sim.agv_tgt[v])
-            agv_there[t] = min(agv_there[t], max(float(sim.agv_arrive_t[v]), sim.t))
-        agv_there = np.where(np.isfinite(agv_there), agv_there, sim.t)
+        there = self.agv_there()
         actions = np.zeros(m.shape[0], np.int64)
-        taken = np.zeros(sim.L, bool)
-        for p in range(m.shape[0]):
+        taken = np.zeros(self.env.sim.L, bool)
+        for p in np.flatnonzero(m[:, 1:].any(1)).tolist():
             valid = m[p, 1:] & ~taken
             if not valid.any():
                 continue
-            arrive = sim.t + self._from[int(sim.cur[V + p])] / sim.p.picker_speed
-            loc = int(np.argmin(np.where(valid, np.maximum(arrive, agv_there), np.inf)))
+            loc = int(np.argmin(self.pick_starts(p, valid, there)))
             actions[p] = loc + 1
             taken[loc] = True
         return actions

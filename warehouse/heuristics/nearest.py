@@ -31,21 +31,22 @@ class NearestLocation:
     def act(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         if self.env is None:
             raise RuntimeError("call reset(env, seed) before act()")
-        cur = self.env.sim.cur
-        V = self.env.n_agents["agv"]
-        out = {}
-        for kind, offset in (("agv", 0), ("picker", V)):
-            m = np.asarray(mask[kind]) != 0
-            actions = np.zeros(m.shape[0], dtype=np.int64)
-            taken = np.zeros(m.shape[1] - 1, dtype=bool)
-            for i in range(m.shape[0]):
-                valid = m[i, 1:] & ~taken
-                if not valid.any():
-                    continue
-                d = np.where(valid, self._from[int(cur[offset + i])], np.inf)
-                loc = int(np.argmin(d))           # first minimum: the lower location id
-                actions[i] = loc + 1
-                if kind == "picker":
-                    taken[loc] = True
-            out[kind] = actions
-        return out
+        cur, V = self.env.sim.cur, self.env.n_agents["agv"]
+        return {"agv": self.nearest(np.asarray(mask["agv"]) != 0, cur[:V], unique=False),
+                "picker": self.nearest(np.asarray(mask["picker"]) != 0, cur[V:], unique=True)}
+
+    def nearest(self, m: np.ndarray, cur: np.ndarray, unique: bool) -> np.ndarray:
+        """Each agent's nearest allowed location (action ids) from where it stands (``cur``);
+        ``unique``: agents deciding later skip the locations earlier ones took (pickers)."""
+        actions = np.zeros(m.shape[0], dtype=np.int64)
+        taken = np.zeros(m.shape[1] - 1, dtype=bool)
+        for i in np.flatnonzero(m[:, 1:].any(1)).tolist():   # agents with a move to choose
+            valid = m[i, 1:] & ~taken
+            if not valid.any():
+                continue
+            d = np.where(valid, self._from[int(cur[i])], np.inf)
+            loc = int(np.argmin(d))           # first minimum: the lower location id
+            actions[i] = loc + 1
+            if unique:
+                taken[loc] = True
+        return actions

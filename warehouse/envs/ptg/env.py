@@ -34,6 +34,7 @@ a seed and a sequence of actions fix the whole episode.
 
 from __future__ import annotations
 
+import copy
 from typing import Any
 
 import numpy as np
@@ -236,6 +237,30 @@ class PTGEnv:
     def _bad_action(self, kind: str, i: int, a: int) -> None:
         if not 0 <= a < self.n_actions[kind]:
             raise ValueError(f"{kind}_{i}: action {a} out of range [0, {self.n_actions[kind]})")
+
+    def clone(self) -> "PTGEnv":
+        """An independent copy of the env mid-episode: stepping either one leaves the other as it was.
+
+        For planners that try actions ahead (``warehouse.heuristics.rollout``). The copy shares the
+        read-only parts (layout, parameters, distance tables) and owns the rest, generator included,
+        so it draws what the original would draw: the same actions give the same episode.
+        """
+        sim = self.sim
+        shared = (self.layout, self.params, self.sampler, self._loc_feat, self._is_item, self.action_zone,
+                  self._action_distances, self._coordination, sim.layout, sim.p, sim.dist, sim.dist_index,
+                  sim._dl, sim._di, sim.loc_feat, sim._lf)
+        twin = copy.deepcopy(self, {id(o): o for o in shared if o is not None})
+        # deepcopy copies numpy views as separate arrays: make the twin's views views of its own arrays again.
+        ts, V = twin.sim, twin.sim.V
+        if hasattr(ts, "cur"):
+            ts.agv_loc, ts.pk_loc = ts.cur[:V], ts.cur[V:]
+            ts.agv_tgt, ts.pk_tgt = ts.tgt[:V], ts.tgt[V:]
+        first = O.AGENT_DIM * (1 + V + ts.P)   # where the order blocks start in an AGV observation row
+        twin._buf_agv[:, first:] = ts.order_feat_out
+        ts.order_feat_out = twin._buf_agv[:, first:]
+        if hasattr(ts, "order_feat"):
+            ts.order_feat = ts.order_feat_out
+        return twin
 
     # ---------------------------------------------------------- observations
     def _agent_blocks(self) -> np.ndarray:

@@ -1,0 +1,94 @@
+"""Rollout over CN: never worse than CN on a deterministic layout, CN itself with one candidate, legal, pure."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from warehouse.compile import load_layout
+from warehouse.envs.ptg.env import PTGEnv
+from warehouse.heuristics import make_policy
+from warehouse.heuristics.coordinated_nearest import CoordinatedNearest
+from warehouse.heuristics.rollout import RolloutCN
+
+TINY = "tests/data/layouts/valid/ptg_tiny.json"   # no pick-time noise, no replenishment: copies play exactly
+
+
+def play(env, policy, seed, check=None):
+    batch = env.reset(seed=seed)
+    policy.reset(env, seed)
+    moves = []
+    while not batch.done:
+        actions = policy.act(batch.obs, batch.mask)
+        if check:
+            check(env, batch, actions)
+        moves.append({k: v.copy() for k, v in actions.items()})
+        batch = env.step(actions)
+    return env.episode_summary(), moves
+
+
+def sim_state(env):
+    s = env.sim
+    return (s.t, s.cur.tolist(), s.tgt.tolist(), s.agv_state.tolist(), s.pk_state.tolist(), list(s.heap),
+            s.lines_done, env.steps, env._rng.bit_generator.state["state"]["state"])
+
+
+def test_rollout_never_does_worse_than_cn_and_sometimes_better():
+    env = PTGEnv(load_layout(TINY))
+    rollout, cn = [], []
+    for seed in range(6):
+        rollout.append(play(env, RolloutCN(candidates=3), seed)[0]["pick_rate"])
+        cn.append(play(env, CoordinatedNearest(), seed)[0]["pick_rate"])
+    rollout, cn = np.asarray(rollout), np.asarray(cn)
+    assert (rollout >= cn - 1e-9).all()   # every try includes CN's own move: the cost improvement property
+    assert (rollout > cn + 1e-6).sum() >= 3
+
+
+def test_one_candidate_is_cn_move_for_move():
+    env = PTGEnv(load_layout(TINY))
+    summary_ro, moves_ro = play(env, RolloutCN(candidates=1), 3)
+    summary_cn, moves_cn = play(env, CoordinatedNearest(), 3)
+    assert summary_ro == summary_cn
+    assert all(np.array_equal(a[k], b[k]) for a, b in zip(moves_ro, moves_cn) for k in a)
+
+
+@pytest.mark.parametrize("horizon_s", [None, 60.0])
+def test_rollout_moves_are_legal_leave_the_env_alone_and_repeat(horizon_s):
+    env = PTGEnv(load_layout(TINY))
+
+    def check(env, batch, actions):
+        for kind in env.kinds:
+            rows = np.flatnonzero(batch.deciding[kind] & (actions[kind] > 0))
+            assert all(batch.mask[kind][i, actions[kind][i]] for i in rows)
+        picks = actions["picker"][actions["picker"] > 0]
+        assert len(set(picks.tolist())) == picks.size      # no two pickers sent to one location
+
+    policy = RolloutCN(candidates=3, horizon_s=horizon_s)
+    states = []
+
+    def check_pure(env, batch, actions):
+        check(env, batch, actions)
+        states.append(sim_state(env))
+
+    first, moves = play(env, policy, 5, check_pure)
+    assert policy.tries > 0
+    # act() ran between the recorded state and the step; replaying the moves must meet the same states.
+    batch = env.reset(seed=5)
+    for move, state in zip(moves, states):
+        assert sim_state(env) == state
+        batch = env.step(move)
+    assert batch.done and env.episode_summary() == first
+    again, _ = play(env, RolloutCN(candidates=3, horizon_s=horizon_s), 5)
+    assert again == first
+
+
+def test_rollout_is_registered_for_ptg_only_and_checks_its_arguments():
+    assert isinstance(make_policy("rollout", paradigm="ptg", candidates=2), RolloutCN)
+    with pytest.raises(ValueError, match="does not support 'gtp'"):
+        make_policy("rollout", paradigm="gtp")
+    with pytest.raises(ValueError, match="candidates"):
+        RolloutCN(candidates=0)
+    with pytest.raises(ValueError, match="horizon_s"):
+        RolloutCN(horizon_s=0.0)
+    with pytest.raises(RuntimeError, match="reset"):
+        RolloutCN().act({}, {})

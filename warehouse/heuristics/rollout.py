@@ -1,0 +1,89 @@
+"""Rollout over CN: a planner that tries each deciding agent's best few moves ahead, one agent at a time.
+
+Multiagent rollout (Bertsekas, "Multiagent rollout algorithms and reinforcement learning", 2019):
+at every decision point the joint action starts as CN's (``warehouse.heuristics.coordinated_nearest``).
+Then each deciding agent in turn, AGVs first, tries its ``candidates`` best locations by CN's own
+score. Each try copies the env (``PTGEnv.clone``), steps the joint action with that agent's move
+replaced, plays CN to the end of the episode (or for ``horizon_s`` simulated seconds) and keeps the
+move if the copy ends sooner (or, with a horizon, picked more lines by then). Later agents see the
+earlier agents' kept moves. Every try includes CN's own move, so on an env whose only randomness is
+drawn the same way in every copy the rollout never does worse than CN over the episode (the cost
+improvement property); the shipped PTG layouts have no random pick times, so there it is exact.
+
+It is slow: every decision plays out several copies of the rest of the episode, a few minutes per
+PTG Medium episode on one core. It is a reference for how much a policy could add to the
+heuristics on a layout (``benchmarks/probe_ptg_rollout.py``), not a controller to deploy.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from warehouse.heuristics.coordinated_nearest import CoordinatedNearest
+
+
+class RolloutCN:
+    def __init__(self, candidates: int = 3, weight: float = 2.0, horizon_s: float | None = None) -> None:
+        if int(candidates) < 1:
+            raise ValueError(f"candidates (locations tried per deciding agent) must be >= 1, got {candidates}")
+        if horizon_s is not None and not horizon_s > 0:
+            raise ValueError(f"horizon_s (simulated seconds each try plays) must be > 0 or None, got {horizon_s}")
+        self.candidates, self.horizon_s = int(candidates), horizon_s
+        self.base = CoordinatedNearest(weight)      # chooses on the real env
+        self._player = CoordinatedNearest(weight)   # plays the copies: rebound to each one
+        self.env = None
+        self.tries = 0
+
+    def reset(self, env, seed: int | None = None) -> None:
+        self.base.reset(env, seed)
+        self._player.reset(env, seed)
+        self.env = env
+
+    def act(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        if self.env is None:
+            raise RuntimeError("call reset(env, seed) before act()")
+        base, K = self.base, self.candidates
+        actions = base.act(obs, mask)
+        m_agv, m_pk = np.asarray(mask["agv"]) != 0, np.asarray(mask["picker"]) != 0
+        choices = []   # (kind, agent, locations to try besides the current one, by CN's preference)
+        walk = base.picker_walk()
+        for v in range(m_agv.shape[0]):
+            score = base.agv_scores(v, m_agv[v, 1:], walk)
+            if score is not None:
+                choices.append(("agv", v, score))
+        there = base.agv_there()
+        for p in np.flatnonzero(m_pk[:, 1:].any(1)):
+            choices.append(("picker", int(p), base.pick_starts(int(p), m_pk[p, 1:], there)))
+        if not choices or (K == 1):
+            return actions
+        best = None
+        for kind, i, score in choices:
+            if kind == "picker":   # a location another picker holds this step would turn this move into a no-op
+                others = np.delete(actions["picker"], i)
+                score = score.copy()
+                score[others[others > 0] - 1] = np.inf
+            order = np.argsort(score, kind="stable")[:K]
+            tried = [int(loc) + 1 for loc in order if np.isfinite(score[loc]) and int(loc) + 1 != actions[kind][i]]
+            if not tried:
+                continue
+            if best is None:
+                best = self._value(actions)
+            for a in tried[:K - 1]:
+                trial = {k: v.copy() for k, v in actions.items()}
+                trial[kind][i] = a
+                value = self._value(trial)
+                if value > best:
+                    best, actions = value, trial
+        return actions
+
+    def _value(self, actions: dict[str, np.ndarray]) -> tuple[float, float]:
+        """(lines picked, -seconds) at the end of a copy that steps ``actions``, then plays CN."""
+        self.tries += 1
+        twin = self.env.clone()
+        player = self._player
+        player.env = twin   # CN's state is its env and the layout's distance table, shared by every copy
+        batch = twin.step(actions)
+        stop = None if self.horizon_s is None else twin.sim.t + self.horizon_s
+        while not batch.done and (stop is None or twin.sim.t < stop):
+            batch = twin.step(player.act(batch.obs, batch.mask))
+        return float(twin.sim.lines_done), -float(twin.sim.t)
