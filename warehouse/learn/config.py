@@ -79,6 +79,12 @@ class TrainConfig:
     zone_coordination_features: bool = _f(False, "h*, with zone distance and coordination features: each zone head also "
                                                  "reads, per zone, the best (own distance + coordination quantity) / 2 over "
                                                  "the zone's valid locations, as input and as gated terms (beyond the paper)")
+    expert: str = _f("", "a heuristic (e.g. coordinated, rollout: `warehouse run --help` lists them) that plays the first "
+                         "--expert-episodes episodes: the actors and zone heads learn to imitate its moves (cross-entropy "
+                         "in place of the policy gradient), the critics learn its returns; then the learners play and "
+                         "training goes on as usual (beyond the paper, see docs/learners.md)")
+    expert_episodes: int = _f(0, "episodes the --expert plays, counted in whole lockstep blocks: a block of --envs "
+                                 "episodes is the expert's when it starts before this many episodes")
     worker_hidden: tuple[int, ...] = _f((64, 64), "hidden layers of each worker actor and critic")
     manager_hidden: tuple[int, ...] = _f((128, 128, 128), "hidden layers of the manager trunk")
     obs_norm: bool = _f(True, "normalise observations with running mean/std (saved with the model)")
@@ -98,6 +104,13 @@ class TrainConfig:
                 raise WarehouseError(f"{name} must be >= 1, got {getattr(self, name)}")
         if self.env_workers < 0:
             raise WarehouseError(f"env_workers must be >= 0, got {self.env_workers}")
+        if self.expert_episodes < 0:
+            raise WarehouseError(f"expert_episodes must be >= 0, got {self.expert_episodes}")
+        if self.expert_episodes and not self.expert:
+            raise WarehouseError("expert_episodes needs an expert to play them: --expert NAME (a heuristic)")
+        if self.expert and self.env_workers:
+            raise WarehouseError("an expert reads the envs' state, so they must step in this process: "
+                                 "use --env-workers 0 with --expert")
         if self.update_every < 0:
             raise WarehouseError(f"update_every must be >= 0, got {self.update_every}")
         if self.manager_credit not in MANAGER_CREDIT:

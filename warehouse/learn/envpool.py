@@ -179,6 +179,12 @@ class EnvPool:
             conn.send(("step", (actions, active)))
         self._wait()
 
+    def local_envs(self) -> list:
+        """The env objects, for code that reads their state (an expert policy); only without workers."""
+        if self._conns:
+            raise WarehouseError("the envs live in worker processes; read their state with env_workers=0")
+        return self._chunks[0].envs
+
     def close(self) -> None:
         close_workers(self._conns, self._procs)
         self._conns, self._procs = [], []

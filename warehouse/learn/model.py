@@ -218,8 +218,13 @@ class Learner(nn.Module):
     # ---- acting ------------------------------------------------------------
     @torch.inference_mode()
     def act(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray], deciding: dict[str, np.ndarray],
-            manager_obs: Callable[[int], np.ndarray], rng: np.random.Generator, greedy: bool = False) -> ActStep:
+            manager_obs: Callable[[int], np.ndarray], rng: np.random.Generator, greedy: bool = False,
+            forced: dict[str, np.ndarray] | None = None) -> ActStep:
         """obs [K, n, d], mask bool [K, n, A], deciding bool [K, n]; manager_obs(env) -> [m_dim].
+
+        ``forced`` (an expert's actions per kind, [K, n] env action ids): where one is a location the
+        choosing worker may take, it replaces the sampled action, and its zone the manager's sampled
+        goal; elsewhere (an expert's no-op, a location the worker's mask refuses) the sample stands.
 
         Only agents that choose are sampled; networks run on the envs holding one
         (one stacked call per kind), so busy agents cost nothing. Each kind's choosing
@@ -240,7 +245,7 @@ class Learner(nn.Module):
             if aware or self.workers[k].actor.members > 1:   # only per-agent networks need rows grouped by agent
                 groups[k] = RowGroups(i, self.spec.n_agents[k])
         if self.hierarchical:
-            self._assign_zones(step, obs, mask, normed, groups, coord, manager_obs, rng, greedy)
+            self._assign_zones(step, obs, mask, normed, groups, coord, manager_obs, rng, greedy, forced)
         for k in kinds:
             e, i = step.rows[k]
             o, m, x = obs[k][e, i], mask[k][e, i], normed[k]
@@ -267,6 +272,10 @@ class Learner(nn.Module):
                 else:                  # a network per agent: rows grouped by agent, one stacked call
                     logits = groups[k].run(net, x)
                 actions[e, i] = sample_masked(logits, m, rng, greedy)
+                if forced is not None:
+                    f = forced[k][e, i]
+                    take = (f > 0) & m[np.arange(len(f)), f]
+                    actions[e[take], i[take]] = f[take]
             step.actions[k] = actions
         return step
 
@@ -283,7 +292,8 @@ class Learner(nn.Module):
             return near
         return np.concatenate([near, zone_distances(0.5 * (d + coord), mask, self.zone_tables[kind])], -1)
 
-    def _assign_zones(self, step: ActStep, obs, mask, normed, groups, coord, manager_obs, rng, greedy) -> None:
+    def _assign_zones(self, step: ActStep, obs, mask, normed, groups, coord, manager_obs, rng, greedy,
+                      forced: dict[str, np.ndarray] | None = None) -> None:
         kinds = self.spec.kinds
         chooser_all = np.concatenate([step.choosers[k] for k in kinds], 1)          # [K, W]
         envs = np.flatnonzero(chooser_all.any(1))
@@ -320,6 +330,13 @@ class Learner(nn.Module):
         offset = 0
         for k in kinds:
             n = self.spec.n_agents[k]
+            if forced is not None:   # the expert's location sets the goal: its zone (valid, as the location is)
+                zf = z[:, offset:offset + n]
+                f = forced[k][envs]
+                fz = self.action_zone[k][f]
+                allowed = np.take_along_axis(mask[k][envs], f[..., None], -1)[..., 0]
+                take = (zf >= 0) & (f > 0) & (fz >= 0) & allowed
+                zf[take] = fz[take]
             step.zones[k][envs] = z[:, offset:offset + n]
             offset += n
         step.decisions = [(int(e), mobs[r], z[r], zmask[r]) for r, e in enumerate(envs)]

@@ -149,6 +149,8 @@ class Trainer:
                                      self.model.n_choices)
                        for k in self.spec.kinds} if cfg.hierarchical and not joint else None)
         self.head_offset = dict(zip(self.spec.kinds, np.cumsum([0] + [self.spec.n_agents[k] for k in self.spec.kinds])))
+        self.experts = self._make_experts(paradigm) if cfg.expert else None
+        self.imitating = False   # this lockstep block is the expert's: updates imitate its moves
         self.rollout_steps = 0
         self.stop_signal: int | None = None
         self._stats: dict[str, list[float]] = {}
@@ -217,7 +219,12 @@ class Trainer:
         """Run episodes ``self.episodes .. + n_run`` in lockstep, learning as they go."""
         cfg, kinds, a = self.cfg, self.spec.kinds, self.pool.a
         K = cfg.envs
-        self.pool.reset({e: episode_seed(cfg.seed, self.episodes + e) for e in range(n_run)})
+        seeds = {e: episode_seed(cfg.seed, self.episodes + e) for e in range(n_run)}
+        self.pool.reset(seeds)
+        self.imitating = self.experts is not None and self.episodes < cfg.expert_episodes
+        if self.imitating:
+            for e, env in zip(seeds, self.pool.local_envs()):
+                self.experts[e].reset(env, seeds[e])
         active = np.arange(K) < n_run
         rates, lengths = np.zeros(K), np.zeros(K, np.int64)
         obs = {k: a[f"obs/{k}"] for k in kinds}      # views of the pool's arrays, refreshed by every step
@@ -225,7 +232,8 @@ class Trainer:
         t = 0
         while active.any():
             deciding = {k: a[f"deciding/{k}"] & active[:, None] for k in kinds}
-            step = self.model.act(obs, mask, deciding, lambda e: a["manager_obs"][e], self.sampler)
+            forced = self._expert_moves(active, obs, mask) if self.imitating else None
+            step = self.model.act(obs, mask, deciding, lambda e: a["manager_obs"][e], self.sampler, forced=forced)
             goal_of = self._manager_decisions(step, t)
             for k in kinds:
                 e, i = step.rows[k]
@@ -251,6 +259,23 @@ class Trainer:
                 self._update()
         self._update()
         return rates[:n_run], lengths[:n_run]
+
+    def _make_experts(self, paradigm: str | None) -> list:
+        from warehouse.heuristics import make_policy
+        try:
+            return [make_policy(self.cfg.expert, paradigm=paradigm) for _ in range(self.cfg.envs)]
+        except ValueError as err:   # unknown name, or a heuristic of the other paradigm
+            raise WarehouseError(f"--expert {self.cfg.expert}: {err}") from None
+
+    def _expert_moves(self, active: np.ndarray, obs, mask) -> dict[str, np.ndarray]:
+        """The experts' actions [K, n] per kind in the active envs (0 elsewhere)."""
+        kinds = self.spec.kinds
+        moves = {k: np.zeros(mask[k].shape[:2], np.int64) for k in kinds}
+        for e in np.flatnonzero(active).tolist():
+            acts = self.experts[e].act({k: obs[k][e] for k in kinds}, {k: mask[k][e] for k in kinds})
+            for k in kinds:
+                moves[k][e] = acts[k]
+        return moves
 
     def _manager_decisions(self, step, t: int) -> dict[str, np.ndarray]:
         """Record the manager's decisions; returns, per kind, the record id that set each new goal."""
@@ -310,7 +335,11 @@ class Trainer:
         for group in self.opt.param_groups:
             group["lr"] = lr
         losses = []
-        stats: dict[str, float] = {"charts/lr": lr, "charts/entropy_coef": entropy_coef}
+        stats: dict[str, float] = {"charts/lr": lr, "charts/entropy_coef": entropy_coef,
+                                   "charts/imitation": float(self.imitating)}
+        # Imitation: with every advantage 1 the policy-gradient term is the cross-entropy -log pi(expert's move);
+        # SEAC's importance weights assume the other agents' own policies chose, which an expert's moves break.
+        seac_lambda = 0.0 if self.imitating else cfg.seac_lambda
         seen_obs = {}
         for k in self.spec.kinds:
             data = self.bufs[k].take()
@@ -326,9 +355,11 @@ class Trainer:
             v, nv = values[:n], values[n:]
             adv, ret = gae(data["reward"], data["discount"], v, nv, link_chains(data["stream"], data["seq"]),
                            cfg.gae_lambda)
+            if self.imitating:
+                adv = np.ones_like(adv)
             loss, st = worker_loss(self.model.workers[k], obs, torch.from_numpy(data["act"]),
                                    torch.from_numpy(data["mask"]), torch.from_numpy(adv).float(),
-                                   torch.from_numpy(ret).float(), agent, cfg.sharing, cfg.seac_lambda,
+                                   torch.from_numpy(ret).float(), agent, cfg.sharing, seac_lambda,
                                    entropy_coef, cfg.value_coef)
             losses.append(loss)
             stats.update({key.replace("losses/", f"losses/{k}_"): val for key, val in st.items()})
@@ -342,6 +373,8 @@ class Trainer:
                     _, nv = self.model.manager(torch.from_numpy(self.model.normalise_manager(data["next_obs"])))
                 adv, ret = gae(data["reward"], data["discount"], value.detach().double().numpy(),
                                nv.double().numpy(), link_chains(data["stream"], data["seq"]), cfg.gae_lambda)
+                if self.imitating:
+                    adv = np.ones_like(adv)
                 loss, st = manager_loss(logits, value, torch.from_numpy(data["zones"]),
                                         torch.from_numpy(data["zmask"]), torch.from_numpy(adv).float(),
                                         torch.from_numpy(ret).float(), manager_entropy_coef, cfg.value_coef)
@@ -406,6 +439,8 @@ class Trainer:
             _, next_value = self._manager_heads(kind, data["next_obs"], agent, logits=False)
         adv, ret = gae(data["reward"], data["discount"], value.detach().double().numpy(),
                        next_value.double().numpy(), link_chains(data["stream"], data["seq"]), cfg.gae_lambda)
+        if self.imitating:
+            adv = np.ones_like(adv)
         return manager_head_loss(logits, value, torch.from_numpy(data["act"]), torch.from_numpy(data["mask"]),
                                  torch.from_numpy(adv).float(), torch.from_numpy(ret).float(),
                                  entropy_coef, cfg.value_coef)
