@@ -14,6 +14,7 @@ from warehouse.compile import load_layout
 from warehouse.envs.ptg.env import PTGEnv
 from warehouse.errors import WarehouseError
 from warehouse.heuristics.coordinated_nearest import CoordinatedNearest
+from warehouse.learn.checkpoint import load_checkpoint
 from warehouse.learn.config import TrainConfig
 from warehouse.learn.model import Learner
 from warehouse.learn.trainer import Trainer, episode_seed, train
@@ -113,3 +114,16 @@ def test_expert_options_name_what_to_fix(tmp_path):
     with pytest.raises(WarehouseError, match="--expert cta: policy 'cta' does not support 'ptg'"):
         Trainer(TrainConfig(**base_config("iac", expert="cta", episodes=2, expert_episodes=2)), tmp_path / "b",
                 env_factory=factory)
+
+
+def test_expert_passes_take_that_many_gradient_steps_per_imitation_batch(tmp_path):
+    train(TrainConfig(episodes=4, expert_episodes=2, expert_passes=3, **base_config("iac")), tmp_path / "run",
+          env_factory=factory)
+    rows = progress(tmp_path / "run")
+    imitation_updates, all_updates = int(rows[1]["updates"]), int(rows[-1]["updates"])
+    assert 0 < imitation_updates < all_updates
+    state = load_checkpoint(tmp_path / "run" / "checkpoints" / "latest.pt")["optimizer"]["state"]
+    steps = {int(s["step"]) for s in state.values()}
+    assert steps == {3 * imitation_updates + (all_updates - imitation_updates)}
+    with pytest.raises(WarehouseError, match="expert_passes must be >= 1"):
+        TrainConfig(layout="x", expert="coordinated", expert_passes=0)

@@ -72,9 +72,9 @@ class Record(Protocol):
 
 # Learner options that make a run a different row of the table ("hseac+dist"), so that runs with
 # and without them never pool into one cell: (config field, test of its value that marks the
-# variant, suffix, the learners it applies to: "all", "h" or "flat"). A config.json without the
-# field has the config's default, which is never a variant.
-VARIANT_FLAGS: tuple[tuple[str, Callable[[Any], bool], str, str], ...] = (
+# variant, suffix or a function of the value giving it, the learners it applies to: "all", "h" or
+# "flat"). A config.json without the field has the config's default, which is never a variant.
+VARIANT_FLAGS: tuple[tuple[str, Callable[[Any], bool], str | Callable[[Any], str], str], ...] = (
     ("distance_features", lambda v: v is True, "dist", "all"),
     ("distance_prior", lambda v: bool(v), "prior", "all"),         # the distance gates start at -prior
     ("coordination_features", lambda v: v is True, "coord", "all"),  # PTG: the other kind's travel per action
@@ -83,13 +83,14 @@ VARIANT_FLAGS: tuple[tuple[str, Callable[[Any], bool], str, str], ...] = (
     ("zone_coordination_features", lambda v: v is True, "zonecoord", "h"),
     ("goal_noop", lambda v: v is False, "nowait", "h"),            # workers given a zone must move (the paper's goals)
     ("worker_noop", lambda v: v is False, "nowait", "flat"),       # deciding workers must move
+    ("expert", lambda v: bool(v), lambda v: "from" + ALGO_LABEL.get(v, v), "all"),  # imitated a heuristic first
 )
 
 
 def variant_of(algo: str, config: dict) -> str:
     """``algo`` plus a ``+suffix`` for each variant option set in the run's config.json."""
     kind = "h" if algo.startswith("h") else "flat"
-    suffixes = [suffix for name, marks, suffix, applies in VARIANT_FLAGS
+    suffixes = [suffix(config[name]) if callable(suffix) else suffix for name, marks, suffix, applies in VARIANT_FLAGS
                 if name in config and marks(config[name]) and applies in ("all", kind)]
     return "+".join([algo, *suffixes])
 

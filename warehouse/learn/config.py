@@ -85,6 +85,8 @@ class TrainConfig:
                          "training goes on as usual (beyond the paper, see docs/learners.md)")
     expert_episodes: int = _f(0, "episodes the --expert plays, counted in whole lockstep blocks: a block of --envs "
                                  "episodes is the expert's when it starts before this many episodes")
+    expert_passes: int = _f(1, "gradient steps on each update batch in the expert's blocks: more than 1 reuses the "
+                               "moves of a costly expert (the rollout planner takes minutes per PTG episode)")
     worker_hidden: tuple[int, ...] = _f((64, 64), "hidden layers of each worker actor and critic")
     manager_hidden: tuple[int, ...] = _f((128, 128, 128), "hidden layers of the manager trunk")
     obs_norm: bool = _f(True, "normalise observations with running mean/std (saved with the model)")
@@ -106,6 +108,8 @@ class TrainConfig:
             raise WarehouseError(f"env_workers must be >= 0, got {self.env_workers}")
         if self.expert_episodes < 0:
             raise WarehouseError(f"expert_episodes must be >= 0, got {self.expert_episodes}")
+        if self.expert_passes < 1:
+            raise WarehouseError(f"expert_passes must be >= 1, got {self.expert_passes}")
         if self.expert_episodes and not self.expert:
             raise WarehouseError("expert_episodes needs an expert to play them: --expert NAME (a heuristic)")
         if self.expert and self.env_workers:

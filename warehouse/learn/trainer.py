@@ -334,15 +334,40 @@ class Trainer:
         lr = cfg.lr * self.schedule_factor(cfg.lr_schedule)
         for group in self.opt.param_groups:
             group["lr"] = lr
+        batch = {k: self.bufs[k].take() for k in self.spec.kinds}
+        batch["__manager__"] = self.mbuf.take() if self.mbuf is not None else None
+        heads = {k: self.hbufs[k].take() for k in self.spec.kinds} if self.hbufs is not None else {}
+        # An expert's moves can cost far more than the update (the rollout planner): its blocks may take
+        # several gradient steps on each batch.
+        for _ in range(cfg.expert_passes if self.imitating else 1):
+            losses, stats, seen_obs = self._losses(batch, heads, entropy_coef, manager_entropy_coef)
+            if not losses:
+                return
+            self.opt.zero_grad(set_to_none=True)
+            torch.stack(losses).sum().backward()
+            for k in self.spec.kinds:
+                nets = self.model.workers[k]
+                clip_per_member([nets.actor, nets.critic], cfg.max_grad_norm)
+            if self.model.manager is not None:
+                torch.nn.utils.clip_grad_norm_(self.model.manager.parameters(), cfg.max_grad_norm)
+            self.opt.step()
+        self.updates += 1
+        self.model.update_normalisers(seen_obs)
+        stats.update({"charts/lr": lr, "charts/entropy_coef": entropy_coef, "charts/imitation": float(self.imitating)})
+        for key, val in stats.items():
+            self._stats.setdefault(key, []).append(val)
+
+    def _losses(self, batch: dict, heads: dict, entropy_coef: float, manager_entropy_coef: float):
+        """The loss terms of one update batch (workers per kind, the manager), their stats, the observations seen."""
+        cfg = self.cfg
         losses = []
-        stats: dict[str, float] = {"charts/lr": lr, "charts/entropy_coef": entropy_coef,
-                                   "charts/imitation": float(self.imitating)}
+        stats: dict[str, float] = {}
         # Imitation: with every advantage 1 the policy-gradient term is the cross-entropy -log pi(expert's move);
         # SEAC's importance weights assume the other agents' own policies chose, which an expert's moves break.
         seac_lambda = 0.0 if self.imitating else cfg.seac_lambda
         seen_obs = {}
         for k in self.spec.kinds:
-            data = self.bufs[k].take()
+            data = batch[k]
             if data is None:
                 continue
             seen_obs[k] = data["obs"]
@@ -364,50 +389,34 @@ class Trainer:
             losses.append(loss)
             stats.update({key.replace("losses/", f"losses/{k}_"): val for key, val in st.items()})
             stats[f"charts/{k}_transitions"] = float(len(agent))
-        if self.mbuf is not None:
-            data = self.mbuf.take()
-            if data is not None:
-                mobs = torch.from_numpy(self.model.normalise_manager(data["obs"]))
-                logits, value = self.model.manager(mobs)
-                with torch.no_grad():
-                    _, nv = self.model.manager(torch.from_numpy(self.model.normalise_manager(data["next_obs"])))
-                adv, ret = gae(data["reward"], data["discount"], value.detach().double().numpy(),
-                               nv.double().numpy(), link_chains(data["stream"], data["seq"]), cfg.gae_lambda)
-                if self.imitating:
-                    adv = np.ones_like(adv)
-                loss, st = manager_loss(logits, value, torch.from_numpy(data["zones"]),
-                                        torch.from_numpy(data["zmask"]), torch.from_numpy(adv).float(),
-                                        torch.from_numpy(ret).float(), manager_entropy_coef, cfg.value_coef)
-                losses.append(loss)
-                stats.update(st)
-                seen_obs["__manager__"] = data["obs"]
-        if self.hbufs is not None:
-            seen, head_stats = [], []
-            for k in self.spec.kinds:
-                data = self.hbufs[k].take()
-                if data is None:
-                    continue
-                loss, st = self._manager_head_loss(k, data, manager_entropy_coef)
-                losses.append(loss)
-                head_stats.append(st)
-                seen.append(data["obs"][:, :self.spec.manager_obs_dim])
-            if seen:
-                stats.update({key: float(np.mean([st[key] for st in head_stats])) for key in head_stats[0]})
-                seen_obs["__manager__"] = np.concatenate(seen)
-        if not losses:
-            return
-        self.opt.zero_grad(set_to_none=True)
-        torch.stack(losses).sum().backward()
-        for k in self.spec.kinds:
-            nets = self.model.workers[k]
-            clip_per_member([nets.actor, nets.critic], cfg.max_grad_norm)
-        if self.model.manager is not None:
-            torch.nn.utils.clip_grad_norm_(self.model.manager.parameters(), cfg.max_grad_norm)
-        self.opt.step()
-        self.updates += 1
-        self.model.update_normalisers(seen_obs)
-        for key, val in stats.items():
-            self._stats.setdefault(key, []).append(val)
+        data = batch["__manager__"]
+        if data is not None:
+            mobs = torch.from_numpy(self.model.normalise_manager(data["obs"]))
+            logits, value = self.model.manager(mobs)
+            with torch.no_grad():
+                _, nv = self.model.manager(torch.from_numpy(self.model.normalise_manager(data["next_obs"])))
+            adv, ret = gae(data["reward"], data["discount"], value.detach().double().numpy(),
+                           nv.double().numpy(), link_chains(data["stream"], data["seq"]), cfg.gae_lambda)
+            if self.imitating:
+                adv = np.ones_like(adv)
+            loss, st = manager_loss(logits, value, torch.from_numpy(data["zones"]),
+                                    torch.from_numpy(data["zmask"]), torch.from_numpy(adv).float(),
+                                    torch.from_numpy(ret).float(), manager_entropy_coef, cfg.value_coef)
+            losses.append(loss)
+            stats.update(st)
+            seen_obs["__manager__"] = data["obs"]
+        seen, head_stats = [], []
+        for k, data in heads.items():
+            if data is None:
+                continue
+            loss, st = self._manager_head_loss(k, data, manager_entropy_coef)
+            losses.append(loss)
+            head_stats.append(st)
+            seen.append(data["obs"][:, :self.spec.manager_obs_dim])
+        if seen:
+            stats.update({key: float(np.mean([st[key] for st in head_stats])) for key in head_stats[0]})
+            seen_obs["__manager__"] = np.concatenate(seen)
+        return losses, stats, seen_obs
 
     def _manager_heads(self, kind: str, obs: np.ndarray, agent: torch.Tensor,
                        logits: bool = True) -> tuple[torch.Tensor | None, torch.Tensor]:
