@@ -38,12 +38,16 @@ class CoordinatedNearest(NearestLocation):
             raise RuntimeError("call reset(env, seed) before act()")
         cur, V = self.env.sim.cur, self.env.n_agents["agv"]
         m_agv, m_pk = np.asarray(mask["agv"]) != 0, np.asarray(mask["picker"]) != 0
-        agv = self.nearest(m_agv, cur[:V], unique=False)      # NL's choices; replaced where coordination has a say
-        walk = self.picker_walk()
+        agv = np.zeros(V, np.int64)
+        walk = None   # computed once, when some AGV has item lines to choose from
         for v in np.flatnonzero(m_agv[:, 1:].any(1)).tolist():
-            score = self.agv_scores(v, m_agv[v, 1:], walk)
-            if score is not None:                                # None: delivering: NL's choice
-                agv[v] = int(np.argmin(score)) + 1
+            valid = m_agv[v, 1:]
+            if walk is None and valid[self.env.layout.n_delivery:].any():
+                walk = self.picker_walk()
+            score = self.agv_scores(v, valid, walk)
+            if score is None:                                    # delivering: NL's choice, the nearest depot
+                score = np.where(valid, self._from[int(cur[v])], np.inf)
+            agv[v] = int(np.argmin(score)) + 1
         picker = self._soonest_picks(m_pk) if self.soonest_pick else self.nearest(m_pk, cur[V:], unique=True)
         return {"agv": agv, "picker": picker}
 
