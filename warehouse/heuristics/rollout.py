@@ -45,7 +45,7 @@ class RolloutCN:
         base, K = self.base, self.candidates
         actions = base.act(obs, mask)
         m_agv, m_pk = np.asarray(mask["agv"]) != 0, np.asarray(mask["picker"]) != 0
-        choices = []   # (kind, agent, locations to try besides the current one, by CN's preference)
+        choices = []   # (kind, agent, CN's score of each location: lower is tried first)
         walk = base.picker_walk()
         for v in range(m_agv.shape[0]):
             score = base.agv_scores(v, m_agv[v, 1:], walk)

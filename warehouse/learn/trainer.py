@@ -223,8 +223,9 @@ class Trainer:
         self.pool.reset(seeds)
         self.imitating = self.experts is not None and self.episodes < cfg.expert_episodes
         if self.imitating:
-            for e, env in zip(seeds, self.pool.local_envs()):
-                self.experts[e].reset(env, seeds[e])
+            envs = self.pool.local_envs()
+            for e, seed in seeds.items():
+                self.experts[e].reset(envs[e], seed)
         active = np.arange(K) < n_run
         rates, lengths = np.zeros(K), np.zeros(K, np.int64)
         obs = {k: a[f"obs/{k}"] for k in kinds}      # views of the pool's arrays, refreshed by every step
@@ -362,7 +363,6 @@ class Trainer:
         cfg = self.cfg
         losses = []
         stats: dict[str, float] = {}
-        # Imitation: with every advantage 1 the policy-gradient term is the cross-entropy -log pi(expert's move);
         # SEAC's importance weights assume the other agents' own policies chose, which an expert's moves break.
         seac_lambda = 0.0 if self.imitating else cfg.seac_lambda
         seen_obs = {}
@@ -378,10 +378,7 @@ class Trainer:
             with torch.no_grad():   # V(o) and V(o_next) in one batched pass
                 values = self.model.own_values(k, both, torch.cat([agent, agent])).double().numpy()
             v, nv = values[:n], values[n:]
-            adv, ret = gae(data["reward"], data["discount"], v, nv, link_chains(data["stream"], data["seq"]),
-                           cfg.gae_lambda)
-            if self.imitating:
-                adv = np.ones_like(adv)
+            adv, ret = self._advantages(data, v, nv)
             loss, st = worker_loss(self.model.workers[k], obs, torch.from_numpy(data["act"]),
                                    torch.from_numpy(data["mask"]), torch.from_numpy(adv).float(),
                                    torch.from_numpy(ret).float(), agent, cfg.sharing, seac_lambda,
@@ -395,10 +392,7 @@ class Trainer:
             logits, value = self.model.manager(mobs)
             with torch.no_grad():
                 _, nv = self.model.manager(torch.from_numpy(self.model.normalise_manager(data["next_obs"])))
-            adv, ret = gae(data["reward"], data["discount"], value.detach().double().numpy(),
-                           nv.double().numpy(), link_chains(data["stream"], data["seq"]), cfg.gae_lambda)
-            if self.imitating:
-                adv = np.ones_like(adv)
+            adv, ret = self._advantages(data, value.detach().double().numpy(), nv.double().numpy())
             loss, st = manager_loss(logits, value, torch.from_numpy(data["zones"]),
                                     torch.from_numpy(data["zmask"]), torch.from_numpy(adv).float(),
                                     torch.from_numpy(ret).float(), manager_entropy_coef, cfg.value_coef)
@@ -417,6 +411,14 @@ class Trainer:
             stats.update({key: float(np.mean([st[key] for st in head_stats])) for key in head_stats[0]})
             seen_obs["__manager__"] = np.concatenate(seen)
         return losses, stats, seen_obs
+
+    def _advantages(self, data: dict[str, np.ndarray], value: np.ndarray, next_value: np.ndarray):
+        """GAE advantages and returns of a batch along its chains of decisions. In the expert's blocks every
+        advantage is 1, which turns the policy-gradient term into the cross-entropy -log pi(expert's move);
+        the returns still train the critics."""
+        adv, ret = gae(data["reward"], data["discount"], value, next_value, link_chains(data["stream"], data["seq"]),
+                       self.cfg.gae_lambda)
+        return (np.ones_like(adv) if self.imitating else adv), ret
 
     def _manager_heads(self, kind: str, obs: np.ndarray, agent: torch.Tensor,
                        logits: bool = True) -> tuple[torch.Tensor | None, torch.Tensor]:
@@ -446,10 +448,7 @@ class Trainer:
         logits, value = self._manager_heads(kind, data["obs"], agent)
         with torch.no_grad():   # a separate pass: no backward through the successors' heads
             _, next_value = self._manager_heads(kind, data["next_obs"], agent, logits=False)
-        adv, ret = gae(data["reward"], data["discount"], value.detach().double().numpy(),
-                       next_value.double().numpy(), link_chains(data["stream"], data["seq"]), cfg.gae_lambda)
-        if self.imitating:
-            adv = np.ones_like(adv)
+        adv, ret = self._advantages(data, value.detach().double().numpy(), next_value.double().numpy())
         return manager_head_loss(logits, value, torch.from_numpy(data["act"]), torch.from_numpy(data["mask"]),
                                  torch.from_numpy(adv).float(), torch.from_numpy(ret).float(),
                                  entropy_coef, cfg.value_coef)
