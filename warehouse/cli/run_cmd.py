@@ -29,7 +29,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("layout", metavar="LAYOUT", help="layout JSON, compiled .npz, or a shipped layout name")
     p.add_argument("--policy", default="cta",
                    help=f"heuristic name (gtp: {', '.join(policy_names('gtp'))}; ptg: {', '.join(policy_names('ptg'))}; "
-                        "default cta) or a trained checkpoint (a .pt file from warehouse train)")
+                        "default cta), with options after a colon (rollout:candidates=2,horizon_s=300), "
+                        "or a trained checkpoint (a .pt file from warehouse train)")
     p.add_argument("--episodes", type=int, default=100, help="number of episodes (default 100)")
     p.add_argument("--seed", type=int, default=0, help="seed of the first episode (default 0)")
     p.add_argument("--max-steps", type=int, default=None, help="override the layout's episode length")

@@ -83,8 +83,15 @@ VARIANT_FLAGS: tuple[tuple[str, Callable[[Any], bool], str | Callable[[Any], str
     ("zone_coordination_features", lambda v: v is True, "zonecoord", "h"),
     ("goal_noop", lambda v: v is False, "nowait", "h"),            # workers given a zone must move (the paper's goals)
     ("worker_noop", lambda v: v is False, "nowait", "flat"),       # deciding workers must move
-    ("expert", lambda v: bool(v), lambda v: "from" + ALGO_LABEL.get(v, v), "all"),  # imitated a heuristic first
+    ("expert", lambda v: bool(v), lambda v: _expert_suffix(v), "all"),  # imitated a heuristic first
 )
+
+
+def _expert_suffix(spec: str) -> str:
+    """``coordinated`` -> ``fromCN``; ``rollout:candidates=2`` -> ``fromRollout(candidates=2)``: an expert with other
+    options is another row."""
+    name, _, options = spec.partition(":")
+    return "from" + ALGO_LABEL.get(name, name) + (f"({options})" if options else "")
 
 
 def variant_of(algo: str, config: dict) -> str:

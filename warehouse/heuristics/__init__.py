@@ -4,11 +4,17 @@
 with ``register_policy(name, factory, paradigms=("ptg",))``. A factory takes
 keyword arguments and returns an object with ``reset(env, seed)`` and
 ``act(obs, mask) -> actions``.
+
+A name may carry the factory's options, so that a command line can set them:
+``make_policy("rollout:candidates=2,horizon_s=300")``. Values are JSON where they parse
+(numbers, true/false, null), plain strings otherwise.
 """
 
 from __future__ import annotations
 
 import importlib
+import inspect
+import json
 from collections.abc import Callable
 from typing import Any
 
@@ -32,7 +38,27 @@ def policy_names(paradigm: str | None = None) -> list[str]:
     return sorted(n for n, (_, p) in _REGISTRY.items() if paradigm is None or paradigm in p)
 
 
+def split_policy_spec(spec: str) -> tuple[str, dict[str, Any]]:
+    """``"rollout:candidates=2,horizon_s=300"`` -> ``("rollout", {"candidates": 2, "horizon_s": 300})``."""
+    name, colon, rest = spec.partition(":")
+    options: dict[str, Any] = {}
+    if not colon:
+        return name, options
+    for pair in rest.split(","):
+        key, eq, value = pair.partition("=")
+        if not eq or not key.strip():
+            raise ValueError(f"policy {spec!r}: options are NAME:KEY=VALUE,KEY=VALUE, got {pair!r}")
+        try:
+            options[key.strip()] = json.loads(value)
+        except json.JSONDecodeError:
+            options[key.strip()] = value
+    return name, options
+
+
 def make_policy(name: str, *, paradigm: str | None = None, **kwargs: Any):
+    """The heuristic ``name`` (options after a colon: ``split_policy_spec``), built with ``kwargs`` on top."""
+    name, options = split_policy_spec(name)
+    kwargs = {**options, **kwargs}
     if name not in _REGISTRY:
         raise ValueError(f"unknown policy {name!r}; known: {', '.join(policy_names())}")
     factory, paradigms = _REGISTRY[name]
@@ -41,7 +67,14 @@ def make_policy(name: str, *, paradigm: str | None = None, **kwargs: Any):
     if isinstance(factory, str):
         module, attr = factory.split(":")
         factory = getattr(importlib.import_module(module), attr)
-    return factory(**kwargs)
+    try:
+        bound = inspect.signature(factory).bind(**kwargs)
+    except TypeError:
+        known = [p for p in inspect.signature(factory).parameters if p not in ("self", "args", "kwargs")]
+        unknown = sorted(set(kwargs) - set(known))
+        raise ValueError(f"policy {name!r} has no option {', '.join(map(repr, unknown)) or repr(sorted(kwargs))}; "
+                         f"its options: {', '.join(known) or 'none'}") from None
+    return factory(*bound.args, **bound.kwargs)
 
 
-__all__ = ["make_policy", "policy_names", "register_policy"]
+__all__ = ["make_policy", "policy_names", "register_policy", "split_policy_spec"]

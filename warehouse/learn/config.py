@@ -79,7 +79,8 @@ class TrainConfig:
     zone_coordination_features: bool = _f(False, "h*, with zone distance and coordination features: each zone head also "
                                                  "reads, per zone, the best (own distance + coordination quantity) / 2 over "
                                                  "the zone's valid locations, as input and as gated terms (beyond the paper)")
-    expert: str = _f("", "a heuristic (e.g. coordinated, rollout: `warehouse run --help` lists them) that plays the first "
+    expert: str = _f("", "a heuristic (e.g. coordinated, rollout, or with options rollout:candidates=2,horizon_s=300; "
+                         "`warehouse run --help` lists them) that plays the first "
                          "--expert-episodes episodes: the actors and zone heads learn to imitate its moves (cross-entropy "
                          "in place of the policy gradient), the critics learn its returns; then the learners play and "
                          "training goes on as usual (beyond the paper, see docs/learners.md)")
