@@ -167,6 +167,7 @@ def test_runs_with_options_beyond_the_paper_get_their_own_rows(tmp_path):
     assert table.variant_of("hseac", {"expert": "coordinated", "distance_features": True}) == "hseac+dist+fromCN"
     assert table.variant_of("iac", {"expert": "rollout"}) == "iac+fromRollout"
     assert table.variant_of("iac", {"expert": "rollout:candidates=2,horizon_s=300"}) == "iac+fromRollout(candidates=2,horizon_s=300)"
+    assert table.variant_of("hseac", {"expert": "rollout", "init_from": "runs/a/checkpoints/latest.pt"}) == "hseac+fromRollout+warm"
     assert table.variant_of("iac", {"expert": ""}) == "iac"
     assert table.variant_of("iac", {"worker_noop": False, "distance_features": True}) == "iac+dist+nowait"
     assert table.variant_of("hseac", {"distance_features": True, "distance_prior": 50.0, "zone_distance_features": True,

@@ -84,6 +84,7 @@ VARIANT_FLAGS: tuple[tuple[str, Callable[[Any], bool], str | Callable[[Any], str
     ("goal_noop", lambda v: v is False, "nowait", "h"),            # workers given a zone must move (the paper's goals)
     ("worker_noop", lambda v: v is False, "nowait", "flat"),       # deciding workers must move
     ("expert", lambda v: bool(v), lambda v: _expert_suffix(v), "all"),  # imitated a heuristic first
+    ("init_from", lambda v: bool(v), "warm", "all"),                  # started from another run's networks
 )
 
 

@@ -88,6 +88,9 @@ class TrainConfig:
                                  "episodes is the expert's when it starts before this many episodes")
     expert_passes: int = _f(1, "gradient steps on each update batch in the expert's blocks: more than 1 reuses the "
                                "moves of a costly expert (the rollout planner takes minutes per PTG episode)")
+    init_from: str = _f("", "a checkpoint (another run's checkpoints/latest.pt) whose networks and observation "
+                            "statistics this run starts from; the optimiser, counters and random streams start fresh. "
+                            "It must have the same algo, network sizes and feature options (beyond the paper)")
     worker_hidden: tuple[int, ...] = _f((64, 64), "hidden layers of each worker actor and critic")
     manager_hidden: tuple[int, ...] = _f((128, 128, 128), "hidden layers of the manager trunk")
     obs_norm: bool = _f(True, "normalise observations with running mean/std (saved with the model)")

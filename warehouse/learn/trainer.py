@@ -55,6 +55,12 @@ from warehouse.learn.model import EnvSpec, Learner
 from warehouse.learn.networks import RowGroups, clip_per_member
 
 # Config fields that may change when a run resumes (they do not change what is learnt).
+# Options that never change the networks' shapes: left out of the "options that differ" of a failed warm start.
+WARM_START_FREE = ("layout", "episodes", "seed", "envs", "env_workers", "update_every", "gamma", "gae_lambda", "lr",
+                   "adam_eps", "entropy_coef", "manager_entropy_coef", "value_coef", "max_grad_norm", "seac_lambda",
+                   "entropy_schedule", "lr_schedule", "expert", "expert_episodes", "expert_passes", "init_from",
+                   "threads", "checkpoint_every", "final_window", "tensorboard", "progress", "distance_prior",
+                   "coordination_prior")
 RESUMABLE_CHANGES = ("episodes", "progress", "tensorboard", "checkpoint_every", "threads", "final_window", "env_workers")
 
 CSV_FIELDS = ("episode", "env_steps", "pick_rate", "episode_steps", "updates", "sps", "wall_s",
@@ -134,6 +140,8 @@ class Trainer:
         self.pick_rates: list[float] = []
         if ckpt is not None:
             self._restore(ckpt)
+        elif cfg.init_from:
+            self._start_from(cfg.init_from)
         self.bufs = {k: KindBuffer(cfg.envs, self.spec.n_agents[k], self.model.worker_row_dim(k),
                                    self.spec.n_actions[k]) for k in self.spec.kinds}
         # The manager's transitions: per decision (joint credit, eq. 1 as one reward) or per goal
@@ -489,6 +497,25 @@ class Trainer:
         self.wall_s = float(c["wall_s"])
         self.last_ckpt_update = self.updates
         self.pick_rates = [float(r) for r in ckpt["pick_rates"]]
+
+    def _start_from(self, path: str) -> None:
+        """Take the networks of another run's checkpoint: a warm start, not a resume (nothing else is taken)."""
+        src = load_checkpoint(path)
+        theirs = TrainConfig.from_dict(dict(src["config"])).to_dict()
+        ours = self.cfg.to_dict()
+        if not self.spec.same_env_for(EnvSpec.from_dict(src["env_spec"]), distances=self.cfg.distance_features,
+                                      coordination=self.cfg.coordination_features):
+            raise WarehouseError(f"--init-from {path}: that run was trained on a different env "
+                                 "(agents, observation or action sizes differ)")
+        try:
+            if theirs["algo"] != ours["algo"]:
+                raise ValueError("another algo")
+            self.model.load_state_dict(src["model"])
+        except (ValueError, RuntimeError, KeyError):
+            differ = [f"{k} (there: {theirs[k]!r}, here: {ours[k]!r})" for k in ours
+                      if k not in WARM_START_FREE and theirs.get(k) != ours[k]]
+            raise WarehouseError(f"--init-from {path}: its networks do not fit this run's; options that differ: "
+                                 + (", ".join(differ) or "none (a network of another version?)")) from None
 
     @staticmethod
     def _merge_resumed_config(saved: TrainConfig, given: TrainConfig) -> TrainConfig:
