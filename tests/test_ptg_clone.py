@@ -62,3 +62,27 @@ def test_clone_plays_the_same_episode_and_leaves_the_original_alone(path):
     assert_same(steps, reference)
     assert twin_summary == ref_summary == summary
     assert summary["lines"] > 0
+
+
+@pytest.mark.parametrize("path", LAYOUTS[:2])
+def test_a_clone_that_does_not_observe_plays_the_same_episode_without_observations(path):
+    env = PTGEnv(load_layout(path))
+    policy = CoordinatedNearest()
+    batch = env.reset(seed=3)
+    policy.reset(env, seed=3)
+    for _ in range(25):
+        batch = env.step(policy.act(batch.obs, batch.mask))
+    runs = {}
+    for observing in (True, False):
+        twin = env.clone(observing=observing)
+        player = CoordinatedNearest()
+        player.reset(twin, seed=3)
+        runs[observing] = record(twin, player, batch)
+    (seen, seen_summary), (blind, blind_summary) = runs[True], runs[False]
+    assert len(seen) == len(blind) and seen_summary == blind_summary and blind_summary["lines"] > 0
+    for (obs_a, mask_a, rew_a, t_a), (obs_b, mask_b, rew_b, t_b) in zip(seen, blind):
+        assert t_a == t_b and obs_b == {} and set(obs_a) == {"agv", "picker"}
+        for k in ("agv", "picker"):
+            np.testing.assert_array_equal(mask_a[k], mask_b[k])
+            np.testing.assert_array_equal(rew_a[k], rew_b[k])
+    assert env.observing and set(env.step(policy.act(batch.obs, batch.mask)).obs) == {"agv", "picker"}

@@ -79,7 +79,7 @@ class RolloutCN:
     def _value(self, actions: dict[str, np.ndarray]) -> tuple[float, float]:
         """(lines picked, -seconds) at the end of a copy that steps ``actions``, then plays CN."""
         self.tries += 1
-        twin = self.env.clone()
+        twin = self.env.clone(observing=False)   # CN reads the env, never the observations
         player = self._player
         player.env = twin   # CN's state is its env and the layout's distance table, shared by every copy
         batch = twin.step(actions)

@@ -124,6 +124,9 @@ class PTGEnv:
         self._is_item = np.zeros(L + 1, dtype=bool)
         self._is_item[1 + layout.n_delivery:] = True
         self._rng: np.random.Generator | None = None
+        # False: step() returns empty observations ({}), for planners' copies played by heuristics that read
+        # the env, not observations (clone(observing=False)); masks, rewards and the episode are the same.
+        self.observing = True
         self.steps = 0
         self.done = True
         self._action_distances: ActionDistances | None = None
@@ -238,12 +241,13 @@ class PTGEnv:
         if not 0 <= a < self.n_actions[kind]:
             raise ValueError(f"{kind}_{i}: action {a} out of range [0, {self.n_actions[kind]})")
 
-    def clone(self) -> "PTGEnv":
+    def clone(self, *, observing: bool = True) -> "PTGEnv":
         """An independent copy of the env mid-episode: stepping either one leaves the other as it was.
 
         For planners that try actions ahead (``warehouse.heuristics.rollout``). The copy shares the
         read-only parts (layout, parameters, distance tables) and owns the rest, generator included,
         so it draws what the original would draw: the same actions give the same episode.
+        ``observing=False``: the copy's steps skip building observations (about a tenth of a step).
         """
         sim = self.sim
         shared = (self.layout, self.params, self.sampler, self._loc_feat, self._is_item, self.action_zone,
@@ -260,6 +264,7 @@ class PTGEnv:
         ts.order_feat_out = twin._buf_agv[:, first:]
         if hasattr(ts, "order_feat"):
             ts.order_feat = ts.order_feat_out
+        twin.observing = observing
         return twin
 
     # ---------------------------------------------------------- observations
@@ -341,7 +346,7 @@ class PTGEnv:
     # ----------------------------------------------------------------- output
     def _batch(self, elapsed: float, info: dict[str, Any]) -> StepBatch:
         sim = self.sim
-        obs = self._obs()
+        obs = self._obs() if self.observing else {}
         mask, deciding = self._masks()
         self.last_deciding = deciding
         pen = TIME_PENALTY * elapsed / TIMESTEP_S
