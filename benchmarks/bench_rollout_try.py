@@ -4,8 +4,8 @@
 
 A try of the rollout planner copies the env, steps it with a candidate move and plays CN for
 ``--horizon-s`` simulated seconds. CN reads the env, not the observations, so the planner's copies
-skip building them (``PTGEnv.clone(observing=False)``). The two kinds of try alternate (in
-alternating order) from the same mid-episode state; the medians and their ratio are printed.
+skip building them (``PTGEnv.clone(observing=False)``). The two kinds of try take turns (which goes
+first alternates) from the same mid-episode state; the medians and their ratio are printed.
 """
 
 from __future__ import annotations

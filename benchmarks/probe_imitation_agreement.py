@@ -19,7 +19,6 @@ import sys
 import numpy as np
 
 from warehouse.atomic import atomic_write_text
-from warehouse.compile import load_layout
 from warehouse.heuristics import make_policy
 from warehouse.learn.policy import load_policy
 from warehouse.learn.trainer import make_env_from_layout

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import json
 from typing import Any
 
 from warehouse.errors import WarehouseError
+from warehouse.option_values import option_value
 
 
 def parse_key_values(pairs: list[str], *, flag: str) -> dict[str, Any]:
@@ -16,8 +16,5 @@ def parse_key_values(pairs: list[str], *, flag: str) -> dict[str, Any]:
         key, eq, value = pair.partition("=")
         if not eq or not key:
             raise WarehouseError(f"{flag} expects KEY=VALUE, got {pair!r}")
-        try:
-            options[key] = json.loads(value)
-        except json.JSONDecodeError:
-            options[key] = value
+        options[key] = option_value(value)
     return options

@@ -70,6 +70,13 @@ class Record(Protocol):
     score: float | None    # the run's final pick rate; None when it has none
 
 
+def _expert_suffix(spec: str) -> str:
+    """``coordinated`` -> ``fromCN``; ``rollout:candidates=2`` -> ``fromRollout(candidates=2)``: an expert with other
+    options is another row."""
+    name, _, options = spec.partition(":")
+    return "from" + ALGO_LABEL.get(name, name) + (f"({options})" if options else "")
+
+
 # Learner options that make a run a different row of the table ("hseac+dist"), so that runs with
 # and without them never pool into one cell: (config field, test of its value that marks the
 # variant, suffix or a function of the value giving it, the learners it applies to: "all", "h" or
@@ -83,16 +90,9 @@ VARIANT_FLAGS: tuple[tuple[str, Callable[[Any], bool], str | Callable[[Any], str
     ("zone_coordination_features", lambda v: v is True, "zonecoord", "h"),
     ("goal_noop", lambda v: v is False, "nowait", "h"),            # workers given a zone must move (the paper's goals)
     ("worker_noop", lambda v: v is False, "nowait", "flat"),       # deciding workers must move
-    ("expert", lambda v: bool(v), lambda v: _expert_suffix(v), "all"),  # imitated a heuristic first
+    ("expert", lambda v: bool(v), _expert_suffix, "all"),            # imitated a heuristic first
     ("init_from", lambda v: bool(v), "warm", "all"),                  # started from another run's networks
 )
-
-
-def _expert_suffix(spec: str) -> str:
-    """``coordinated`` -> ``fromCN``; ``rollout:candidates=2`` -> ``fromRollout(candidates=2)``: an expert with other
-    options is another row."""
-    name, _, options = spec.partition(":")
-    return "from" + ALGO_LABEL.get(name, name) + (f"({options})" if options else "")
 
 
 def variant_of(algo: str, config: dict) -> str:

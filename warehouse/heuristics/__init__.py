@@ -14,9 +14,10 @@ from __future__ import annotations
 
 import importlib
 import inspect
-import json
 from collections.abc import Callable
 from typing import Any
+
+from warehouse.option_values import option_value
 
 _REGISTRY: dict[str, tuple[Callable[..., Any] | str, tuple[str, ...]]] = {
     "cta": ("warehouse.heuristics.cta:ClosestTaskAssignment", ("gtp",)),
@@ -48,10 +49,7 @@ def split_policy_spec(spec: str) -> tuple[str, dict[str, Any]]:
         key, eq, value = pair.partition("=")
         if not eq or not key.strip():
             raise ValueError(f"policy {spec!r}: options are NAME:KEY=VALUE,KEY=VALUE, got {pair!r}")
-        try:
-            options[key.strip()] = json.loads(value)
-        except json.JSONDecodeError:
-            options[key.strip()] = value
+        options[key.strip()] = option_value(value)
     return name, options
 
 

@@ -55,13 +55,12 @@ from warehouse.learn.model import EnvSpec, Learner
 from warehouse.learn.networks import RowGroups, clip_per_member
 
 # Config fields that may change when a run resumes (they do not change what is learnt).
-# Options that never change the networks' shapes: left out of the "options that differ" of a failed warm start.
-WARM_START_FREE = ("layout", "episodes", "seed", "envs", "env_workers", "update_every", "gamma", "gae_lambda", "lr",
-                   "adam_eps", "entropy_coef", "manager_entropy_coef", "value_coef", "max_grad_norm", "seac_lambda",
-                   "entropy_schedule", "lr_schedule", "expert", "expert_episodes", "expert_passes", "init_from",
-                   "threads", "checkpoint_every", "final_window", "tensorboard", "progress", "distance_prior",
-                   "coordination_prior")
 RESUMABLE_CHANGES = ("episodes", "progress", "tensorboard", "checkpoint_every", "threads", "final_window", "env_workers")
+# Options that never change the networks' shapes: left out of the "options that differ" of a failed warm start.
+WARM_START_FREE = RESUMABLE_CHANGES + (
+    "layout", "seed", "envs", "update_every", "gamma", "gae_lambda", "lr", "adam_eps", "entropy_coef",
+    "manager_entropy_coef", "value_coef", "max_grad_norm", "seac_lambda", "entropy_schedule", "lr_schedule", "expert",
+    "expert_episodes", "expert_passes", "init_from", "distance_prior", "coordination_prior")
 
 CSV_FIELDS = ("episode", "env_steps", "pick_rate", "episode_steps", "updates", "sps", "wall_s",
               "loss_policy", "loss_value", "entropy", "loss_seac_policy", "loss_seac_value",
@@ -482,10 +481,13 @@ class Trainer:
         save_checkpoint(self.ckpt_path, self.state())
         self.last_ckpt_update = self.updates
 
+    def _same_env(self, ckpt: dict[str, Any]) -> bool:
+        """Whether the checkpoint's networks were trained on this run's env (the read-outs this model uses)."""
+        return self.spec.same_env_for(EnvSpec.from_dict(ckpt["env_spec"]), distances=self.cfg.distance_features,
+                                      coordination=self.cfg.coordination_features)
+
     def _restore(self, ckpt: dict[str, Any]) -> None:
-        spec = EnvSpec.from_dict(ckpt["env_spec"])
-        if not self.spec.same_env_for(spec, distances=self.cfg.distance_features,
-                                      coordination=self.cfg.coordination_features):
+        if not self._same_env(ckpt):
             raise WarehouseError(f"{self.ckpt_path}: the checkpoint was trained on a different env "
                                  "(agents, observation or action sizes differ)")
         self.model.load_state_dict(ckpt["model"])
@@ -503,19 +505,22 @@ class Trainer:
         src = load_checkpoint(path)
         theirs = TrainConfig.from_dict(dict(src["config"])).to_dict()
         ours = self.cfg.to_dict()
-        if not self.spec.same_env_for(EnvSpec.from_dict(src["env_spec"]), distances=self.cfg.distance_features,
-                                      coordination=self.cfg.coordination_features):
+        if not self._same_env(src):
             raise WarehouseError(f"--init-from {path}: that run was trained on a different env "
                                  "(agents, observation or action sizes differ)")
-        try:
-            if theirs["algo"] != ours["algo"]:
-                raise ValueError("another algo")
-            self.model.load_state_dict(src["model"])
-        except (ValueError, RuntimeError, KeyError):
+        if theirs["algo"] != ours["algo"] or not self._load_networks(src["model"]):
             differ = [f"{k} (there: {theirs[k]!r}, here: {ours[k]!r})" for k in ours
                       if k not in WARM_START_FREE and theirs.get(k) != ours[k]]
             raise WarehouseError(f"--init-from {path}: its networks do not fit this run's; options that differ: "
-                                 + (", ".join(differ) or "none (a network of another version?)")) from None
+                                 + (", ".join(differ) or "none (a network of another version?)"))
+
+    def _load_networks(self, state: dict[str, Any]) -> bool:
+        """Load ``state`` into the model; False when its tensors do not fit (missing, extra or other shapes)."""
+        try:
+            self.model.load_state_dict(state)
+        except (RuntimeError, KeyError, ValueError):
+            return False
+        return True
 
     @staticmethod
     def _merge_resumed_config(saved: TrainConfig, given: TrainConfig) -> TrainConfig:

@@ -247,7 +247,8 @@ class PTGEnv:
         For planners that try actions ahead (``warehouse.heuristics.rollout``). The copy shares the
         read-only parts (layout, parameters, distance tables) and owns the rest, generator included,
         so it draws what the original would draw: the same actions give the same episode.
-        ``observing=False``: the copy's steps skip building observations (about a tenth of a step).
+        ``observing=False``: the copy's steps skip building observations (15-28% of a planner's try,
+        ``benchmarks/results/ptg_rollout_try.txt``).
         """
         sim = self.sim
         shared = (self.layout, self.params, self.sampler, self._loc_feat, self._is_item, self.action_zone,
