@@ -11,11 +11,10 @@ paradigm to its function.
 from __future__ import annotations
 
 import argparse
-import platform
 import sys
 import time
 
-import numpy as np
+import record  # benchmarks/, the script's folder, is first on sys.path
 
 
 def _time_driver(env, policy, steps: int, seed: int = 0) -> tuple[float, int]:
@@ -65,14 +64,9 @@ def main(argv=None) -> int:
     ap.add_argument("--backend", default="auto", choices=["auto", "cpp", "python"], help="GTP env backend")
     ap.add_argument("--out", default=None, help="also write the table to this file")
     args = ap.parse_args(argv)
-    import os
-
     from warehouse.compile import load_layout
 
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    lines = [f"# {' '.join(['python', 'benchmarks/bench_env.py', *(argv if argv is not None else sys.argv[1:])])}",
-             (f"# {platform.machine()}, {os.cpu_count()} cpus, load average {load:.1f} at start, python "
-              f"{platform.python_version()}, numpy {np.__version__}; best of {args.repeats} runs per row"),
+    lines = [*record.header(f"best of {args.repeats} runs per row", argv),
              (f"{'layout':12s} {'driver':8s} {'backend':8s} {'agents':>6s} {'steps':>7s} {'steps/s':>9s} "
               f"{'agent-steps/s':>14s}")]
     for name in args.layouts:
@@ -85,12 +79,7 @@ def main(argv=None) -> int:
             lines.append(f"{r['layout']:12s} {r['driver']:8s} {r['backend']:8s} {r['agents']:6d} {r['steps']:7d} "
                          f"{r['steps_per_s']:9.0f} {r['agent_steps_per_s']:14.0f}")
             print(lines[-1], flush=True)
-    text = "\n".join(lines) + "\n"
-    if args.out:
-        with open(args.out, "w") as fh:
-            fh.write(text)
-    else:
-        print(text)
+    record.emit(lines, args.out, echo=not args.out)
     return 0
 
 

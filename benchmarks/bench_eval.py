@@ -10,9 +10,6 @@ same pick rates; the table prints both, the steps/s of each and their ratio.
 from __future__ import annotations
 
 import argparse
-import os
-import platform
-import sys
 import time
 from pathlib import Path
 
@@ -21,6 +18,8 @@ import torch
 
 from warehouse.envs.registry import make_env
 from warehouse.learn.policy import load_policy
+
+import record  # benchmarks/, the script's folder, is first on sys.path
 
 
 def run(policy, env, seeds, deciding_only: bool) -> tuple[float, list[float]]:
@@ -49,20 +48,13 @@ def main() -> int:
     seeds = list(range(args.episodes))
     all_sps, all_rates = run(policy, env, seeds, deciding_only=False)
     dec_sps, dec_rates = run(policy, env, seeds, deciding_only=True)
-    load = os.getloadavg()[0]
-    lines = [f"# {' '.join(['benchmarks/bench_eval.py', *sys.argv[1:]])}",
-             f"# {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {platform.machine()}, {os.cpu_count()} cores, "
-             f"torch {torch.__version__}, load average after: {load:.1f}; {policy.config.algo} on {policy.config.layout}, "
-             f"greedy, {args.episodes} episodes",
+    lines = [*record.header(f"load taken after the runs; {policy.config.algo} on {policy.config.layout}, "
+                            f"greedy, {args.episodes} episodes"),
              f"{'loop':<28} {'steps/s':>9} {'mean pick rate':>15}",
              f"{'act: every agent':<28} {all_sps:9.0f} {np.mean(all_rates):15.2f}",
              f"{'act_batch: deciding agents':<28} {dec_sps:9.0f} {np.mean(dec_rates):15.2f}",
              f"ratio {dec_sps / all_sps:.2f}x; same pick rates: {all_rates == dec_rates}"]
-    text = "\n".join(lines) + "\n"
-    sys.stdout.write(text)
-    if args.out:
-        with open(args.out, "a") as fh:
-            fh.write(text + "\n")
+    record.emit(lines, args.out, append=True)
     return 0 if all_rates == dec_rates else 1
 
 

@@ -14,16 +14,16 @@ calibrate: FM and PDM pick rates (mean and 95% CI over seeded episodes, seeds
 from __future__ import annotations
 
 import argparse
-import platform
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
 from warehouse.compile import load_layout
 from warehouse.envs.ptg.env import PTGEnv
 from warehouse.heuristics import make_policy
+
+import record  # benchmarks/, the script's folder, is first on sys.path
 
 LAYOUTS = ("small", "medium", "large", "disjoint")
 PAPER = {"fm": (901.3, 1098.1, 1230.2, 568.4), "pdm": (783.6, 982.2, 1123.9, 677.4)}
@@ -125,10 +125,7 @@ def main(argv=None) -> int:
     table = perf(args) if args.what == "perf" else calibrate(args)
     took = time.perf_counter() - t0
     if args.out:
-        cmd = "PYTHONPATH=. python benchmarks/bench_ptg.py " + " ".join(argv if argv is not None else sys.argv[1:])
-        head = (f"# {cmd}\n# {time.strftime('%Y-%m-%d %H:%M')} UTC, {platform.processor() or platform.machine()}, "
-                f"python {platform.python_version()}, numpy {np.__version__}; took {took:.0f} s\n\n")
-        Path(args.out).write_text(head + table + "\n")
+        record.emit([*record.header(f"took {took:.0f} s", argv), "", table], args.out, echo=False)
     print(f"took {took:.1f} s")
     return 0
 

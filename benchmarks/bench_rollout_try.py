@@ -11,15 +11,14 @@ first alternates) from the same mid-episode state; the medians and their ratio a
 from __future__ import annotations
 
 import argparse
-import platform
 import statistics
-import sys
 import time
 
-from warehouse.atomic import atomic_write_text
 from warehouse.compile import load_layout
 from warehouse.envs.ptg.env import PTGEnv
 from warehouse.heuristics.coordinated_nearest import CoordinatedNearest
+
+import record  # benchmarks/, the script's folder, is first on sys.path
 
 
 def main() -> int:
@@ -60,15 +59,12 @@ def main() -> int:
         raise SystemExit(f"the two kinds of try played differently: lines {lines}")
     med = {k: 1000 * statistics.median(v) for k, v in times.items()}
     text = "\n".join([
-        f"# {' '.join(['benchmarks/bench_rollout_try.py', *sys.argv[1:]])}",
-        f"# {platform.node()} {platform.machine()}; {args.layout}, a {args.horizon_s:g} s try after {args.steps_in} "
-        f"CN steps, {args.repeats} of each kind alternating; medians",
+        *record.header(f"{args.layout}, a {args.horizon_s:g} s try after {args.steps_in} CN steps, "
+                       f"{args.repeats} of each kind alternating; medians"),
         f"observing (before)      {med[True]:8.1f} ms",
         f"not observing (now)     {med[False]:8.1f} ms   ratio {med[False] / med[True]:.3f}",
         f"both tries picked {lines[True].pop():g} lines", ""])
-    print(text, end="")
-    if args.out:
-        atomic_write_text(args.out, text)
+    record.emit(text, args.out)
     return 0
 
 

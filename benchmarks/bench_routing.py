@@ -23,9 +23,6 @@ from __future__ import annotations
 
 import argparse
 import glob
-import os
-import shlex
-import sys
 import time
 from dataclasses import dataclass
 
@@ -34,6 +31,8 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import breadth_first_order, dijkstra
 
 from warehouse import _core
+
+import record  # benchmarks/, the script's folder, is first on sys.path
 
 try:
     import networkx as nx
@@ -299,13 +298,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default="benchmarks/results/routing.txt", help="where to save the report")
     parser.add_argument("--quick", action="store_true", help="smaller budgets and the 100k grid with 200 sources")
     args = parser.parse_args(argv)
-    lines: list[str] = []
-    command = "python " + " ".join(shlex.quote(a) for a in sys.argv)
-    if os.environ.get("PYTHONPATH"):
-        command = f"PYTHONPATH={os.environ['PYTHONPATH']} " + command
-    lines.append(f"$ {command}")
-    lines.append(f"# {time.strftime('%Y-%m-%d %H:%M:%S')}, {os.cpu_count()} CPUs, numpy {np.__version__}, "
-                 f"scipy {__import__('scipy').__version__}, networkx {nx.__version__ if nx else 'n/a'}")
+    lines = record.header("" if nx else "networkx not installed", argv)
     lines.append("# times: best of several runs for ours and scipy's matrix; '~' = extrapolated from a subset")
     lines.append("")
     for line in lines:
@@ -322,8 +315,7 @@ def main(argv: list[str] | None = None) -> int:
                      f"paths10000 {r['paths10000_ratio']:7.1f}x")
     print("\n".join(lines[-len(summary) - 1:]))
     if args.out:
-        with open(args.out, "w") as fh:
-            fh.write("\n".join(lines) + "\n")
+        record.emit(lines, args.out, echo=False)
     return 0
 
 

@@ -21,12 +21,12 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import shutil
 import sys
 import tempfile
-import time
 from pathlib import Path
+
+import record  # benchmarks/, the script's folder, is first on sys.path
 
 
 def main() -> int:
@@ -42,16 +42,12 @@ def main() -> int:
     args = p.parse_args()
 
     import numpy as np
-    import torch
 
     from warehouse.cli.options import parse_key_values
     from warehouse.learn.config import TrainConfig
     from warehouse.learn.trainer import train
 
-    lines = [f"# {' '.join([Path(sys.argv[0]).as_posix(), *sys.argv[1:]])}",
-             f"# {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {platform.machine()}, "
-             f"{os.cpu_count()} cores, python {platform.python_version()}, torch {torch.__version__}, "
-             f"numpy {np.__version__}; load average before: {os.getloadavg()[0]:.1f}",
+    lines = [*record.header("load taken before the runs"),
              f"{'layout':12} {'algo':6} {'envs':>4} {'workers':>7} {'episodes':>8} {'env steps':>9} "
              f"{'updates':>7} {'wall s':>7} {'steps/s':>8} {'load':>5}"]
     print("\n".join(lines), flush=True)
@@ -87,8 +83,7 @@ def main() -> int:
     print("\n".join(summary), flush=True)
     lines += summary
     if args.out:
-        with open(args.out, "a") as fh:
-            fh.write("\n".join(lines) + "\n\n")
+        record.emit(lines, args.out, echo=False, append=True)
     return 0
 
 

@@ -12,15 +12,15 @@ heuristic's gap to the optimum (Held-Karp forced) up to 12 stops.
 from __future__ import annotations
 
 import argparse
-import platform
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
 from warehouse.compile import load_layout
 from warehouse.heuristics import tsp
+
+import record  # benchmarks/, the script's folder, is first on sys.path
 
 
 def main(argv=None) -> int:
@@ -56,10 +56,8 @@ def main(argv=None) -> int:
             rows.append(f"| {n} | {variant} | {1e3 * np.median(times):.3f} | {1e3 * np.mean(times):.3f} | {method} | {gap} |")
             print(rows[-1], flush=True)
     if args.out:
-        cmd = "PYTHONPATH=. python benchmarks/bench_tsp.py " + " ".join(argv if argv is not None else sys.argv[1:])
-        head = (f"# {cmd}\n# {time.strftime('%Y-%m-%d %H:%M')} UTC, layout {lay.name} ({D.shape[0]} aisle nodes), "
-                f"python {platform.python_version()}, numpy {np.__version__}\n\n")
-        Path(args.out).write_text(head + "\n".join(rows) + "\n")
+        record.emit([*record.header(f"layout {lay.name} ({D.shape[0]} aisle nodes)", argv), "", *rows], args.out,
+                    echo=False)
     return 0
 
 

@@ -13,13 +13,13 @@ partly finished last block is marked with its episode count.
 from __future__ import annotations
 
 import argparse
-import shlex
-import sys
 from pathlib import Path
 
 import numpy as np
 
 from warehouse.experiments.runners import read_progress
+
+import record  # benchmarks/, the script's folder, is first on sys.path
 
 
 def column(folder: Path, metric: str) -> np.ndarray:
@@ -53,7 +53,7 @@ def main() -> int:
     digits = 1 if args.metric == "pick_rate" else 3
     def fmt(x: float) -> str:
         return f"{x:.{digits}f}"
-    lines = ["# " + shlex.join(["benchmarks/curve_blocks.py", *sys.argv[1:]]),
+    lines = [record.command_line(),
              f"# mean {args.metric.replace('_', ' ')} per block of {args.block} episodes; final = mean of the last {args.window}"
              " (* = run not finished)", head]
     for label, rates, done in runs:
@@ -66,9 +66,7 @@ def main() -> int:
         lines.append(f"{label:<{width}} " + " ".join(cells) + f"  {len(rates):>8} {final}")
     lines.append("# ' = block not complete")
     text = "\n".join(lines) + "\n"
-    sys.stdout.write(text)
-    if args.out:
-        Path(args.out).write_text(text)
+    record.emit(text, args.out)
     return 0
 
 

@@ -19,10 +19,13 @@ import io
 import json
 import math
 import shlex
-import sys
 from pathlib import Path
 
 import numpy as np
+
+from warehouse.atomic import atomic_write_json
+
+import record  # benchmarks/, the script's folder, is first on sys.path
 
 
 def evaluate(policy: str, layout: str, episodes: int, greedy: bool, cache: Path) -> np.ndarray:
@@ -43,7 +46,7 @@ def evaluate(policy: str, layout: str, episodes: int, greedy: bool, cache: Path)
             raise SystemExit(f"evaluation failed: {shlex.join(argv)}")
         if not policy.endswith(".pt"):
             detail = json.loads((cache.with_suffix("") / "episodes.json").read_text())
-            cache.write_text(json.dumps({"episodes_detail": detail}))
+            atomic_write_json(cache, {"episodes_detail": detail})   # a killed run leaves no half-written cache
     detail = json.loads(cache.read_text())["episodes_detail"]
     rates = {int(d["seed"]): float(d["pick_rate"]) for d in detail}
     if sorted(rates) != list(range(episodes)):
@@ -77,7 +80,7 @@ def main() -> int:
         raise SystemExit(f"{runs_dir}: no finished runs (ALGO/seed_S/final.json)")
     layout = json.loads((folders[0] / "config.json").read_text())["layout"]
     base = evaluate(args.heuristic, layout, args.episodes, False, cache / f"{args.heuristic}.json")
-    lines = ["# " + shlex.join(["benchmarks/eval_final_policies.py", *sys.argv[1:]]),
+    lines = [*record.header(),
              f"# {layout}: {args.heuristic.upper()} {base.mean():.2f} over episodes with seeds 0-{args.episodes - 1}; "
              "every policy below on the same episodes. gain = paired mean difference, % of the heuristic, ± 95% CI; "
              "train final = the run's pick_rate_final (mean of its last final_window training episodes)",
@@ -94,10 +97,7 @@ def main() -> int:
             gain, half = paired(rates, base)
             cells.append(f"{rates.mean():8.2f} {gain:+7.1f}% ± {half:4.1f}")
         lines.append(f"{name:14} {train:13.2f} " + " ".join(cells))
-    text = "\n".join(lines) + "\n"
-    sys.stdout.write(text)
-    if args.out:
-        Path(args.out).write_text(text)
+    record.emit(lines, args.out)
     return 0
 
 

@@ -25,6 +25,8 @@ import numpy as np
 
 from warehouse.experiments.table import ALGO_ORDER, algo_label, ordered, variant_of
 
+import record  # benchmarks/, the script's folder, is first on sys.path
+
 
 def load_run(folder: Path) -> tuple[str, int, np.ndarray, bool]:
     """(algo with its variant suffixes, e.g. hseac+dist; seed; pick rate per episode; finished?)"""
@@ -72,7 +74,7 @@ def main() -> int:
         curves[algo] = sm
         finals[algo] = np.array([r[-args.window:].mean() for _, r, _ in runs[algo]])
 
-    lines = [f"# {' '.join(sys.argv)}",
+    lines = [record.command_line(),
              f"# final = mean pick rate of each run's last {args.window} episodes; mean ± sd over seeds; "
              f"curves smoothed over {args.smooth} episodes",
              f"{'algo':{w}} {'seeds':>5} {'episodes':>15} {'final':>16} {'per seed':40}"]
@@ -97,10 +99,7 @@ def main() -> int:
             cells.append(f"{int(hit[0]) + 1:>{w}}" if hit.size else f"{'never':>{w}}")
         lines.append(f"{a:{w}} " + " ".join(cells))
     lines.append("# (* = run not finished: its budget was cut)")
-    text = "\n".join(lines)
-    print(text)
-    if args.out:
-        Path(args.out).write_text(text + "\n")
+    record.emit(lines, args.out)
 
     if args.png:
         import matplotlib

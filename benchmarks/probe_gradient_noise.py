@@ -26,10 +26,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import shlex
 import shutil
 import signal
-import sys
 import tempfile
 from pathlib import Path
 
@@ -39,6 +37,8 @@ import torch
 import warehouse.learn.trainer as trainer_module
 from warehouse.learn.config import TrainConfig
 from warehouse.learn.trainer import Trainer
+
+import record  # benchmarks/, the script's folder, is first on sys.path
 
 
 def record_actor_gradients(run: Path, fresh: bool, updates: int) -> dict[str, np.ndarray]:
@@ -100,7 +100,7 @@ def main() -> int:
     args = p.parse_args()
     if args.updates < 4:
         p.error("--updates must be at least 4")
-    lines = ["# " + shlex.join(["benchmarks/probe_gradient_noise.py", *sys.argv[1:]]),
+    lines = [*record.header(),
              f"# {args.updates} updates per run, actors frozen; B = gradient noise scale in update batches "
              "(inf: no signal above noise); cos = split-half cosine of the mean gradients",
              f"{'run':<44} {'kind':<7} {'B':>9} {'cos':>6} {'|mean g|':>9} {'|t|>3':>7}"]
@@ -116,7 +116,7 @@ def main() -> int:
             lines.append(f"{label:<44} {kind:<7} {scale:>9.1f} {cos:>6.2f} {norm:>9.2e} {100 * steady:>6.1f}%")
             print(lines[-1], flush=True)
     if args.out:
-        Path(args.out).write_text("\n".join(lines) + "\n")
+        record.emit(lines, args.out, echo=False)
     return 0
 
 

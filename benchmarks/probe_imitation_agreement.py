@@ -13,15 +13,14 @@ planner where it agrees with CN and rarely where it departs.
 from __future__ import annotations
 
 import argparse
-import platform
-import sys
 
 import numpy as np
 
-from warehouse.atomic import atomic_write_text
 from warehouse.heuristics import make_policy
 from warehouse.learn.policy import load_policy
 from warehouse.learn.trainer import make_env_from_layout
+
+import record  # benchmarks/, the script's folder, is first on sys.path
 
 
 def main() -> int:
@@ -51,19 +50,15 @@ def main() -> int:
                 counts[k] += [same.sum(), (same & agree).sum(), (~same).sum(), (~same & agree).sum()]
             batch = env.step(moves)
         rates.append(env.pick_rate())
-    lines = [f"# {' '.join(['benchmarks/probe_imitation_agreement.py', *sys.argv[1:]])}",
-             f"# {platform.node()} {platform.machine()}; {learner.config.layout}, seeds {args.seeds}; the planner "
-             f"played ({np.mean(rates):.1f} lines/h); decisions = deciding agents with a location to choose",
+    lines = [*record.header(f"{learner.config.layout}, seeds {args.seeds}; the planner played "
+                            f"({np.mean(rates):.1f} lines/h); decisions = deciding agents with a location to choose"),
              f"{'kind':8} {'decisions':>9} {'planner = CN':>13} {'learner = planner there':>24} "
              f"{'planner departs':>16} {'learner = planner there':>24}"]
     for k, (same, same_agree, depart, depart_agree) in counts.items():
         n = same + depart
         lines.append(f"{k:8} {n:9d} {same:7d} ({same / n:4.0%}) {same_agree:12d} ({same_agree / max(same, 1):4.0%}) "
                      f"{depart:9d} ({depart / n:4.0%}) {depart_agree:12d} ({depart_agree / max(depart, 1):4.0%})")
-    text = "\n".join(lines) + "\n"
-    print(text, end="")
-    if args.out:
-        atomic_write_text(args.out, text)
+    record.emit(lines, args.out)
     return 0
 
 

@@ -25,8 +25,6 @@ The pick times are the layouts' base times (the shipped PTG layouts have no pick
 from __future__ import annotations
 
 import argparse
-import platform
-import sys
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
@@ -36,7 +34,8 @@ from warehouse.envs.ptg.env import PTGEnv
 from warehouse.heuristics import make_policy
 from warehouse.heuristics import tsp
 
-from probe_ptg_rollout import play   # benchmarks/ is the script's folder, first on sys.path
+from probe_ptg_rollout import play   # benchmarks/, the script's folder, is first on sys.path
+import record
 
 
 def location_distances(env: PTGEnv) -> np.ndarray:
@@ -86,9 +85,8 @@ def main() -> int:
     p.add_argument("--episodes", type=int, default=20)
     p.add_argument("--out", default=None)
     args = p.parse_args()
-    out = [f"# {' '.join(['benchmarks/probe_ptg_bounds.py', *sys.argv[1:]])}",
-           f"# {platform.node()} {platform.machine()}; seeds 0..{args.episodes - 1}, the same episodes for every column;"
-           " pick rates in lines/h, mean over episodes (min..max of the per-episode ratio to the bound)",
+    out = [*record.header(f"seeds 0..{args.episodes - 1}, the same episodes for every column; pick rates in "
+                          "lines/h, mean over episodes (min..max of the per-episode ratio to the bound)"),
            f"{'layout':<8} {'AGV bound':>10} {'picker bound':>13} {'FM':>8} {'CN':>8} {'FM / bound':>16} "
            f"{'CN / bound':>16} {'FM +10%':>8}"]
     for name in args.layouts:
@@ -110,12 +108,7 @@ def main() -> int:
                    f"{r_fm.mean():>5.3f} ({r_fm.min():.3f}..{r_fm.max():.3f}) "
                    f"{r_cn.mean():>5.3f} ({r_cn.min():.3f}..{r_cn.max():.3f}) {1.1 * m[2]:>8.1f}")
         print(out[-1], flush=True)
-    text = "\n".join(out) + "\n"
-    if args.out:
-        from warehouse.atomic import atomic_write_text
-        atomic_write_text(args.out, text)
-    else:
-        print(text)
+    record.emit(out, args.out, echo=not args.out)
     return 0
 
 

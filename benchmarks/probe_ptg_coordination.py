@@ -21,9 +21,6 @@ the gains are paired.
 from __future__ import annotations
 
 import argparse
-import platform
-import sys
-from pathlib import Path
 
 import numpy as np
 
@@ -32,6 +29,8 @@ from warehouse.envs.ptg.env import PTGEnv
 from warehouse.heuristics import make_policy
 from warehouse.heuristics.coordinated_nearest import CoordinatedNearest
 from warehouse.heuristics.nearest import NearestLocation
+
+import record  # benchmarks/, the script's folder, is first on sys.path
 
 
 def play(env: PTGEnv, policy, episodes: int) -> tuple[np.ndarray, np.ndarray]:
@@ -53,9 +52,8 @@ def main() -> int:
     p.add_argument("--weight", type=float, default=2.0, help="W: metres of picker walk per metre of AGV travel")
     p.add_argument("--out", default=None)
     args = p.parse_args()
-    lines = [f"# {' '.join(['benchmarks/probe_ptg_coordination.py', *sys.argv[1:]])}",
-             f"# {platform.node()} {platform.machine()}; {args.episodes} seeded episodes per policy (seed i for "
-             f"episode i, the same for every policy); gain = paired mean difference against FM, ± 95% CI",
+    lines = [*record.header(f"{args.episodes} seeded episodes per policy (seed i for episode i, the same for "
+                            "every policy); gain = paired mean difference against FM, ± 95% CI"),
              f"{'layout':<9} {'policy':<15} {'pick rate':>10} {'gain vs FM':>15} {'picker m/episode':>17}"]
     for name in args.layouts:
         env = PTGEnv(load_layout(f"ptg/{name}"))
@@ -70,11 +68,7 @@ def main() -> int:
             lines.append(f"{name:<9} {label:<15} {rates.mean():>10.1f} {diff.mean():>+9.1f}% ±{half:>4.1f} "
                          f"{walks.mean():>17.0f}")
             print(lines[-1], flush=True)
-    text = "\n".join(lines) + "\n"
-    if args.out:
-        Path(args.out).write_text(text)
-    else:
-        print(text)
+    record.emit(lines, args.out, echo=not args.out)
     return 0
 
 

@@ -13,17 +13,16 @@ gains are paired. The table is rewritten after every episode, so a stopped run k
 from __future__ import annotations
 
 import argparse
-import platform
-import sys
 import time
 
 import numpy as np
 
-from warehouse.atomic import atomic_write_text
 from warehouse.compile import load_layout
 from warehouse.envs.ptg.env import PTGEnv
 from warehouse.heuristics import make_policy
 from warehouse.heuristics.rollout import RolloutCN
+
+import record  # benchmarks/, the script's folder, is first on sys.path
 
 
 def play(env: PTGEnv, policy, seed: int) -> float:
@@ -49,16 +48,15 @@ def main() -> int:
     p.add_argument("--horizon-s", type=float, default=None, help="simulated seconds per try (default: to the end)")
     p.add_argument("--out", default=None)
     args = p.parse_args()
-    head = [f"# {' '.join(['benchmarks/probe_ptg_rollout.py', *sys.argv[1:]])}",
-            f"# {platform.node()} {platform.machine()}; episode i = seed i for every policy; lines/h; "
-            "gains: paired mean difference, ± 95% CI (normal approximation)"]
+    head = record.header("episode i = seed i for every policy; lines/h; "
+                         "gains: paired mean difference, ± 95% CI (normal approximation)")
     per_episode = [f"{'layout':<8} {'seed':>4} {'FM':>8} {'CN':>8} {'rollout':>8} {'tries':>6} {'seconds':>8}"]
     summary: list[str] = []
 
     def write() -> None:
         text = "\n".join(head + per_episode + [""] + summary) + "\n"
         if args.out:
-            atomic_write_text(args.out, text)
+            record.emit(text, args.out, echo=False)
 
     for name in args.layouts:
         env = PTGEnv(load_layout(f"ptg/{name}"))

@@ -1,3 +1,6 @@
+import os
+import stat
+
 import pytest
 
 from warehouse.atomic import atomic_write, atomic_write_json, atomic_write_text
@@ -24,3 +27,20 @@ def test_json_is_sorted_and_newline_terminated_and_folders_are_created(tmp_path)
     atomic_write_json(target, {"b": 1, "a": [1, 2]}, make_parents=True)
     text = target.read_text()
     assert text.endswith("\n") and text.index('"a"') < text.index('"b"')
+
+
+def test_a_new_file_gets_the_umask_mode_and_a_rewrite_keeps_the_files_mode(tmp_path):
+    # The temp file behind each write is made 0600; the result must not be.
+    old = os.umask(0o022)
+    try:
+        fresh = tmp_path / "fresh.txt"
+        atomic_write_text(fresh, "a")
+        assert stat.S_IMODE(fresh.stat().st_mode) == 0o644
+        os.umask(0o077)
+        shared = tmp_path / "shared.txt"
+        shared.write_text("old")
+        shared.chmod(0o664)
+        atomic_write_text(shared, "new")
+        assert stat.S_IMODE(shared.stat().st_mode) == 0o664 and shared.read_text() == "new"
+    finally:
+        os.umask(old)

@@ -20,6 +20,8 @@ def atomic_write(path: str | Path, write: Callable[[IO[bytes]], None], *, make_p
         path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        if hasattr(os, "fchmod"):   # mkstemp makes 0600; the result should look like any written file
+            os.fchmod(fd, _mode_for(path))
         with os.fdopen(fd, "wb") as fh:
             write(fh)
             fh.flush()
@@ -31,6 +33,17 @@ def atomic_write(path: str | Path, write: Callable[[IO[bytes]], None], *, make_p
         except FileNotFoundError:
             pass
         raise
+
+
+def _mode_for(path: Path) -> int:
+    """The permissions ``open(path, "w")`` would leave: the file's own when it exists, else
+    0666 less the umask (read by setting it and putting it back: there is no getter)."""
+    try:
+        return path.stat().st_mode & 0o7777
+    except FileNotFoundError:
+        umask = os.umask(0o022)
+        os.umask(umask)
+        return 0o666 & ~umask
 
 
 def atomic_write_text(path: str | Path, text: str, *, make_parents: bool = False) -> None:

@@ -1,0 +1,70 @@
+"""How a benchmark records its figures.
+
+A record opens with two lines: the command that made it (quoted so that it can be pasted
+back into a shell from the repository root) and the machine it ran on (date, host, cores,
+load, library versions), because figures from a shared 2-core machine mean little without
+them. The text is printed, and with ``--out`` written atomically: a run killed halfway
+leaves the previous record whole.
+
+The scripts import it as ``record`` (their folder is first on ``sys.path`` when run as
+``python benchmarks/NAME.py``).
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import shlex
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from warehouse.atomic import atomic_write_text
+
+# Libraries whose version is named when the script has imported them (never imported here:
+# a routing benchmark should not pay for torch).
+VERSIONED = ("numpy", "scipy", "torch", "networkx")
+
+
+def command_line(argv: Sequence[str] | None = None) -> str:
+    """``# [PYTHONPATH=P] python benchmarks/NAME.py ARGS`` for the running script; ``argv``
+    replaces ``sys.argv[1:]`` for scripts whose ``main(argv)`` is called directly."""
+    script = f"benchmarks/{Path(sys.argv[0]).name}"
+    args = list(sys.argv[1:] if argv is None else argv)
+    path = os.environ.get("PYTHONPATH")
+    env = f"PYTHONPATH={shlex.quote(path)} " if path else ""
+    return f"# {env}python {shlex.join([script, *args])}"
+
+
+def machine_line(details: str = "") -> str:
+    """``# DATE UTC, HOST ARCH, N cpus, load average L, python X, numpy Y ...[; details]``."""
+    parts = [time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+             f"{platform.node()} {platform.machine()}".strip(), f"{os.cpu_count()} cpus"]
+    if hasattr(os, "getloadavg"):
+        parts.append(f"load average {os.getloadavg()[0]:.1f}")
+    parts.append(f"python {platform.python_version()}")
+    parts += [f"{name} {sys.modules[name].__version__}" for name in VERSIONED
+              if name in sys.modules and hasattr(sys.modules[name], "__version__")]
+    return "# " + ", ".join(parts) + (f"; {details}" if details else "")
+
+
+def header(details: str = "", argv: Sequence[str] | None = None) -> list[str]:
+    """The two opening lines of a record: the command, then the machine (with ``details``)."""
+    return [command_line(argv), machine_line(details)]
+
+
+def emit(text: str | Sequence[str], out: str | Path | None, *, echo: bool = True, append: bool = False) -> str:
+    """Print ``text`` (lines or one string; unless ``echo`` is off, for scripts that printed
+    their rows as they came) and write it to ``out`` atomically. ``append`` keeps the file's
+    earlier records above this one, a blank line between. Returns the text."""
+    text = text if isinstance(text, str) else "\n".join(text)
+    text = text if text.endswith("\n") else text + "\n"
+    if echo:
+        sys.stdout.write(text)
+        sys.stdout.flush()
+    if out:
+        path = Path(out)
+        whole = path.read_text() + "\n" + text if append and path.exists() else text
+        atomic_write_text(path, whole)
+    return text
