@@ -16,7 +16,7 @@ import pytest
 import warehouse
 from warehouse.cli import main
 from warehouse.errors import WarehouseError
-from warehouse.experiments.runners import episode_seed, layout_key, read_progress
+from warehouse.experiments.runners import episode_seed, is_finished, layout_key, read_progress
 from warehouse.experiments.sweep import Grid, parse_seeds, run_sweep
 
 SRC = str(Path(warehouse.__file__).resolve().parents[1])
@@ -144,9 +144,11 @@ def test_resume_after_a_killed_sweep_matches_an_uninterrupted_one(tmp_path):
     finally:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
-    done_before = {p.parent.relative_to(out).as_posix() for p in out.rglob("final.json")}
+    # Finished = final.json says done: the kill may fall between a runner's own final.json and the sweep's
+    # "done" stamp on it, and such a run is rerun, not skipped.
+    done_before = {p.parent.relative_to(out).as_posix() for p in out.rglob("final.json") if is_finished(p.parent)}
     partial_before = {p.parent.relative_to(out).as_posix(): p.read_text() for p in out.rglob("progress.csv")
-                      if not (p.parent / "final.json").exists()}
+                      if not is_finished(p.parent)}
     assert done_before and partial_before
 
     grid = Grid(algos=("iac",), layouts=("ptg/small",), seeds=(0, 1, 2, 3), episodes=20, runner="synthetic")
@@ -169,6 +171,7 @@ def test_ray_backend_without_ray_says_how_to_install(tmp_path, monkeypatch):
 
 
 GTP_TINY = str(Path(__file__).parent / "data" / "layouts" / "valid" / "gtp_tiny.json")
+PTG_TINY = str(Path(__file__).parent / "data" / "layouts" / "valid" / "ptg_tiny.json")
 
 
 def test_heuristic_runs_resume_from_their_partial_episodes(tmp_path):
@@ -273,3 +276,41 @@ def test_a_crashing_worker_fails_only_its_own_run(tmp_path):
     assert ref.ok
     assert {k: v for k, v in folder_results(tmp_path).items() if not k.startswith("ref/")} == \
         folder_results(tmp_path / "ref")
+
+
+def test_a_heuristic_with_options_on_its_name_is_its_own_row_in_a_folder_safe_folder(tmp_path, capsys):
+    # "rollout:candidates=1" is CN move for move; "...=2" tries more: two rows, and no colon in any folder name
+    # (Windows refuses one). The comma inside the options does not split the algo list.
+    out = tmp_path / "opts"
+    args = ["sweep", "--algos", "coordinated,rollout:candidates=2,horizon_s=300", "Rollout:candidates=1",
+            "--layouts", PTG_TINY, "--seeds", "0-1", "--episodes", "2", "--out", str(out), "--workers", "1"]
+    assert main(args) == 0
+    folders = sorted(p.relative_to(out).as_posix() for p in out.glob("*/*/seed_*"))
+    assert folders == [f"ptg_tiny/{a}/seed_{s}" for a in ("coordinated", "rollout_candidates=1",
+                                                           "rollout_candidates=2,horizon_s=300") for s in (0, 1)]
+    spec = json.loads((out / "ptg_tiny" / "rollout_candidates=1" / "seed_0" / "spec.json").read_text())
+    assert spec["algo"] == "rollout:candidates=1"
+    finals = {a: [json.loads((out / "ptg_tiny" / a / f"seed_{s}" / "final.json").read_text())["pick_rate_final"]
+                  for s in (0, 1)] for a in ("coordinated", "rollout_candidates=1", "rollout_candidates=2,horizon_s=300")}
+    assert finals["rollout_candidates=1"] == finals["coordinated"]
+    assert finals["rollout_candidates=2,horizon_s=300"] != finals["coordinated"]
+    capsys.readouterr()
+    assert main(["report", str(out)]) == 0
+    table = capsys.readouterr().out
+    assert "Rollout(candidates=1)" in table and "Rollout(candidates=2,horizon_s=300)" in table
+
+
+@pytest.mark.parametrize("algos, words", [
+    (("rollout:cand=2",), ["'cand'", "candidates"]),
+    (("iac:lr=1",), ["--set KEY=VALUE"]),
+    (("nosuch:x=1",), ["unknown algo", "nosuch:x=1"]),
+])
+def test_bad_options_on_a_name_fail_before_any_run(tmp_path, algos, words):
+    with pytest.raises(WarehouseError) as err:
+        Grid(algos=algos, layouts=(PTG_TINY,), seeds=(0,), episodes=1)
+    assert all(w in str(err.value) for w in words), str(err.value)
+
+
+def test_two_algos_that_would_share_a_folder_are_refused():
+    with pytest.raises(WarehouseError, match="share the run folder"):
+        synthetic_grid(algos=("fm:w=a b", "fm:w=a_b"))

@@ -19,7 +19,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                     f"Exit status {EXIT_RUNS_FAILED} when some run failed (its error.txt holds the traceback).",
     )
     p.add_argument("--algos", nargs="+", required=True, metavar="ALGO",
-                   help=f"{' '.join(ALGOS)} (space- or comma-separated)")
+                   help=f"{' '.join(ALGOS)} (space- or comma-separated); a heuristic may carry options, "
+                        "e.g. rollout:candidates=2,horizon_s=300")
     p.add_argument("--layouts", nargs="+", required=True, metavar="LAYOUT",
                    help="layout files or names (ptg/small, gtp_large, ...)")
     p.add_argument("--seeds", default="0-4", help="run seeds, e.g. 0-4 or 0,2,5 (default 0-4)")
@@ -42,11 +43,26 @@ def _split(values: list[str]) -> tuple[str, ...]:
     return tuple(v for item in values for v in item.split(",") if v)
 
 
+def _split_algos(values: list[str]) -> tuple[str, ...]:
+    """Like ``_split``, but a comma inside a policy's options continues them: ``fm,rollout:candidates=2,horizon_s=300``
+    is fm and ``rollout:candidates=2,horizon_s=300`` (an algo name never holds '='). Names are lower-cased, options
+    kept as given."""
+    algos: list[str] = []
+    for item in values:
+        for part in item.split(","):
+            if "=" in part and ":" not in part and algos and ":" in algos[-1]:
+                algos[-1] += "," + part
+            elif part:
+                name, colon, options = part.partition(":")
+                algos.append(name.lower() + colon + options)
+    return tuple(algos)
+
+
 def run(args: argparse.Namespace) -> int:
     from warehouse.experiments.runners import is_finished
     from warehouse.experiments.sweep import Grid, parse_seeds, run_sweep
 
-    grid = Grid(algos=tuple(a.lower() for a in _split(args.algos)), layouts=_split(args.layouts),
+    grid = Grid(algos=_split_algos(args.algos), layouts=_split(args.layouts),
                 seeds=parse_seeds(args.seeds), episodes=args.episodes,
                 options=parse_key_values(args.options, flag="--set"), runner=args.runner)
     if args.dry_run:

@@ -29,6 +29,7 @@ import io
 import json
 import math
 import os
+import re
 import time
 import zlib
 from collections.abc import Callable
@@ -47,6 +48,23 @@ PARADIGMS: tuple[str, ...] = ("ptg", "gtp")
 FINAL_WINDOW = 50  # final.json's pick_rate_final = mean of the last 50 episodes (contract)
 
 Runner = Callable[["RunSpec", Path], dict]
+# Characters a run folder's name cannot hold on some file system (Windows: a colon, as in "rollout:candidates=2").
+_UNSAFE_IN_FOLDER = re.compile(r'[<>:"/\\|?*\s]')
+
+
+def algo_name(algo: str) -> str:
+    """The algorithm a grid entry names: a heuristic's options ride on its name after a colon
+    (``rollout:candidates=2`` -> ``rollout``; ``warehouse.heuristics.split_policy_spec``)."""
+    return algo.partition(":")[0]
+
+
+def is_heuristic(algo: str) -> bool:
+    return algo_name(algo) in HEURISTICS
+
+
+def algo_folder(algo: str) -> str:
+    """The run folder's name for an algo: ``rollout:candidates=2`` -> ``rollout_candidates=2``."""
+    return _UNSAFE_IN_FOLDER.sub("_", algo)
 
 
 # ---------------------------------------------------------------------------
@@ -69,8 +87,8 @@ class RunSpec:
 
     @property
     def key(self) -> str:
-        """Relative run folder: ``<layout>/<algo>/seed_<s>``."""
-        return f"{self.layout_key}/{self.algo}/seed_{self.seed}"
+        """Relative run folder: ``<layout>/<algo>/seed_<s>`` (the algo made folder-safe: ``algo_folder``)."""
+        return f"{self.layout_key}/{algo_folder(self.algo)}/seed_{self.seed}"
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -236,8 +254,8 @@ def synthetic_runner(spec: RunSpec, run_dir: Path) -> dict:
     run_dir = Path(run_dir)
     opts = spec.options
     scale = float(opts.get("scale", 1000.0 if paradigm_of(spec.layout_key) == "ptg" else 60.0))
-    level = _SYNTHETIC_LEVEL.get(spec.algo, 0.5) * scale
-    learns = spec.algo not in HEURISTICS
+    level = _SYNTHETIC_LEVEL.get(algo_name(spec.algo), 0.5) * scale
+    learns = not is_heuristic(spec.algo)
     tau = max(1.0, spec.episodes / 4)
     write_json_atomic(run_dir / "config.json", {"runner": "synthetic", **spec.to_dict(), "layout_key": spec.layout_key})
     rates: list[float] = []
@@ -389,7 +407,7 @@ def check_options(options: dict[str, Any], algos: tuple[str, ...], runner: str |
     if runner == "synthetic":
         known.update(SYNTHETIC_OPTIONS)
     elif runner is None:
-        if any(a in HEURISTICS for a in algos):
+        if any(is_heuristic(a) for a in algos):
             known.update(HEURISTIC_OPTIONS)
         if any(a in LEARNERS for a in algos):
             known.update(learner_options())
@@ -411,7 +429,7 @@ def resolve_runner(spec: RunSpec) -> Runner:
     """The runner a spec names, or the default for its algo."""
     name = spec.runner
     if name is None:
-        if spec.algo in HEURISTICS:
+        if is_heuristic(spec.algo):
             return heuristic_runner
         if spec.algo in LEARNERS:
             return learner_runner

@@ -41,7 +41,10 @@ from typing import Any
 from warehouse.errors import WarehouseError
 from warehouse.experiments.runners import (
     ALGOS,
+    LEARNERS,
     RunSpec,
+    algo_folder,
+    algo_name,
     check_options,
     is_finished,
     read_json,
@@ -74,9 +77,15 @@ class Grid:
         if self.episodes < 1:
             raise WarehouseError(f"episodes must be >= 1, got {self.episodes}")
         if self.runner is None:
-            unknown = [a for a in self.algos if a not in ALGOS]
+            unknown = [a for a in self.algos if algo_name(a) not in ALGOS]
             if unknown:
                 raise WarehouseError(f"unknown algo(s) {', '.join(unknown)}; expected {', '.join(ALGOS)}")
+            _check_policy_options(self.algos)
+        folders: dict[str, str] = {}
+        for a in self.algos:
+            if folders.setdefault(algo_folder(a), a) != a:
+                raise WarehouseError(f"algos {folders[algo_folder(a)]!r} and {a!r} would share the run folder "
+                                     f"{algo_folder(a)!r}; rename one")
         try:
             check_options(self.options, self.algos, self.runner)
         except ValueError as exc:
@@ -93,6 +102,23 @@ class Grid:
         d = asdict(self)
         d.update(algos=list(self.algos), layouts=list(self.layouts), seeds=list(self.seeds))
         return d
+
+
+def _check_policy_options(algos: tuple[str, ...]) -> None:
+    """Options on a heuristic's name (``rollout:candidates=2``) are checked before any run starts, by building the
+    policy; a learner's options are config fields (``--set KEY=VALUE``), never part of its name."""
+    from warehouse.heuristics import make_policy
+
+    for a in algos:
+        if ":" not in a:
+            continue
+        if algo_name(a) in LEARNERS:
+            raise WarehouseError(f"{a!r}: a learner takes its options as --set KEY=VALUE (config fields), "
+                                 f"not on its name")
+        try:
+            make_policy(a)
+        except ValueError as exc:
+            raise WarehouseError(str(exc)) from None
 
 
 def parse_seeds(text: str) -> tuple[int, ...]:

@@ -32,7 +32,7 @@ from warehouse.experiments.bootstrap import (
     bootstrap_ratio,
     stratified_bootstrap,
 )
-from warehouse.experiments.runners import HEURISTICS, LEARNERS
+from warehouse.experiments.runners import LEARNERS, algo_name, is_heuristic
 
 ALGO_ORDER: tuple[str, ...] = ("fm", "pdm", "cta", "nearest", "coordinated", "rollout", "random") + LEARNERS
 LAYOUT_ORDER: tuple[str, ...] = ("ptg_small", "ptg_medium", "ptg_large", "ptg_disjoint", "gtp_small", "gtp_large")
@@ -70,11 +70,16 @@ class Record(Protocol):
     score: float | None    # the run's final pick rate; None when it has none
 
 
-def _expert_suffix(spec: str) -> str:
-    """``coordinated`` -> ``fromCN``; ``rollout:candidates=2`` -> ``fromRollout(candidates=2)``: an expert with other
-    options is another row."""
+def _policy_label(spec: str) -> str:
+    """``coordinated`` -> ``CN``; ``rollout:candidates=2`` -> ``Rollout(candidates=2)``: a heuristic with other options
+    is another row."""
     name, _, options = spec.partition(":")
-    return "from" + ALGO_LABEL.get(name, name) + (f"({options})" if options else "")
+    return ALGO_LABEL.get(name, name.upper()) + (f"({options})" if options else "")
+
+
+def _expert_suffix(spec: str) -> str:
+    """``coordinated`` -> ``fromCN``; ``rollout:candidates=2`` -> ``fromRollout(candidates=2)``."""
+    return "from" + _policy_label(spec)
 
 
 # Learner options that make a run a different row of the table ("hseac+dist"), so that runs with
@@ -104,9 +109,10 @@ def variant_of(algo: str, config: dict) -> str:
 
 
 def algo_label(algo: str) -> str:
-    """``hseac`` -> ``HSEAC``; a variant ``hseac+dist`` -> ``HSEAC +dist``."""
+    """``hseac`` -> ``HSEAC``; a variant ``hseac+dist`` -> ``HSEAC +dist``; ``rollout:horizon_s=300`` ->
+    ``Rollout(horizon_s=300)``."""
     base, *suffixes = algo.split("+")
-    return " ".join([ALGO_LABEL.get(base, base.upper()), *("+" + s for s in suffixes)])
+    return " ".join([_policy_label(base), *("+" + s for s in suffixes)])
 
 
 def layout_label(layout: str) -> str:
@@ -119,9 +125,9 @@ def layout_label(layout: str) -> str:
 
 
 def ordered(values: Iterable[str], order: tuple[str, ...]) -> list[str]:
-    """In ``order``; a variant (``base+suffix``) right after its base; the unknown last, by name."""
+    """In ``order``; a variant (``base+suffix``, ``base:options``) right after its base; the unknown last, by name."""
     def key(v: str) -> tuple[int, str]:
-        base = v.split("+", 1)[0]
+        base = algo_name(v.split("+", 1)[0])
         return (order.index(base) if base in order else len(order), "" if v == base else v)
     return sorted(set(values), key=key)
 
@@ -213,7 +219,7 @@ def relative_gains(records: Iterable[Record], table: Table) -> list[Gain]:
     gains = []
     for base in BASELINES:
         for algo in table.algos:
-            if algo in HEURISTICS:
+            if is_heuristic(algo):
                 continue
             for layout in table.layouts:
                 if (algo, layout) in by_cell and (base, layout) in by_cell:
