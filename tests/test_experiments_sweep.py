@@ -41,6 +41,17 @@ def folder_results(out: Path) -> dict[str, tuple[list, float]]:
     return res
 
 
+def start_slow_sweep(out: Path, *, episodes: int, sleep_s: float, stdout) -> subprocess.Popen:
+    """A synthetic 4-seed sweep in its own process group (so a test can signal it as `timeout` would),
+    slowed to ``sleep_s`` per episode so it can be caught mid-way."""
+    cmd = [sys.executable, "-m", "warehouse", "sweep", "--algos", "iac", "--layouts", "ptg/small",
+           "--seeds", "0-3", "--episodes", str(episodes), "--out", str(out), "--runner", "synthetic",
+           "--workers", "2", "--set", f"sleep_s={sleep_s}"]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (SRC, os.environ.get("PYTHONPATH")) if p)}
+    return subprocess.Popen(cmd, cwd=out.parent, env=env, start_new_session=True, stdout=stdout,
+                            stderr=subprocess.PIPE)
+
+
 def test_parse_seeds_and_grid_order():
     assert parse_seeds("0-4") == (0, 1, 2, 3, 4)
     assert parse_seeds("3, 0,5-6,3") == (3, 0, 5, 6)
@@ -122,12 +133,7 @@ def test_a_second_sweep_on_the_same_folder_is_refused(tmp_path):
 
 def test_resume_after_a_killed_sweep_matches_an_uninterrupted_one(tmp_path):
     out = tmp_path / "killed"
-    cmd = [sys.executable, "-m", "warehouse", "sweep", "--algos", "iac", "--layouts", "ptg/small",
-           "--seeds", "0-3", "--episodes", "20", "--out", str(out), "--runner", "synthetic", "--workers", "2",
-           "--set", "sleep_s=0.04"]
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (SRC, os.environ.get("PYTHONPATH")) if p)}
-    proc = subprocess.Popen(cmd, cwd=tmp_path, env=env, start_new_session=True,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    proc = start_slow_sweep(out, episodes=20, sleep_s=0.04, stdout=subprocess.DEVNULL)
     deadline = time.monotonic() + 60
     try:
         while time.monotonic() < deadline:
@@ -197,12 +203,7 @@ def test_heuristic_runs_resume_from_their_partial_episodes(tmp_path):
 
 def test_sigterm_stops_the_sweep_cleanly_and_a_rerun_finishes(tmp_path):
     out = tmp_path / "term"
-    cmd = [sys.executable, "-m", "warehouse", "sweep", "--algos", "iac", "--layouts", "ptg/small",
-           "--seeds", "0-3", "--episodes", "30", "--out", str(out), "--runner", "synthetic", "--workers", "2",
-           "--set", "sleep_s=0.03"]
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (SRC, os.environ.get("PYTHONPATH")) if p)}
-    proc = subprocess.Popen(cmd, cwd=tmp_path, env=env, start_new_session=True,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc = start_slow_sweep(out, episodes=30, sleep_s=0.03, stdout=subprocess.PIPE)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and not any(len(read_progress(p)) >= 3 for p in out.rglob("progress.csv")):
         time.sleep(0.01)
