@@ -92,3 +92,20 @@ def test_rollout_is_registered_for_ptg_only_and_checks_its_arguments():
         RolloutCN(horizon_s=0.0)
     with pytest.raises(RuntimeError, match="reset"):
         RolloutCN().act({}, {})
+
+
+def test_the_trace_names_cn_move_the_moves_tried_and_the_move_kept():
+    env = PTGEnv(load_layout(TINY))
+    traced = RolloutCN(candidates=3)
+    traced.trace = []
+    _, moves = play(env, traced, seed=1)
+    _, plain_moves = play(env, RolloutCN(candidates=3), seed=1)
+    assert all((m[k] == p[k]).all() for m, p in zip(moves, plain_moves) for k in m)   # tracing changes nothing
+    assert traced.trace and len(moves) == len(plain_moves)
+    departs = 0
+    for kind, agent, cn_move, tried, scores, kept in traced.trace:
+        assert kind in ("agv", "picker") and cn_move not in tried and 1 <= len(tried) <= 2
+        assert kept == cn_move or kept in tried
+        assert len(scores) == 1 + len(tried) and all(np.isfinite(scores[1:]))
+        departs += kept != cn_move
+    assert 0 < departs < len(traced.trace)   # the planner departs from CN sometimes, not always

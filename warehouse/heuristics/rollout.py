@@ -33,6 +33,10 @@ class RolloutCN:
         self._player = CoordinatedNearest(weight)   # plays the copies: rebound to each one
         self.env = None
         self.tries = 0
+        # None, or a list that act() extends with one entry per agent whose alternatives it tried:
+        # (kind, agent, CN's move, the moves tried besides it, CN's score of CN's move and of each tried one,
+        # the move kept). For probes of where and why the planner departs from CN.
+        self.trace: list[tuple] | None = None
 
     def reset(self, env, seed: int | None = None) -> None:
         self.base.reset(env, seed)
@@ -68,12 +72,16 @@ class RolloutCN:
                 continue
             if best is None:
                 best = self._value(actions)
+            cn_move = int(actions[kind][i])
             for a in tried[:K - 1]:
                 trial = {k: v.copy() for k, v in actions.items()}
                 trial[kind][i] = a
                 value = self._value(trial)
                 if value > best:
                     best, actions = value, trial
+            if self.trace is not None:
+                scores = [float(score[m - 1]) if m > 0 else float("nan") for m in (cn_move, *tried[:K - 1])]
+                self.trace.append((kind, i, cn_move, tuple(tried[:K - 1]), tuple(scores), int(actions[kind][i])))
         return actions
 
     def _value(self, actions: dict[str, np.ndarray]) -> tuple[float, float]:
