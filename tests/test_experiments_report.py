@@ -124,8 +124,9 @@ def test_runs_without_spec_are_identified_by_path_and_duplicates_refused(tmp_pat
     recs = report.load_results([tmp_path / "a"])
     assert [(r.layout, r.algo, r.seed, r.status) for r in recs] == [("ptg_small", "iac", 7, "done")]
     shutil.copytree(run, tmp_path / "b" / "x" / "ptg_small" / "iac" / "seed_7")
-    with pytest.raises(ValueError, match="found twice"):
+    with pytest.raises(ValueError, match="found twice") as err:
         report.load_results([tmp_path / "a", tmp_path / "b"])
+    assert "episodes" in str(err.value) and "move the other out" in str(err.value)
     # An unfinished copy of a finished run (e.g. a retry in another folder) gives way to it.
     (tmp_path / "b" / "x" / "ptg_small" / "iac" / "seed_7" / "final.json").unlink()
     for order in ([tmp_path / "a", tmp_path / "b"], [tmp_path / "b", tmp_path / "a"]):

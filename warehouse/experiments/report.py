@@ -126,7 +126,9 @@ def load_results(roots: Sequence[str | Path], *, last: int | None = None,
             old = records.get(key)
             if old is not None:
                 if old.status == "done" and rec.status == "done":
-                    raise ValueError(f"run {'/'.join(map(str, key))} found twice: {old.path} and {folder}")
+                    raise ValueError(f"run {'/'.join(map(str, key))} found twice: {old.path} ({old.n_episodes} episodes) "
+                                     f"and {folder} ({rec.n_episodes}); a cell pools one run per seed, so pass "
+                                     f"results folders that hold one of them (move the other out)")
                 if old.status == "done" or (rec.status != "done" and len(old.pick_rate) >= len(rec.pick_rate)):
                     continue  # keep the finished (or further along) copy
             records[key] = rec
