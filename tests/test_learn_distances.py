@@ -15,7 +15,7 @@ from warehouse.envs.gtp.env import GtpEnv  # noqa: E402
 from warehouse.envs.ptg.env import PTGEnv  # noqa: E402
 from warehouse.errors import WarehouseError  # noqa: E402
 from warehouse.learn.config import TrainConfig  # noqa: E402
-from warehouse.learn.manager import zone_distances, zone_table  # noqa: E402
+from warehouse.learn.manager import ZoneIndex, zone_distances  # noqa: E402
 from warehouse.learn.model import EnvSpec, Learner  # noqa: E402
 from warehouse.learn.networks import DistanceActor, ManagerNet  # noqa: E402
 from warehouse.learn.policy import load_policy  # noqa: E402
@@ -113,9 +113,9 @@ def test_distance_features_need_an_env_that_has_distances():
 def test_zone_distances_take_the_nearest_valid_location_of_each_zone():
     dist = np.array([[0.0, 0.5, 0.2, 0.9, 0.4]], np.float32)          # no-op, then four locations
     action_zone = np.array([-1, 0, 0, 1, 2])
-    table = zone_table(action_zone, 4)                                 # zones 0-2 and the delivery zone 3
+    zones = ZoneIndex(action_zone, 4)                                  # zones 0-2 and the delivery zone 3
     mask = np.array([[True, True, False, True, False]])               # location 2 (0.2) is not allowed
-    np.testing.assert_array_equal(zone_distances(dist, mask, table), np.float32([[0.5, 0.9, 1.0, 1.0]]))
+    np.testing.assert_array_equal(zone_distances(dist, mask, zones), np.float32([[0.5, 0.9, 1.0, 1.0]]))
 
 
 def test_zone_logits_add_the_gated_zone_distances():

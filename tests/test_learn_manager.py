@@ -8,7 +8,7 @@ torch = pytest.importorskip("torch")
 from toy_env import ToyEnv  # noqa: E402
 from warehouse.learn.buffers import KindBuffer  # noqa: E402
 from warehouse.learn.config import TrainConfig  # noqa: E402
-from warehouse.learn.manager import ManagerBuffer, one_hot, restrict_to_zone, zone_mask, zone_table  # noqa: E402
+from warehouse.learn.manager import ManagerBuffer, ZoneIndex, one_hot, restrict_to_zone, zone_distances, zone_mask  # noqa: E402
 from warehouse.learn.model import EnvSpec, Learner  # noqa: E402
 
 torch.set_num_threads(1)  # tiny networks: one thread avoids spin-waiting on a busy machine
@@ -18,11 +18,37 @@ ACTION_ZONE = np.array([-1, 2, 2, 0, 0, 1, 1])
 
 
 def test_zone_mask_holds_zones_with_a_valid_location_only():
-    table = zone_table(ACTION_ZONE, 3)
     mask = np.array([[1, 0, 0, 0, 1, 0, 0],     # a zone-0 item
                      [1, 1, 0, 0, 0, 0, 1],     # delivery and a zone-1 item
                      [1, 0, 0, 0, 0, 0, 0]], bool)  # only the no-op: no zone at all
-    assert zone_mask(mask, table).tolist() == [[True, False, False], [False, True, True], [False, False, False]]
+    zones = ZoneIndex(ACTION_ZONE, 3)
+    assert zone_mask(mask, zones).tolist() == [[True, False, False], [False, True, True], [False, False, False]]
+
+
+def one_hot_zones(action_zone, n_choices):
+    """The zones as the [A, Z] one-hot table a matrix product would use (the reference for ZoneIndex)."""
+    table = np.zeros((len(action_zone), n_choices), np.float32)
+    located = action_zone >= 0
+    table[np.flatnonzero(located), action_zone[located]] = 1.0
+    return table
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_zone_index_agrees_with_the_one_hot_product_on_random_masks(seed):
+    # Zones in no order, one zone with no location, masks of every density, stacked [E, W, A] as the model uses.
+    rng = np.random.default_rng(seed)
+    action_zone = np.r_[-1, rng.permutation(np.repeat(np.arange(6), rng.integers(1, 9, 6)))]
+    action_zone[action_zone == 3] = 4          # zone 3 holds no location
+    table, zones = one_hot_zones(action_zone, 7), ZoneIndex(action_zone, 7)
+    mask = rng.random((5, 4, len(action_zone))) < rng.random((5, 4, 1))
+    np.testing.assert_array_equal(zone_mask(mask, zones), (mask.astype(np.float32) @ table) > 0)
+    dist = rng.random((20, len(action_zone))).astype(np.float32)
+    flat = mask.reshape(20, -1)
+    inside = flat[:, :, None] & (table[None] > 0)
+    expect = np.where(inside, dist[:, :, None], np.float32(1.0)).min(1)
+    got = zone_distances(dist, flat, zones)
+    assert got.dtype == np.float32
+    np.testing.assert_array_equal(got, expect)
 
 
 def test_worker_mask_is_env_mask_and_zone():

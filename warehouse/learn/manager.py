@@ -21,28 +21,53 @@ from __future__ import annotations
 import numpy as np
 
 
-def zone_table(action_zone: np.ndarray, n_choices: int) -> np.ndarray:
-    """[n_actions, n_choices] float32 one-hot of each action's zone; the no-op row is zero."""
-    table = np.zeros((len(action_zone), n_choices), np.float32)
-    valid = action_zone >= 0
-    table[np.flatnonzero(valid), action_zone[valid]] = 1.0
-    return table
+class ZoneIndex:
+    """The locations of each zone as one run of a fixed order, so that a per-zone "any valid location" or
+    "nearest valid location" over a mask [..., A] is one ``reduceat`` over A instead of a product with the
+    [A, Z] one-hot table: that product cost 50 ms per step on PTG Disjoint (32 envs x 16 AGVs x 1,394
+    locations x 26 zones) and made HSEAC run there at 35 env steps/s."""
+
+    def __init__(self, action_zone: np.ndarray, n_choices: int):
+        action_zone = np.asarray(action_zone, np.int64)
+        located = np.flatnonzero(action_zone >= 0)                       # the no-op has zone -1
+        self.order = located[np.argsort(action_zone[located], kind="stable")]
+        zones = action_zone[self.order]
+        self.starts = np.flatnonzero(np.r_[True, zones[1:] != zones[:-1]]) if zones.size else zones
+        self.present = zones[self.starts]                               # the zones that hold a location
+        self.n_choices = n_choices
+
+    def _spread(self, per_present: np.ndarray, fill, dtype) -> np.ndarray:
+        out = np.full((*per_present.shape[:-1], self.n_choices), fill, dtype)
+        out[..., self.present] = per_present
+        return out
+
+    def any(self, mask: np.ndarray) -> np.ndarray:
+        """bool [..., Z]: the zones holding at least one True location of ``mask`` [..., A]."""
+        if not self.order.size:
+            return np.zeros((*mask.shape[:-1], self.n_choices), bool)
+        return self._spread(np.logical_or.reduceat(mask[..., self.order], self.starts, axis=-1), False, bool)
+
+    def min(self, values: np.ndarray, mask: np.ndarray, fill: float) -> np.ndarray:
+        """float32 [..., Z]: per zone, the least of ``values`` [..., A] over its True locations; ``fill`` where none."""
+        if not self.order.size:
+            return np.full((*mask.shape[:-1], self.n_choices), fill, np.float32)
+        held = np.where(mask, values, np.float32(fill)).astype(np.float32)[..., self.order]
+        return self._spread(np.minimum.reduceat(held, self.starts, axis=-1), fill, np.float32)
 
 
-def zone_mask(mask: np.ndarray, table: np.ndarray) -> np.ndarray:
+def zone_mask(mask: np.ndarray, zones: ZoneIndex) -> np.ndarray:
     """Zones holding at least one valid (non-no-op) location: mask [..., A] -> bool [..., Z]."""
-    return (mask.astype(np.float32) @ table) > 0
+    return zones.any(mask)
 
 
-def zone_distances(dist: np.ndarray, mask: np.ndarray, table: np.ndarray) -> np.ndarray:
+def zone_distances(dist: np.ndarray, mask: np.ndarray, zones: ZoneIndex) -> np.ndarray:
     """Distance from each worker to the nearest location of each zone that its mask allows.
 
-    dist [N, A] (the worker's row of the env's distance table, in [0, 1]), mask bool [N, A],
-    table = ``zone_table`` [A, Z] -> float32 [N, Z]; a zone with no valid location gets 1 (the
-    farthest; the zone mask keeps the manager from choosing it anyway).
+    dist [N, A] (the worker's row of the env's distance table, in [0, 1]), mask bool [N, A] -> float32
+    [N, Z]; a zone with no valid location gets 1 (the farthest; the zone mask keeps the manager from
+    choosing it anyway).
     """
-    inside = mask[:, :, None] & (table[None] > 0)                  # [N, A, Z]
-    return np.where(inside, dist[:, :, None], np.float32(1.0)).min(1).astype(np.float32)
+    return zones.min(dist, mask, 1.0)
 
 
 def restrict_to_zone(mask: np.ndarray, action_zone: np.ndarray, zone: np.ndarray,

@@ -20,7 +20,7 @@ from warehouse.envs.distances import ActionDistances
 from warehouse.envs.ptg.coordination import Coordination
 from warehouse.errors import WarehouseError
 from warehouse.learn.config import TrainConfig
-from warehouse.learn.manager import one_hot, restrict_to_zone, zone_distances, zone_mask, zone_table
+from warehouse.learn.manager import ZoneIndex, one_hot, restrict_to_zone, zone_distances, zone_mask
 from warehouse.learn.networks import ManagerNet, RowGroups, RunningNorm, WorkerNets, sample_masked
 
 
@@ -141,7 +141,7 @@ class Learner(nn.Module):
         self.obs_norm = nn.ModuleDict({k: RunningNorm(spec.obs_dim[k], cfg.obs_norm) for k in spec.kinds})
         self.manager_norm = RunningNorm(spec.manager_obs_dim, cfg.obs_norm) if self.hierarchical else None
         self.action_zone = {k: np.asarray(spec.action_zone[k], np.int64) for k in spec.kinds}
-        self.zone_tables = {k: zone_table(self.action_zone[k], self.n_choices) for k in spec.kinds}
+        self.zones = {k: ZoneIndex(self.action_zone[k], self.n_choices) for k in spec.kinds}
 
     @torch.no_grad()
     def _start_linear_gates(self, channel: int, value: float, zone_heads: bool) -> None:
@@ -287,10 +287,10 @@ class Learner(nn.Module):
         valid locations: [N, 2Z]."""
         table = self.zone_distance_table.numpy()
         d = table[self.distances.positions(kind, obs)]
-        near = zone_distances(d, mask, self.zone_tables[kind])
+        near = zone_distances(d, mask, self.zones[kind])
         if not self.zone_coordination:
             return near
-        return np.concatenate([near, zone_distances(0.5 * (d + coord), mask, self.zone_tables[kind])], -1)
+        return np.concatenate([near, zone_distances(0.5 * (d + coord), mask, self.zones[kind])], -1)
 
     def _assign_zones(self, step: ActStep, obs, mask, normed, groups, coord, manager_obs, rng, greedy,
                       forced: dict[str, np.ndarray] | None = None) -> None:
@@ -301,7 +301,7 @@ class Learner(nn.Module):
             step.zones[k] = np.full(step.choosers[k].shape, -1, np.int64)
         if envs.size == 0:
             return
-        zmask = np.concatenate([zone_mask(mask[k][envs], self.zone_tables[k]) for k in kinds], 1)  # [E, W, Z]
+        zmask = np.concatenate([zone_mask(mask[k][envs], self.zones[k]) for k in kinds], 1)  # [E, W, Z]
         chosen = chooser_all[envs]
         zmask &= chosen[..., None]
         mobs = np.stack([np.asarray(manager_obs(int(e)), np.float32) for e in envs])
