@@ -28,17 +28,13 @@ import torch
 from warehouse.atomic import atomic_write
 from warehouse.compile import load_layout
 from warehouse.envs.ptg import PTGEnv
+from warehouse.experiments.sweep import parse_seeds
 from warehouse.heuristics.rollout import RolloutCN
 
 import record  # benchmarks/, the script's folder, is first on sys.path
 
 SUMMARIES = ("gap to CN's 2nd choice", "relative gap", "gap to 3rd", "deciding agents", "order in step",
              "lines done", "time")
-
-
-def seed_range(text: str) -> list[int]:
-    lo, _, hi = text.partition("-")
-    return list(range(int(lo), int(hi or lo) + 1))
 
 
 def play(layout: str, seed: int, horizon_s: float) -> dict[str, np.ndarray]:
@@ -72,7 +68,7 @@ def play(layout: str, seed: int, horizon_s: float) -> dict[str, np.ndarray]:
             "departs": np.array(labels), "pick_rate": np.array(env.pick_rate())}
 
 
-def episodes(layout: str, seeds: list[int], horizon_s: float, cache: Path | None) -> list[dict[str, np.ndarray]]:
+def episodes(layout: str, seeds: tuple[int, ...], horizon_s: float, cache: Path | None) -> list[dict[str, np.ndarray]]:
     out = []
     for seed in seeds:
         path = cache / f"seed_{seed}.npz" if cache else None
@@ -148,8 +144,8 @@ def main() -> int:
     args = p.parse_args()
     torch.set_num_threads(1)
     cache = Path(args.cache) if args.cache else None
-    train = episodes(args.layout, seed_range(args.train_seeds), args.horizon_s, cache)
-    test = episodes(args.layout, seed_range(args.test_seeds), args.horizon_s, cache)
+    train = episodes(args.layout, parse_seeds(args.train_seeds), args.horizon_s, cache)
+    test = episodes(args.layout, parse_seeds(args.test_seeds), args.horizon_s, cache)
     rate = np.mean([float(e["pick_rate"]) for e in train + test])
     lines = [*record.header(f"{args.layout}, planner rollout:horizon_s={args.horizon_s:g} ({rate:.1f} lines/h); "
                             f"fitted on seeds {args.train_seeds}, scored on {args.test_seeds}; ROC AUC of "
