@@ -52,8 +52,10 @@ def test_one_candidate_is_cn_move_for_move():
     assert all(np.array_equal(a[k], b[k]) for a, b in zip(moves_ro, moves_cn) for k in a)
 
 
-@pytest.mark.parametrize("horizon_s", [None, 60.0])
-def test_rollout_moves_are_legal_leave_the_env_alone_and_repeat(horizon_s):
+@pytest.mark.parametrize("options", [{}, {"horizon_s": 60.0},
+                                     {"horizon_s": 60.0, "future_orders": "resampled", "future_samples": 2},
+                                     {"future_orders": "none"}])
+def test_rollout_moves_are_legal_leave_the_env_alone_and_repeat(options):
     env = PTGEnv(load_layout(TINY))
 
     def check(env, batch, actions):
@@ -63,7 +65,7 @@ def test_rollout_moves_are_legal_leave_the_env_alone_and_repeat(horizon_s):
         picks = actions["picker"][actions["picker"] > 0]
         assert len(set(picks.tolist())) == picks.size      # no two pickers sent to one location
 
-    policy = RolloutCN(candidates=3, horizon_s=horizon_s)
+    policy = RolloutCN(candidates=3, **options)
     states = []
 
     def check_pure(env, batch, actions):
@@ -78,7 +80,7 @@ def test_rollout_moves_are_legal_leave_the_env_alone_and_repeat(horizon_s):
         assert sim_state(env) == state
         batch = env.step(move)
     assert batch.done and env.episode_summary() == first
-    again, _ = play(env, RolloutCN(candidates=3, horizon_s=horizon_s), 5)
+    again, _ = play(env, RolloutCN(candidates=3, **options), 5)
     assert again == first
 
 
@@ -90,6 +92,10 @@ def test_rollout_is_registered_for_ptg_only_and_checks_its_arguments():
         RolloutCN(candidates=0)
     with pytest.raises(ValueError, match="horizon_s"):
         RolloutCN(horizon_s=0.0)
+    with pytest.raises(ValueError, match="future_orders must be one of known, resampled, none"):
+        RolloutCN(future_orders="peek")
+    with pytest.raises(ValueError, match="future_samples"):
+        RolloutCN(future_orders="resampled", future_samples=0)
     with pytest.raises(RuntimeError, match="reset"):
         RolloutCN().act({}, {})
 
@@ -109,3 +115,62 @@ def test_the_trace_names_cn_move_the_moves_tried_and_the_move_kept():
         assert len(scores) == 1 + len(tried) and all(np.isfinite(scores[1:]))
         departs += kept != cn_move
     assert 0 < departs < len(traced.trace)   # the planner departs from CN sometimes, not always
+
+
+def test_resampled_copies_play_fresh_future_orders_and_keep_the_taken_ones():
+    env = PTGEnv(load_layout(TINY))
+    batch = env.reset(seed=2)
+    planner = RolloutCN(candidates=3, horizon_s=60.0, future_orders="resampled", future_samples=3)
+    planner.reset(env, 2)
+    cn = CoordinatedNearest()
+    cn.reset(env, 2)
+    for _ in range(5):
+        batch = env.step(cn.act(batch.obs, batch.mask))
+    sim, k = env.sim, env.sim.next_order
+    assert 0 < k < sim.n_orders                       # some orders taken, some still queued
+    real = [o.copy() for o in sim.orders_locs]
+    futures = planner._draw_futures()
+    assert len(futures) == 3
+    for locs, units in futures:
+        assert len(locs) == len(units) == sim.n_orders - k
+    assert any(not np.array_equal(a, b) for a, b in zip(futures[0][0], real[k:]))   # a fresh draw, not the queue
+    twin = env.clone(observing=False)
+    planner._replace_future(twin.sim, *futures[0])
+    assert all(np.array_equal(a, b) for a, b in zip(twin.sim.orders_locs[:k], real[:k]))   # taken orders stay
+    assert all(np.array_equal(a, b) for a, b in zip(twin.sim.orders_locs[k:], futures[0][0]))
+    assert twin.sim.lines_total == sum(len(o) for o in twin.sim.orders_locs)
+    assert all(np.array_equal(a, b) for a, b in zip(sim.orders_locs, real))   # the real env keeps its queue
+    tries = planner.tries
+    planner._futures = futures                        # what act() sets for each decision's tries
+    planner._value(cn.act(batch.obs, batch.mask))
+    assert planner.tries == tries + 3                 # one copy per draw
+
+
+@pytest.mark.parametrize("future", ["resampled", "none"])
+def test_hiding_the_future_changes_the_planners_moves(future):
+    env = PTGEnv(load_layout(TINY))
+    known = [play(env, RolloutCN(candidates=3, horizon_s=60.0), s)[1] for s in range(3)]
+    blind = [play(env, RolloutCN(candidates=3, horizon_s=60.0, future_orders=future), s)[1] for s in range(3)]
+    same = [len(a) == len(b) and all((x[k] == y[k]).all() for x, y in zip(a, b) for k in x)
+            for a, b in zip(known, blind)]
+    assert not all(same)
+
+
+def test_a_copy_without_future_orders_ends_when_the_taken_orders_are_done():
+    env = PTGEnv(load_layout(TINY))
+    batch = env.reset(seed=4)
+    cn = CoordinatedNearest()
+    cn.reset(env, 4)
+    for _ in range(5):
+        batch = env.step(cn.act(batch.obs, batch.mask))
+    taken = env.sim.next_order
+    twin = env.clone(observing=False)
+    RolloutCN._replace_future(twin.sim, [], [])
+    player = CoordinatedNearest()
+    player.reset(twin, 4)
+    b = batch
+    while not b.done:
+        b = twin.step(player.act(b.obs, b.mask))
+    assert twin.sim.orders_done == taken and twin.sim.next_order == taken
+    assert twin.sim.lines_done == sum(len(o) for o in env.sim.orders_locs[:taken])
+    assert env.sim.n_orders > taken and not env.done

@@ -10,6 +10,14 @@ earlier agents' kept moves. Every try includes CN's own move, so on an env whose
 drawn the same way in every copy the rollout never does worse than CN over the episode (the cost
 improvement property); the shipped PTG layouts have no random pick times, so there it is exact.
 
+By default the copies replay the episode's own future: the orders no AGV holds yet are the real
+ones, which no observation shows. ``future_orders="resampled"`` makes the planner honest about that:
+at each decision it draws ``future_samples`` fresh sets of those orders from the layout's order
+profile, and each try of that decision plays every set and scores the mean (the same sets for every
+try: common random numbers keep the tries comparable). ``future_orders="none"`` plays the copies
+with an empty queue: no draw, no noise, but blind to the work still to come. The gap between the
+two settings is what knowing the future queue is worth (``benchmarks/probe_ptg_rollout.py``).
+
 It is slow: every decision plays out several copies of the rest of the episode, a few minutes per
 PTG Medium episode on one core. It is a reference for how much a policy could add to the
 heuristics on a layout (``benchmarks/probe_ptg_rollout.py``), not a controller to deploy.
@@ -23,12 +31,22 @@ from warehouse.heuristics.coordinated_nearest import CoordinatedNearest
 
 
 class RolloutCN:
-    def __init__(self, candidates: int = 3, weight: float = 2.0, horizon_s: float | None = None) -> None:
+    FUTURE_ORDERS = ("known", "resampled", "none")
+
+    def __init__(self, candidates: int = 3, weight: float = 2.0, horizon_s: float | None = None,
+                 future_orders: str = "known", future_samples: int = 1) -> None:
+        if int(future_samples) < 1:
+            raise ValueError(f"future_samples (draws of the future orders per decision) must be >= 1, got {future_samples}")
+        if future_orders not in self.FUTURE_ORDERS:
+            raise ValueError(f"future_orders must be one of {', '.join(self.FUTURE_ORDERS)}, got {future_orders!r}")
         if int(candidates) < 1:
             raise ValueError(f"candidates (locations tried per deciding agent) must be >= 1, got {candidates}")
         if horizon_s is not None and not horizon_s > 0:
             raise ValueError(f"horizon_s (simulated seconds each try plays) must be > 0 or None, got {horizon_s}")
         self.candidates, self.horizon_s = int(candidates), horizon_s
+        self.future_orders, self.future_samples = future_orders, int(future_samples)
+        self._rng: np.random.Generator | None = None   # draws the resampled future orders
+        self._futures: list = [None]   # per decision: the future orders each try plays (None = the real ones)
         self.base = CoordinatedNearest(weight)      # chooses on the real env
         self._player = CoordinatedNearest(weight)   # plays the copies: rebound to each one
         self.env = None
@@ -42,6 +60,8 @@ class RolloutCN:
         self.base.reset(env, seed)
         self._player.reset(env, seed)
         self.env = env
+        # Its own stream, apart from the env's, so the real episode draws what it would draw without the planner.
+        self._rng = np.random.default_rng(None if seed is None else [int(seed), 0x0DE5])
 
     def act(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         if self.env is None:
@@ -61,6 +81,8 @@ class RolloutCN:
         if not choices or (K == 1):
             return actions
         best = None
+        self._futures = {"known": lambda: [None], "none": lambda: [([], [])],
+                         "resampled": self._draw_futures}[self.future_orders]()
         for kind, i, score in choices:
             if kind == "picker":   # a location another picker holds this step would turn this move into a no-op
                 others = np.delete(actions["picker"], i)
@@ -85,9 +107,16 @@ class RolloutCN:
         return actions
 
     def _value(self, actions: dict[str, np.ndarray]) -> tuple[float, float]:
-        """(lines picked, -seconds) at the end of a copy that steps ``actions``, then plays CN."""
+        """(lines picked, -seconds) at the end of copies that step ``actions``, then play CN:
+        averaged over this decision's draws of the future orders."""
+        ends = np.array([self._play_copy(actions, future) for future in self._futures])
+        return float(ends[:, 0].mean()), float(ends[:, 1].mean())
+
+    def _play_copy(self, actions: dict[str, np.ndarray], future: tuple[list, list] | None) -> tuple[float, float]:
         self.tries += 1
         twin = self.env.clone(observing=False)   # CN reads the env, never the observations
+        if future is not None:
+            self._replace_future(twin.sim, *future)
         player = self._player
         player.env = twin   # CN's state is its env and the layout's distance table, shared by every copy
         batch = twin.step(actions)
@@ -95,3 +124,22 @@ class RolloutCN:
         while not batch.done and (stop is None or twin.sim.t < stop):
             batch = twin.step(player.act(batch.obs, batch.mask))
         return float(twin.sim.lines_done), -float(twin.sim.t)
+
+    def _draw_futures(self) -> list:
+        """``future_samples`` fresh draws of the orders no AGV has taken yet ([None] when every order is taken).
+
+        Uniform popularity draws exactly the profile's orders; with ranked popularity the draw
+        also redraws the storage assignment, so the planner does not learn it from the real orders."""
+        sim = self.env.sim
+        left = sim.n_orders - sim.next_order
+        if left <= 0:
+            return [None]
+        return [self.env.sampler.sample(left, self._rng) for _ in range(self.future_samples)]
+
+    @staticmethod
+    def _replace_future(sim, locs: list, units: list) -> None:
+        k = sim.next_order
+        sim.orders_locs = list(sim.orders_locs[:k]) + list(locs)
+        sim.orders_units = list(sim.orders_units[:k]) + list(units)
+        sim.n_orders = len(sim.orders_locs)   # "none": the copy ends when the orders already taken are done
+        sim.lines_total = int(sum(len(o) for o in sim.orders_locs))
