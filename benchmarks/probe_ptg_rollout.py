@@ -96,6 +96,9 @@ def main() -> int:
                         "column per setting")
     p.add_argument("--future-samples", type=int, default=1,
                    help="with resampled: draws of the future orders per decision, each try scored by their mean")
+    p.add_argument("--depart-z", type=float, default=0.0,
+                   help="with resampled: keep CN's move unless another's paired gain over the draws clears this "
+                        "many standard errors")
     p.add_argument("--pool", nargs="+", metavar="RECORD",
                    help="play nothing: summarise the per-episode rows of these earlier records together")
     p.add_argument("--out", default=None)
@@ -108,7 +111,8 @@ def main() -> int:
     for f in futures:
         if f not in RolloutCN.FUTURE_ORDERS:
             p.error(f"--future-orders: {f!r} is not one of {', '.join(RolloutCN.FUTURE_ORDERS)}")
-    names = [{"known": "rollout", "none": "ro:none"}.get(f, f"ro:res{args.future_samples}") for f in futures]
+    resampled = f"ro:res{args.future_samples}" + (f"z{args.depart_z:g}" if args.depart_z else "")
+    names = [{"known": "rollout", "none": "ro:none"}.get(f, resampled) for f in futures]
     head = record.header("episode i = seed i for every policy; lines/h; "
                          "gains: paired mean difference, ± 95% CI (normal approximation)")
     per_episode = [f"{'layout':<8} {'seed':>4} {'FM':>8} {'CN':>8} "
@@ -128,7 +132,7 @@ def main() -> int:
             row, cells = [fm, cn], []
             for f in futures:
                 planner = RolloutCN(args.candidates, horizon_s=args.horizon_s, future_orders=f,
-                                    future_samples=args.future_samples)
+                                    future_samples=args.future_samples, depart_z=args.depart_z)
                 t0 = time.perf_counter()
                 row.append(play(env, planner, seed))
                 cells.append(f"{row[-1]:>8.1f} {planner.tries:>6} {time.perf_counter() - t0:>8.0f}")

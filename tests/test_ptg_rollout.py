@@ -96,6 +96,8 @@ def test_rollout_is_registered_for_ptg_only_and_checks_its_arguments():
         RolloutCN(future_orders="peek")
     with pytest.raises(ValueError, match="future_samples"):
         RolloutCN(future_orders="resampled", future_samples=0)
+    with pytest.raises(ValueError, match="depart_z"):
+        RolloutCN(depart_z=-1.0)
     with pytest.raises(RuntimeError, match="reset"):
         RolloutCN().act({}, {})
 
@@ -174,3 +176,24 @@ def test_a_copy_without_future_orders_ends_when_the_taken_orders_are_done():
     assert twin.sim.orders_done == taken and twin.sim.next_order == taken
     assert twin.sim.lines_done == sum(len(o) for o in env.sim.orders_locs[:taken])
     assert env.sim.n_orders > taken and not env.done
+
+
+def test_depart_z_moves_only_on_gains_that_clear_the_noise_of_the_draws():
+    planner = RolloutCN(future_orders="resampled", future_samples=4, depart_z=2.0)
+    best = np.array([[10.0, -300.0]] * 4)
+    noisy = best + np.array([[3.0, 0.0], [-2.0, 0.0], [2.0, 0.0], [-1.0, 0.0]])   # mean +0.5, SE about 1.2
+    sure = best + np.array([[1.0, 0.0]] * 4)                                      # +1 in every draw
+    assert not planner._better(noisy, best) and planner._better(sure, best)
+    assert not planner._better(best - 1.0, best) and not planner._better(best, best)
+    planner.depart_z = 0.0                                                         # any mean gain
+    assert planner._better(noisy, best)
+    assert RolloutCN()._better(np.array([[10.0, -290.0]]), np.array([[10.0, -300.0]]))   # ties in lines: sooner wins
+
+    env = PTGEnv(load_layout(TINY))
+    departures = []
+    for z in (0.0, 3.0):
+        traced = RolloutCN(candidates=3, horizon_s=60.0, future_orders="resampled", future_samples=3, depart_z=z)
+        traced.trace = []
+        play(env, traced, 1)
+        departures.append(sum(kept != cn for _, _, cn, _, _, kept in traced.trace))
+    assert departures[1] < departures[0]

@@ -15,7 +15,9 @@ ones, which no observation shows. ``future_orders="resampled"`` makes the planne
 at each decision it draws ``future_samples`` fresh sets of those orders from the layout's order
 profile, and each try of that decision plays every set and scores the mean (the same sets for every
 try: common random numbers keep the tries comparable). ``future_orders="none"`` plays the copies
-with an empty queue: no draw, no noise, but blind to the work still to come. The gap between the
+with an empty queue: no draw, no noise, but blind to the work still to come. ``depart_z`` makes
+a resampled planner keep its current move unless another one's paired gain over the draws is
+that many standard errors above zero. The gap between the
 two settings is what knowing the future queue is worth (``benchmarks/probe_ptg_rollout.py``).
 
 It is slow: every decision plays out several copies of the rest of the episode, a few minutes per
@@ -34,9 +36,11 @@ class RolloutCN:
     FUTURE_ORDERS = ("known", "resampled", "none")
 
     def __init__(self, candidates: int = 3, weight: float = 2.0, horizon_s: float | None = None,
-                 future_orders: str = "known", future_samples: int = 1) -> None:
+                 future_orders: str = "known", future_samples: int = 1, depart_z: float = 0.0) -> None:
         if int(future_samples) < 1:
             raise ValueError(f"future_samples (draws of the future orders per decision) must be >= 1, got {future_samples}")
+        if not depart_z >= 0:
+            raise ValueError(f"depart_z (standard errors a move's gain must clear) must be >= 0, got {depart_z}")
         if future_orders not in self.FUTURE_ORDERS:
             raise ValueError(f"future_orders must be one of {', '.join(self.FUTURE_ORDERS)}, got {future_orders!r}")
         if int(candidates) < 1:
@@ -45,6 +49,7 @@ class RolloutCN:
             raise ValueError(f"horizon_s (simulated seconds each try plays) must be > 0 or None, got {horizon_s}")
         self.candidates, self.horizon_s = int(candidates), horizon_s
         self.future_orders, self.future_samples = future_orders, int(future_samples)
+        self.depart_z = float(depart_z)
         self._rng: np.random.Generator | None = None   # draws the resampled future orders
         self._futures: list = [None]   # per decision: the future orders each try plays (None = the real ones)
         self.base = CoordinatedNearest(weight)      # chooses on the real env
@@ -99,18 +104,26 @@ class RolloutCN:
                 trial = {k: v.copy() for k, v in actions.items()}
                 trial[kind][i] = a
                 value = self._value(trial)
-                if value > best:
+                if self._better(value, best):
                     best, actions = value, trial
             if self.trace is not None:
                 scores = [float(score[m - 1]) if m > 0 else float("nan") for m in (cn_move, *tried[:K - 1])]
                 self.trace.append((kind, i, cn_move, tuple(tried[:K - 1]), tuple(scores), int(actions[kind][i])))
         return actions
 
-    def _value(self, actions: dict[str, np.ndarray]) -> tuple[float, float]:
-        """(lines picked, -seconds) at the end of copies that step ``actions``, then play CN:
-        averaged over this decision's draws of the future orders."""
-        ends = np.array([self._play_copy(actions, future) for future in self._futures])
-        return float(ends[:, 0].mean()), float(ends[:, 1].mean())
+    def _value(self, actions: dict[str, np.ndarray]) -> np.ndarray:
+        """[draws, 2]: (lines picked, -seconds) at the end of copies that step ``actions``, then play CN,
+        one row per draw of this decision's future orders."""
+        return np.array([self._play_copy(actions, future) for future in self._futures])
+
+    def _better(self, trial: np.ndarray, best: np.ndarray) -> bool:
+        """Is the tried move's outcome better than the kept one's? By the mean over draws: more lines, then
+        less time. With ``depart_z`` and several draws, its mean gain in lines must also clear ``depart_z``
+        standard errors of the paired gains, so noise in the draws rarely moves the planner off its move."""
+        if self.depart_z > 0 and len(trial) > 1:
+            gain = trial[:, 0] - best[:, 0]
+            return bool(gain.mean() > self.depart_z * gain.std(ddof=1) / np.sqrt(len(gain)) and gain.mean() > 0)
+        return tuple(trial.mean(0)) > tuple(best.mean(0))
 
     def _play_copy(self, actions: dict[str, np.ndarray], future: tuple[list, list] | None) -> tuple[float, float]:
         self.tries += 1
