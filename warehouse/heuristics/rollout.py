@@ -17,8 +17,8 @@ profile, and each try of that decision plays every set and scores the mean (the 
 try: common random numbers keep the tries comparable). ``future_orders="none"`` plays the copies
 with an empty queue: no draw, no noise, but blind to the work still to come. ``depart_z`` makes
 a resampled planner keep its current move unless another one's paired gain over the draws is
-that many standard errors above zero. The gap between the
-two settings is what knowing the future queue is worth (``benchmarks/probe_ptg_rollout.py``).
+that many standard errors above zero: without it the best of a few noisy scores is often a worse
+move than CN's, and the planner falls below CN (``benchmarks/results/ptg_rollout_future_orders.txt``).
 
 It is slow: every decision plays out several copies of the rest of the episode, a few minutes per
 PTG Medium episode on one core. It is a reference for how much a policy could add to the
