@@ -18,6 +18,7 @@ together with ``--pool RECORD RECORD``.
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 import time
 
 import numpy as np
@@ -63,7 +64,7 @@ def pool(paths: list[str]) -> str:
     together. They must have the same columns; a seed found twice is refused."""
     header, rows, seen = None, {}, set()
     for path in paths:
-        lines = [ln for ln in open(path, encoding="utf-8").read().splitlines() if ln and not ln.startswith("#")]
+        lines = [ln for ln in Path(path).read_text(encoding="utf-8").splitlines() if ln and not ln.startswith("#")]
         if not lines or not lines[0].startswith("layout"):
             raise SystemExit(f"{path}: not a record of probe_ptg_rollout.py (no 'layout seed ...' table)")
         if header is not None and lines[0] != header:
@@ -108,9 +109,16 @@ def main() -> int:
                     args.out)
         return 0
     futures = [f.strip() for f in args.future_orders.split(",") if f.strip()]
-    for f in futures:
-        if f not in RolloutCN.FUTURE_ORDERS:
-            p.error(f"--future-orders: {f!r} is not one of {', '.join(RolloutCN.FUTURE_ORDERS)}")
+
+    def planner(future: str) -> RolloutCN:
+        draws = dict(future_samples=args.future_samples, depart_z=args.depart_z) if future == "resampled" else {}
+        return RolloutCN(args.candidates, horizon_s=args.horizon_s, future_orders=future, **draws)
+
+    for f in futures:   # bad options fail here, before any episode is played
+        try:
+            planner(f)
+        except ValueError as err:
+            p.error(f"--future-orders {f}: {err}")
     resampled = f"ro:res{args.future_samples}" + (f"z{args.depart_z:g}" if args.depart_z else "")
     names = [{"known": "rollout", "none": "ro:none"}.get(f, resampled) for f in futures]
     head = record.header("episode i = seed i for every policy; lines/h; "
@@ -131,11 +139,10 @@ def main() -> int:
             fm, cn = play(env, make_policy("fm", paradigm="ptg"), seed), play(env, make_policy("coordinated"), seed)
             row, cells = [fm, cn], []
             for f in futures:
-                planner = RolloutCN(args.candidates, horizon_s=args.horizon_s, future_orders=f,
-                                    future_samples=args.future_samples, depart_z=args.depart_z)
+                ro = planner(f)
                 t0 = time.perf_counter()
-                row.append(play(env, planner, seed))
-                cells.append(f"{row[-1]:>8.1f} {planner.tries:>6} {time.perf_counter() - t0:>8.0f}")
+                row.append(play(env, ro, seed))
+                cells.append(f"{row[-1]:>8.1f} {ro.tries:>6} {time.perf_counter() - t0:>8.0f}")
             rows.append(row)
             per_episode.append(f"{name:<8} {seed:>4} {fm:>8.1f} {cn:>8.1f} " + " ".join(cells))
             print(per_episode[-1], flush=True)

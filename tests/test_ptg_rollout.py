@@ -98,6 +98,10 @@ def test_rollout_is_registered_for_ptg_only_and_checks_its_arguments():
         RolloutCN(future_orders="resampled", future_samples=0)
     with pytest.raises(ValueError, match="depart_z"):
         RolloutCN(depart_z=-1.0)
+    with pytest.raises(ValueError, match="future_samples draws the future orders: it needs future_orders=resampled"):
+        RolloutCN(future_samples=4)
+    with pytest.raises(ValueError, match="depart_z weighs .* needs future_orders=resampled and future_samples >= 2"):
+        RolloutCN(future_orders="resampled", depart_z=2.0)
     with pytest.raises(RuntimeError, match="reset"):
         RolloutCN().act({}, {})
 

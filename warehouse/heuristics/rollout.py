@@ -43,6 +43,12 @@ class RolloutCN:
             raise ValueError(f"depart_z (standard errors a move's gain must clear) must be >= 0, got {depart_z}")
         if future_orders not in self.FUTURE_ORDERS:
             raise ValueError(f"future_orders must be one of {', '.join(self.FUTURE_ORDERS)}, got {future_orders!r}")
+        if future_orders != "resampled" and int(future_samples) != 1:
+            raise ValueError(f"future_samples draws the future orders: it needs future_orders=resampled "
+                             f"(got future_orders={future_orders})")
+        if depart_z and (future_orders != "resampled" or int(future_samples) < 2):
+            raise ValueError("depart_z weighs a move's gain against the spread of the draws: it needs "
+                             "future_orders=resampled and future_samples >= 2")
         if int(candidates) < 1:
             raise ValueError(f"candidates (locations tried per deciding agent) must be >= 1, got {candidates}")
         if horizon_s is not None and not horizon_s > 0:
@@ -86,8 +92,7 @@ class RolloutCN:
         if not choices or (K == 1):
             return actions
         best = None
-        self._futures = {"known": lambda: [None], "none": lambda: [([], [])],
-                         "resampled": self._draw_futures}[self.future_orders]()
+        self._futures = self._draw_futures()
         for kind, i, score in choices:
             if kind == "picker":   # a location another picker holds this step would turn this move into a no-op
                 others = np.delete(actions["picker"], i)
@@ -122,7 +127,7 @@ class RolloutCN:
         standard errors of the paired gains, so noise in the draws rarely moves the planner off its move."""
         if self.depart_z > 0 and len(trial) > 1:
             gain = trial[:, 0] - best[:, 0]
-            return bool(gain.mean() > self.depart_z * gain.std(ddof=1) / np.sqrt(len(gain)) and gain.mean() > 0)
+            return bool(gain.mean() > self.depart_z * gain.std(ddof=1) / np.sqrt(len(gain)))   # so also > 0
         return tuple(trial.mean(0)) > tuple(best.mean(0))
 
     def _play_copy(self, actions: dict[str, np.ndarray], future: tuple[list, list] | None) -> tuple[float, float]:
@@ -139,13 +144,16 @@ class RolloutCN:
         return float(twin.sim.lines_done), -float(twin.sim.t)
 
     def _draw_futures(self) -> list:
-        """``future_samples`` fresh draws of the orders no AGV has taken yet ([None] when every order is taken).
+        """This decision's future orders, one entry per copy of each try: [None] (the real ones) when known or
+        when every order is taken, [([], [])] (none) for an empty queue, else ``future_samples`` fresh draws.
 
         Uniform popularity draws exactly the profile's orders; with ranked popularity the draw
         also redraws the storage assignment, so the planner does not learn it from the real orders."""
+        if self.future_orders == "none":
+            return [([], [])]
         sim = self.env.sim
         left = sim.n_orders - sim.next_order
-        if left <= 0:
+        if self.future_orders == "known" or left <= 0:
             return [None]
         return [self.env.sampler.sample(left, self._rng) for _ in range(self.future_samples)]
 
