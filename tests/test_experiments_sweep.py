@@ -137,7 +137,8 @@ def test_resume_after_a_killed_sweep_matches_an_uninterrupted_one(tmp_path):
     deadline = time.monotonic() + 60
     try:
         while time.monotonic() < deadline:
-            finished = list(out.rglob("final.json"))
+            # the same "finished" as the checks after the kill: a runner's final.json can precede the sweep's stamp
+            finished = [p for p in out.rglob("final.json") if is_finished(p.parent)]
             partial = [p for p in out.rglob("progress.csv")
                        if not (p.parent / "final.json").exists() and len(read_progress(p)) >= 3]
             if finished and partial:
