@@ -3,7 +3,8 @@
     PYTHONPATH=. python benchmarks/probe_planner_departures.py --train-seeds 9101-9116 --test-seeds 9201-9204 \
         --cache results/probe_departures --out benchmarks/results/ptg_planner_departures.txt
 
-The planner (``rollout``, a ``horizon_s`` try per move) plays PTG episodes; its trace names, at every
+The planner (``--planner``, a ``rollout`` with its options: by default a 300 s try per move, replaying
+the real future orders; ``future_orders=resampled`` makes it honest about them) plays PTG episodes; its trace names, at every
 decision where it tried alternatives, CN's move, the moves tried and the move kept. Each such decision
 becomes a row of state features and a label, "the planner departed from CN". Classifiers fitted on the
 train episodes score the test episodes (ROC AUC: 0.5 is a coin, 1 is perfect):
@@ -14,7 +15,8 @@ train episodes score the test episodes (ROC AUC: 0.5 is a coin, 1 is perfect):
 A learner that imitates the planner can copy its departures only as far as the state predicts them. High
 AUCs say the departures are learnable and weighting them in the imitation loss is worth a try; AUCs
 near 0.5 say that they depend on what the planner sees ahead, and a learner needs lookahead to make them.
-Episodes are cached per seed (``--cache``), so a rerun fits again without replaying the planner.
+Episodes are cached per seed (``--cache``), so a rerun fits again without replaying the planner; a
+cached episode records its planner, and one played by another planner is refused.
 """
 
 from __future__ import annotations
@@ -29,18 +31,27 @@ from warehouse.atomic import atomic_write
 from warehouse.compile import load_layout
 from warehouse.envs.ptg import PTGEnv
 from warehouse.experiments.sweep import parse_seeds
+from warehouse.heuristics import make_policy
 from warehouse.heuristics.rollout import RolloutCN
 
 import record  # benchmarks/, the script's folder, is first on sys.path
 
+DEFAULT_PLANNER = "rollout:horizon_s=300"
 SUMMARIES = ("gap to CN's 2nd choice", "relative gap", "gap to 3rd", "deciding agents", "order in step",
              "lines done", "time")
 
 
-def play(layout: str, seed: int, horizon_s: float) -> dict[str, np.ndarray]:
+def make_planner(spec: str) -> RolloutCN:
+    planner = make_policy(spec, paradigm="ptg")
+    if not isinstance(planner, RolloutCN):
+        raise ValueError(f"--planner {spec!r} is not a rollout planner: only rollout traces its departures from CN")
+    return planner
+
+
+def play(layout: str, seed: int, spec: str) -> dict[str, np.ndarray]:
     """One planner episode: per traced decision, its kind, summaries, the agent's observation and the label."""
     env = PTGEnv(load_layout(layout))
-    planner = RolloutCN(horizon_s=horizon_s)
+    planner = make_planner(spec)
     planner.trace = []
     batch = env.reset(seed=seed)
     planner.reset(env, seed)
@@ -65,18 +76,24 @@ def play(layout: str, seed: int, horizon_s: float) -> dict[str, np.ndarray]:
     for r, o in enumerate(obs_rows):
         obs[r, :len(o)] = o
     return {"picker": np.array(kinds), "summary": np.array(rows, np.float64), "obs": obs,
-            "departs": np.array(labels), "pick_rate": np.array(env.pick_rate())}
+            "departs": np.array(labels), "pick_rate": np.array(env.pick_rate()), "planner": np.array(spec)}
 
 
-def episodes(layout: str, seeds: tuple[int, ...], horizon_s: float, cache: Path | None) -> list[dict[str, np.ndarray]]:
+def episodes(layout: str, seeds: tuple[int, ...], spec: str, cache: Path | None) -> list[dict[str, np.ndarray]]:
     out = []
     for seed in seeds:
         path = cache / f"seed_{seed}.npz" if cache else None
         if path and path.exists():
             with np.load(path) as data:
-                out.append(dict(data))
+                ep = dict(data)
+            # Episodes cached before the planner was recorded were all played by the then only planner.
+            played = str(ep.get("planner", DEFAULT_PLANNER))
+            if played != spec:
+                raise SystemExit(f"{path} was played by --planner {played!r}, not {spec!r}: "
+                                 "give this planner its own --cache folder")
+            out.append(ep)
             continue
-        ep = play(layout, seed, horizon_s)
+        ep = play(layout, seed, spec)
         if path:
             path.parent.mkdir(parents=True, exist_ok=True)
             atomic_write(path, lambda fh, ep=ep: np.savez(fh, **ep))
@@ -86,8 +103,8 @@ def episodes(layout: str, seeds: tuple[int, ...], horizon_s: float, cache: Path 
     return out
 
 
-def stack(eps: list[dict[str, np.ndarray]], picker: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    width = max(e["obs"].shape[1] for e in eps)
+def stack(eps: list[dict[str, np.ndarray]], picker: bool, width: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One kind's decisions of ``eps``: summaries, observations zero-padded to ``width``, labels."""
     summary, obs, y = [], [], []
     for e in eps:
         keep = e["picker"] == picker
@@ -136,33 +153,38 @@ def standardise(train: np.ndarray, test: np.ndarray) -> tuple[np.ndarray, np.nda
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--layout", default="ptg/medium")
-    p.add_argument("--horizon-s", type=float, default=300.0)
+    p.add_argument("--planner", default=DEFAULT_PLANNER,
+                   help="the rollout planner and its options, e.g. "
+                        "rollout:horizon_s=300,future_orders=resampled,future_samples=8,depart_z=2")
     p.add_argument("--train-seeds", default="9101-9116")
     p.add_argument("--test-seeds", default="9201-9204")
     p.add_argument("--cache", default=None, help="folder for the played episodes (seed_S.npz)")
     p.add_argument("--out", default=None)
     args = p.parse_args()
+    try:
+        make_planner(args.planner)   # bad options fail here, before any episode is played
+    except ValueError as err:
+        p.error(str(err))
     torch.set_num_threads(1)
     cache = Path(args.cache) if args.cache else None
-    train = episodes(args.layout, parse_seeds(args.train_seeds), args.horizon_s, cache)
-    test = episodes(args.layout, parse_seeds(args.test_seeds), args.horizon_s, cache)
+    train = episodes(args.layout, parse_seeds(args.train_seeds), args.planner, cache)
+    test = episodes(args.layout, parse_seeds(args.test_seeds), args.planner, cache)
     rate = np.mean([float(e["pick_rate"]) for e in train + test])
-    lines = [*record.header(f"{args.layout}, planner rollout:horizon_s={args.horizon_s:g} ({rate:.1f} lines/h); "
+    lines = [*record.header(f"{args.layout}, planner {args.planner} ({rate:.1f} lines/h); "
                             f"fitted on seeds {args.train_seeds}, scored on {args.test_seeds}; ROC AUC of "
                             "'departs from CN' on the test decisions"),
              f"{'kind':7} {'train':>6} {'test':>5} {'departs':>8} {'near tie':>9} {'logistic':>9} "
              f"{'MLP+obs':>8} {'MLP+obs (train)':>16}"]
+    width = max(e["obs"].shape[1] for e in train + test)   # observations differ in length by kind
     for kind, picker in (("agv", False), ("picker", True)):
-        s_tr, o_tr, y_tr = stack(train, picker)
-        s_te, o_te, y_te = stack(test, picker)
+        s_tr, o_tr, y_tr = stack(train, picker, width)
+        s_te, o_te, y_te = stack(test, picker, width)
         if not len(y_tr) or not len(y_te):
             lines.append(f"{kind:7} {len(y_tr):6d} {len(y_te):5d}  (no decisions to fit or score)")
             continue
         tie = auc(-s_te[:, 0], y_te)   # a smaller gap to CN's second choice: more likely a departure?
         a, b = standardise(s_tr, s_te)
         logistic = fit(a, y_tr, hidden=0)
-        width = max(o_tr.shape[1], o_te.shape[1])
-        o_tr, o_te = (np.pad(o, ((0, 0), (0, width - o.shape[1]))) for o in (o_tr, o_te))
         full_tr, full_te = standardise(np.hstack([s_tr, o_tr]), np.hstack([s_te, o_te]))
         mlp = fit(full_tr, y_tr, hidden=32)
         with torch.no_grad():

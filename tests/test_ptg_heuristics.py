@@ -153,3 +153,26 @@ def test_coordinated_nearest_is_registered_and_checks_its_weight():
         make_policy("coordinated", paradigm="gtp")
     with pytest.raises(ValueError, match="weight"):
         CoordinatedNearest(weight=-1.0)
+
+
+def test_following_a_clone_plays_it_as_a_reset_would():
+    """The rollout planner plays CN on thousands of env copies with follow() instead of reset()."""
+    env = PTGEnv(load_layout("tests/data/layouts/valid/ptg_tiny.json"))
+    b = env.reset(seed=3)
+    leader, fresh = CoordinatedNearest(), CoordinatedNearest()
+    leader.reset(env, 3)
+    for _ in range(5):   # into the episode, so the copy's state differs from a fresh one
+        b = env.step(leader.act(b.obs, b.mask))
+    twin = env.clone()
+    leader.follow(twin)
+    fresh.reset(twin, 3)
+    while not b.done:
+        ours, theirs = leader.act(b.obs, b.mask), fresh.act(b.obs, b.mask)
+        assert all(np.array_equal(ours[k], theirs[k]) for k in ours)
+        b = twin.step(ours)
+    other = PTGEnv(load_layout("tests/data/layouts/valid/ptg_tiny.json"))
+    other.reset(seed=3)
+    with pytest.raises(ValueError, match="copy of the env"):
+        leader.follow(other)
+    with pytest.raises(RuntimeError, match="reset"):
+        CoordinatedNearest().follow(env)

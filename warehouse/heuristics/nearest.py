@@ -28,6 +28,17 @@ class NearestLocation:
         di = np.asarray(lay.location_dist_index, dtype=np.int64)
         self._from = np.asarray(lay.dist_m, dtype=np.float64)[di][:, di]   # [L, L] metres between locations
 
+    def follow(self, env) -> None:
+        """Play ``env``, a copy (``PTGEnv.clone``) of the env this policy was reset with, without a reset:
+        the distance table is the layout's, shared by every copy, so the rollout planner need not rebuild
+        it for each of its thousands of copies."""
+        if self.env is None:
+            raise RuntimeError("call reset(env, seed) before follow()")
+        if env.layout is not self.env.layout:
+            raise ValueError("follow() takes a copy of the env this policy was reset with (the same layout); "
+                             "reset() it on another env")
+        self.env = env
+
     def act(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         if self.env is None:
             raise RuntimeError("call reset(env, seed) before act()")

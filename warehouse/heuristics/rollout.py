@@ -136,7 +136,7 @@ class RolloutCN:
         if future is not None:
             self._replace_future(twin.sim, *future)
         player = self._player
-        player.env = twin   # CN's state is its env and the layout's distance table, shared by every copy
+        player.follow(twin)
         batch = twin.step(actions)
         stop = None if self.horizon_s is None else twin.sim.t + self.horizon_s
         while not batch.done and (stop is None or twin.sim.t < stop):
