@@ -35,6 +35,7 @@ from warehouse.heuristics import make_policy
 from warehouse.heuristics.rollout import RolloutCN
 
 import record  # benchmarks/, the script's folder, is first on sys.path
+from probe_ptg_rollout import gain, play as play_heuristic
 
 DEFAULT_PLANNER = "rollout:horizon_s=300"
 SUMMARIES = ("gap to CN's 2nd choice", "relative gap", "gap to 3rd", "deciding agents", "order in step",
@@ -169,10 +170,15 @@ def main() -> int:
     cache = Path(args.cache) if args.cache else None
     train = episodes(args.layout, parse_seeds(args.train_seeds), args.planner, cache)
     test = episodes(args.layout, parse_seeds(args.test_seeds), args.planner, cache)
-    rate = np.mean([float(e["pick_rate"]) for e in train + test])
-    lines = [*record.header(f"{args.layout}, planner {args.planner} ({rate:.1f} lines/h); "
+    seeds = parse_seeds(args.train_seeds) + parse_seeds(args.test_seeds)
+    rate = np.array([float(e["pick_rate"]) for e in train + test])
+    env = PTGEnv(load_layout(args.layout))   # FM and CN on the planner's seeds, for its gains (seconds)
+    fm, cn = (np.array([play_heuristic(env, make_policy(n), s) for s in seeds]) for n in ("fm", "coordinated"))
+    lines = [*record.header(f"{args.layout}, planner {args.planner} ({rate.mean():.1f} lines/h); "
                             f"fitted on seeds {args.train_seeds}, scored on {args.test_seeds}; ROC AUC of "
                             "'departs from CN' on the test decisions"),
+             f"# on these {len(seeds)} seeds: FM {fm.mean():.1f}, CN {cn.mean():.1f}, the planner {rate.mean():.1f} "
+             f"({gain(rate, fm).strip()} vs FM, {gain(rate, cn).strip()} vs CN; >= CN on {int((rate >= cn).sum())} of {len(seeds)})",
              f"{'kind':7} {'train':>6} {'test':>5} {'departs':>8} {'near tie':>9} {'logistic':>9} "
              f"{'MLP+obs':>8} {'MLP+obs (train)':>16}"]
     width = max(e["obs"].shape[1] for e in train + test)   # observations differ in length by kind
