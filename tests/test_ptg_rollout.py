@@ -152,6 +152,29 @@ def test_resampled_copies_play_fresh_future_orders_and_keep_the_taken_ones():
     assert planner.tries == tries + 3                 # one copy per draw
 
 
+def test_resampled_futures_keep_the_episodes_storage_assignment():
+    """With ranked popularity and a random assignment, each episode stores its popular items elsewhere;
+    the planner's draws follow that episode's assignment, not a fresh one per draw."""
+    profile = {"lines_per_order": {"distribution": "fixed", "value": 2},
+               "popularity": {"model": "zipf", "alpha": 3.0, "assignment": "random"}}
+    env = PTGEnv(load_layout(TINY), n_orders=400, order_profile=profile)
+    env.reset(seed=4)
+    weights = env.item_weights
+    assert weights is not None
+    planner = RolloutCN(future_orders="resampled", future_samples=2)
+    planner.reset(env, 4)
+    env.sim.next_order = 1   # as if one order were taken
+    drawn = np.concatenate([o for locs, _ in planner._draw_futures() for o in locs]) - env.layout.n_delivery
+    counts = np.bincount(drawn, minlength=len(weights))
+    top = np.argsort(weights)[::-1][:2]   # alpha 3: the two most popular items take about 95% of the picks
+    assert set(np.argsort(counts)[::-1][:2]) == set(top)
+    other = PTGEnv(load_layout(TINY), n_orders=400, order_profile=profile)
+    other.reset(seed=5)
+    assert not np.array_equal(other.item_weights, weights)   # another episode, another assignment
+    env.reset(orders=([[env.layout.n_delivery, env.layout.n_delivery + 1]], [[1, 1]]))
+    assert env.item_weights is None                          # scripted orders draw no assignment
+
+
 @pytest.mark.parametrize("future", ["resampled", "none"])
 def test_hiding_the_future_changes_the_planners_moves(future):
     env = PTGEnv(load_layout(TINY))

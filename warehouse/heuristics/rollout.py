@@ -147,15 +147,17 @@ class RolloutCN:
         """This decision's future orders, one entry per copy of each try: [None] (the real ones) when known or
         when every order is taken, [([], [])] (none) for an empty queue, else ``future_samples`` fresh draws.
 
-        Uniform popularity draws exactly the profile's orders; with ranked popularity the draw
-        also redraws the storage assignment, so the planner does not learn it from the real orders."""
+        Each draw uses the episode's own pick probability per item location (``PTGEnv.item_weights``):
+        with ranked popularity the planner knows where the popular items are stored, as the warehouse
+        does, and redraws only which orders come."""
         if self.future_orders == "none":
             return [([], [])]
         sim = self.env.sim
         left = sim.n_orders - sim.next_order
         if self.future_orders == "known" or left <= 0:
             return [None]
-        return [self.env.sampler.sample(left, self._rng) for _ in range(self.future_samples)]
+        env = self.env
+        return [env.sampler.sample_given(env.item_weights, left, self._rng) for _ in range(self.future_samples)]
 
     @staticmethod
     def _replace_future(sim, locs: list, units: list) -> None:

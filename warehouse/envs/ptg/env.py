@@ -95,6 +95,7 @@ class PTGEnv:
             raise ValueError(f"max_steps must be >= 1, got {max_steps}")
         self.max_steps = None if max_steps is None else int(max_steps)
         self.sampler = OrderSampler(layout, order_profile)
+        self.item_weights: np.ndarray | None = None   # the episode's pick probability per item location (reset)
         self.max_lines = self.sampler.max_lines
         V, P, L = self.params.n_agvs, self.params.n_pickers, layout.n_locations
         self.n_agents = {"agv": V, "picker": P}
@@ -146,8 +147,11 @@ class PTGEnv:
         agv_start = self._starts(p.agv_start, V, rng)
         pk_start = self._starts(p.picker_start, P, rng)
         if orders is None:
-            locs, units = self.sampler.sample(p.episode_orders, rng)
+            # Kept for planners that redraw the future orders (warehouse.heuristics.rollout).
+            self.item_weights = self.sampler.item_weights(rng)
+            locs, units = self.sampler.sample_given(self.item_weights, p.episode_orders, rng)
         else:
+            self.item_weights = None   # scripted orders: no storage assignment was drawn
             raw = [np.asarray(o, dtype=np.int32) for o in orders[0]]
             srt = [np.argsort(o, kind="stable") for o in raw]
             locs = [o[k] for o, k in zip(raw, srt)]
@@ -251,9 +255,9 @@ class PTGEnv:
         ``benchmarks/results/ptg_rollout_try.txt``).
         """
         sim = self.sim
-        shared = (self.layout, self.params, self.sampler, self._loc_feat, self._is_item, self.action_zone,
-                  self._action_distances, self._coordination, sim.layout, sim.p, sim.dist, sim.dist_index,
-                  sim._dl, sim._di, sim.loc_feat, sim._lf)
+        shared = (self.layout, self.params, self.sampler, self.item_weights, self._loc_feat, self._is_item,
+                  self.action_zone, self._action_distances, self._coordination, sim.layout, sim.p, sim.dist,
+                  sim.dist_index, sim._dl, sim._di, sim.loc_feat, sim._lf)
         twin = copy.deepcopy(self, {id(o): o for o in shared if o is not None})
         # deepcopy copies numpy views as separate arrays: make the twin's views views of its own arrays again.
         ts, V = twin.sim, twin.sim.V

@@ -164,8 +164,20 @@ class OrderSampler:
         self.max_units = count_cap(self.units)
 
     def sample(self, n_orders: int, rng: np.random.Generator) -> tuple[list[np.ndarray], list[np.ndarray]]:
-        """(locations, units) per order; locations are global location ids, sorted."""
-        weights = popularity_weights(self.layout, self.popularity, rng)
+        """(locations, units) per order; locations are global location ids, sorted. Draws the episode's
+        storage assignment first (``item_weights``), then the orders (``sample_given``)."""
+        return self.sample_given(self.item_weights(rng), n_orders, rng)
+
+    def item_weights(self, rng: np.random.Generator) -> np.ndarray | None:
+        """One episode's pick probability per item location (None = uniform): with ranked popularity
+        and ``assignment: random``, a fresh storage assignment of the ranks."""
+        return popularity_weights(self.layout, self.popularity, rng)
+
+    def sample_given(self, weights: np.ndarray | None, n_orders: int,
+                     rng: np.random.Generator) -> tuple[list[np.ndarray], list[np.ndarray]]:
+        """``n_orders`` orders drawn with the item probabilities ``weights`` (from ``item_weights``).
+        A planner that redraws an episode's future orders keeps the episode's own weights: where the
+        popular items are stored is a fact of the warehouse, not of the future."""
         n = self.layout.n_items
         off = self.layout.n_delivery
         locs, units = [], []
