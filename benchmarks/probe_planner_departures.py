@@ -4,8 +4,8 @@
         --cache results/probe_departures --out benchmarks/results/ptg_planner_departures.txt
 
 The planner (``--planner``, a ``rollout`` with its options: by default a 300 s try per move, replaying
-the real future orders; ``future_orders=resampled`` makes it honest about them) plays PTG episodes; its trace names, at every
-decision where it tried alternatives, CN's move, the moves tried and the move kept. Each such decision
+the real future orders; ``future_orders=resampled`` makes it honest about them) plays PTG episodes; its
+trace names, at every decision where it tried alternatives, CN's move, the moves tried and the move kept. Each such decision
 becomes a row of state features and a label, "the planner departed from CN". Classifiers fitted on the
 train episodes score the test episodes (ROC AUC: 0.5 is a coin, 1 is perfect):
 - one feature: how close CN's second choice is to its first (near ties might be where lookahead pays);
@@ -178,7 +178,8 @@ def main() -> int:
                             f"fitted on seeds {args.train_seeds}, scored on {args.test_seeds}; ROC AUC of "
                             "'departs from CN' on the test decisions"),
              f"# on these {len(seeds)} seeds: FM {fm.mean():.1f}, CN {cn.mean():.1f}, the planner {rate.mean():.1f} "
-             f"({gain(rate, fm).strip()} vs FM, {gain(rate, cn).strip()} vs CN; >= CN on {int((rate >= cn).sum())} of {len(seeds)})",
+             f"({gain(rate, fm).strip()} vs FM, {gain(rate, cn).strip()} vs CN; "
+             f">= CN on {int((rate >= cn).sum())} of {len(seeds)})",
              f"{'kind':7} {'train':>6} {'test':>5} {'departs':>8} {'near tie':>9} {'logistic':>9} "
              f"{'MLP+obs':>8} {'MLP+obs (train)':>16}"]
     width = max(e["obs"].shape[1] for e in train + test)   # observations differ in length by kind
