@@ -168,9 +168,10 @@ def main() -> int:
         p.error(str(err))
     torch.set_num_threads(1)
     cache = Path(args.cache) if args.cache else None
-    train = episodes(args.layout, parse_seeds(args.train_seeds), args.planner, cache)
-    test = episodes(args.layout, parse_seeds(args.test_seeds), args.planner, cache)
-    seeds = parse_seeds(args.train_seeds) + parse_seeds(args.test_seeds)
+    train_seeds, test_seeds = parse_seeds(args.train_seeds), parse_seeds(args.test_seeds)
+    train = episodes(args.layout, train_seeds, args.planner, cache)
+    test = episodes(args.layout, test_seeds, args.planner, cache)
+    seeds = train_seeds + test_seeds
     rate = np.array([float(e["pick_rate"]) for e in train + test])
     env = PTGEnv(load_layout(args.layout))   # FM and CN on the planner's seeds, for its gains (seconds)
     fm, cn = (np.array([play_heuristic(env, make_policy(n), s) for s in seeds]) for n in ("fm", "coordinated"))

@@ -152,11 +152,10 @@ class RolloutCN:
         does, and redraws only which orders come."""
         if self.future_orders == "none":
             return [([], [])]
-        sim = self.env.sim
-        left = sim.n_orders - sim.next_order
+        env = self.env
+        left = env.sim.n_orders - env.sim.next_order
         if self.future_orders == "known" or left <= 0:
             return [None]
-        env = self.env
         return [env.sampler.sample_given(env.item_weights, left, self._rng) for _ in range(self.future_samples)]
 
     @staticmethod
