@@ -40,7 +40,8 @@ add_library(warehouse_core STATIC ${WAREHOUSE_CORE_SOURCES})
 target_include_directories(warehouse_core PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/cpp/include")
 target_link_libraries(warehouse_core PUBLIC Eigen3::Eigen Threads::Threads)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  target_compile_options(warehouse_core PRIVATE -Wall -Wextra -O3)
+  # No fused multiply-adds: the native rollout try must round as the Python (numpy) code it mirrors does.
+  target_compile_options(warehouse_core PRIVATE -Wall -Wextra -O3 -ffp-contract=off)
 endif()
 
 if(WAREHOUSE_BUILD_PYTHON)

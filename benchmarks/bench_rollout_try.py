@@ -1,11 +1,15 @@
-"""What one rollout try costs with and without observations, side by side in one run.
+"""What one rollout try costs in Python, with and without observations, and in C++, side by side in one run.
 
     PYTHONPATH=. python benchmarks/bench_rollout_try.py --repeats 40 --out benchmarks/results/ptg_rollout_try.txt
 
 A try of the rollout planner copies the env, steps it with a candidate move and plays CN for
-``--horizon-s`` simulated seconds. CN reads the env, not the observations, so the planner's copies
-skip building them (``PTGEnv.clone(observing=False)``). The two kinds of try take turns (which goes
-first alternates) from the same mid-episode state; the medians and their ratio are printed.
+``--horizon-s`` simulated seconds. Three kinds take turns (the order rotates) from the same
+mid-episode state: the Python copy that builds observations (how the first planner played), the
+Python copy that skips them (``PTGEnv.clone(observing=False)``: CN reads the env, not the
+observations) and the native try (``warehouse.heuristics.rollout_native``). The native one is
+timed twice: with the snapshot of the env's state that it starts from (taken once per decision
+by the planner, so this overstates its cost) and alone. Medians and their ratios to the Python
+try without observations are printed, and every kind must end with the same lines and clock.
 """
 
 from __future__ import annotations
@@ -17,8 +21,11 @@ import time
 from warehouse.compile import load_layout
 from warehouse.envs.ptg.env import PTGEnv
 from warehouse.heuristics.coordinated_nearest import CoordinatedNearest
+from warehouse.heuristics.rollout_native import NativeTries
 
 import record  # benchmarks/, the script's folder, is first on sys.path
+
+KINDS = ("python, observing", "python", "native + snapshot", "native")
 
 
 def main() -> int:
@@ -37,33 +44,38 @@ def main() -> int:
     move = cn.act(batch.obs, batch.mask)
     player = CoordinatedNearest()
     player.reset(env, 0)
+    native = NativeTries(env, player.weight)
+    snapshot = native.snapshot(env)
 
-    def one_try(observing: bool) -> tuple[float, float]:
-        start = time.perf_counter()
+    def python_try(observing: bool) -> tuple[float, float]:
         twin = env.clone(observing=observing)
-        player.env = twin                     # as the planner does: CN's state is its env
+        player.follow(twin)
         b = twin.step(move)
         stop = twin.sim.t + args.horizon_s
         while not b.done and twin.sim.t < stop:
             b = twin.step(player.act(b.obs, b.mask))
-        return time.perf_counter() - start, float(twin.sim.lines_done)
+        return float(twin.sim.lines_done), -float(twin.sim.t)
 
-    times: dict[bool, list[float]] = {True: [], False: []}
-    lines: dict[bool, set[float]] = {True: set(), False: set()}
+    tries = {KINDS[0]: lambda: python_try(True), KINDS[1]: lambda: python_try(False),
+             KINDS[2]: lambda: native.play(native.snapshot(env), move, None, args.horizon_s),
+             KINDS[3]: lambda: native.play(snapshot, move, None, args.horizon_s)}
+    times: dict[str, list[float]] = {k: [] for k in KINDS}
+    ends: dict[str, set] = {k: set() for k in KINDS}
     for r in range(args.repeats):
-        for observing in ((True, False) if r % 2 else (False, True)):
-            seconds, done = one_try(observing)
-            times[observing].append(seconds)
-            lines[observing].add(done)
-    if lines[True] != lines[False] or len(lines[True]) != 1:
-        raise SystemExit(f"the two kinds of try played differently: lines {lines}")
+        for i in range(len(KINDS)):
+            kind = KINDS[(i + r) % len(KINDS)]
+            start = time.perf_counter()
+            ends[kind].add(tries[kind]())
+            times[kind].append(time.perf_counter() - start)
+    if len({frozenset(e) for e in ends.values()}) != 1 or len(ends[KINDS[0]]) != 1:
+        raise SystemExit(f"the kinds of try ended differently: {ends}")
     med = {k: 1000 * statistics.median(v) for k, v in times.items()}
+    lines, neg_t = ends[KINDS[0]].pop()
     text = "\n".join([
         *record.header(f"{args.layout}, a {args.horizon_s:g} s try after {args.steps_in} CN steps, "
-                       f"{args.repeats} of each kind alternating; medians"),
-        f"observing (before)      {med[True]:8.1f} ms",
-        f"not observing (now)     {med[False]:8.1f} ms   ratio {med[False] / med[True]:.3f}",
-        f"both tries picked {lines[True].pop():g} lines", ""])
+                       f"{args.repeats} of each kind in rotation; medians; ratio = python / kind"),
+        *(f"{k:<20} {med[k]:9.3f} ms   ratio {med[KINDS[1]] / med[k]:6.2f}" for k in KINDS),
+        f"every try picked {lines:g} lines and ended at {-neg_t:.6f} s", ""])
     record.emit(text, args.out)
     return 0
 

@@ -57,3 +57,24 @@ def grid_paths(
     turn_penalty=False, first_reached=False: optimal A* that reproduces TA-RWARE's
     pyastar2d search exactly, tie-breaking included. Unreachable -> empty path.
     """
+
+
+class PtgRolloutState:
+    """A running PTG episode's state, as native rollout tries start from it (``PtgRolloutModel.snapshot``)."""
+    t: float
+    lines_done: int
+    n_orders: int
+
+class PtgRolloutModel:
+    """A PTG layout's distances and the workers' times, for the rollout planner's native tries
+    (``warehouse.heuristics.rollout_native``, which builds the snapshot's fields from a ``PTGEnv``)."""
+    def __init__(self, n_agvs: int, n_pickers: int, n_delivery: int, from_m: npt.NDArray[np.float64],
+                 agv_speed: float, picker_speed: float, pick_s: float, pick_unit_s: float, depot_s: float,
+                 max_time_s: float, idle_tick_s: float, max_steps: int, cn_weight: float) -> None: ...
+    def snapshot(self, fields: dict) -> PtgRolloutState:
+        """The state from its named fields; a missing or mis-sized field raises ``ValueError`` naming it."""
+    def play(self, state: PtgRolloutState, agv_action: list[int], picker_action: list[int],
+             future: tuple | None, horizon_s: float) -> tuple[int, float, int]:
+        """Copy ``state``, replace its untaken orders with ``future`` (offsets, locations, units) unless None,
+        step the joint action, play CN for ``horizon_s`` seconds (< 0: to the end); (lines, clock s, steps).
+        Releases the GIL."""

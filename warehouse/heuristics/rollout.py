@@ -20,9 +20,11 @@ a resampled planner keep its current move unless another one's paired gain over 
 that many standard errors above zero: without it the best of a few noisy scores is often a worse
 move than CN's, and the planner falls below CN (``benchmarks/results/ptg_rollout_future_orders.txt``).
 
-It is slow: every decision plays out several copies of the rest of the episode, a few minutes per
-PTG Medium episode on one core. It is a reference for how much a policy could add to the
-heuristics on a layout (``benchmarks/probe_ptg_rollout.py``), not a controller to deploy.
+Every decision plays out several copies of the episode ahead. On deterministic episodes (no
+pick-time noise, no replenishment: every shipped PTG layout) the copies are played in C++
+(``warehouse.heuristics.rollout_native``), with the same lines and clock as the Python copies to
+the bit, about 15-30x faster per try (``benchmarks/results/ptg_rollout_try.txt``);
+``engine="python"`` plays them in Python, ``engine="native"`` refuses an episode it cannot play.
 """
 
 from __future__ import annotations
@@ -30,13 +32,18 @@ from __future__ import annotations
 import numpy as np
 
 from warehouse.heuristics.coordinated_nearest import CoordinatedNearest
+from warehouse.heuristics.rollout_native import NativeTries, future_orders as native_future, unsupported_reason
 
 
 class RolloutCN:
     FUTURE_ORDERS = ("known", "resampled", "none")
+    ENGINES = ("auto", "native", "python")
 
     def __init__(self, candidates: int = 3, weight: float = 2.0, horizon_s: float | None = None,
-                 future_orders: str = "known", future_samples: int = 1, depart_z: float = 0.0) -> None:
+                 future_orders: str = "known", future_samples: int = 1, depart_z: float = 0.0,
+                 engine: str = "auto") -> None:
+        if engine not in self.ENGINES:
+            raise ValueError(f"engine must be one of {', '.join(self.ENGINES)}, got {engine!r}")
         if int(future_samples) < 1:
             raise ValueError(f"future_samples (draws of the future orders per decision) must be >= 1, got {future_samples}")
         if not depart_z >= 0:
@@ -56,6 +63,10 @@ class RolloutCN:
         self.candidates, self.horizon_s = int(candidates), horizon_s
         self.future_orders, self.future_samples = future_orders, int(future_samples)
         self.depart_z = float(depart_z)
+        self.engine, self.weight = engine, float(weight)
+        self._native: NativeTries | None = None   # set at reset when the copies are played in C++
+        self._snapshot = None                      # this decision's state, for its native tries
+        self._native_futures: list = [None]
         self._rng: np.random.Generator | None = None   # draws the resampled future orders
         self._futures: list = [None]   # per decision: the future orders each try plays (None = the real ones)
         self.base = CoordinatedNearest(weight)      # chooses on the real env
@@ -71,6 +82,10 @@ class RolloutCN:
         self.base.reset(env, seed)
         self._player.reset(env, seed)
         self.env = env
+        reason = unsupported_reason(env) if self.engine != "python" else "engine=python"
+        if reason is not None and self.engine == "native":
+            raise ValueError(f"rollout engine=native cannot play this episode: {reason}; use engine=python or auto")
+        self._native = NativeTries(env, self.weight) if reason is None else None
         # Its own stream, apart from the env's, so the real episode draws what it would draw without the planner.
         self._rng = np.random.default_rng(None if seed is None else [int(seed), 0x0DE5])
 
@@ -93,6 +108,7 @@ class RolloutCN:
             return actions
         best = None
         self._futures = self._draw_futures()
+        self._snapshot = None   # taken at this decision's first native try
         for kind, i, score in choices:
             if kind == "picker":   # a location another picker holds this step would turn this move into a no-op
                 others = np.delete(actions["picker"], i)
@@ -119,7 +135,14 @@ class RolloutCN:
     def _value(self, actions: dict[str, np.ndarray]) -> np.ndarray:
         """[draws, 2]: (lines picked, -seconds) at the end of copies that step ``actions``, then play CN,
         one row per draw of this decision's future orders."""
-        return np.array([self._play_copy(actions, future) for future in self._futures])
+        if self._native is None:
+            return np.array([self._play_copy(actions, future) for future in self._futures])
+        if self._snapshot is None:
+            self._snapshot = self._native.snapshot(self.env)
+            self._native_futures = [None if f is None else native_future(*f) for f in self._futures]
+        self.tries += len(self._native_futures)
+        return np.array([self._native.play(self._snapshot, actions, future, self.horizon_s)
+                         for future in self._native_futures])
 
     def _better(self, trial: np.ndarray, best: np.ndarray) -> bool:
         """Is the tried move's outcome better than the kept one's? By the mean over draws: more lines, then

@@ -78,9 +78,9 @@ def draw_counts(dist: dict[str, Any], size: int, rng: np.random.Generator, cap: 
     """``size`` counts from ``dist``, clipped to [1, cap]."""
     kind = dist["distribution"]
     shift = int(dist.get("shift", 1))
-    if kind == "fixed":
-        out = np.full(size, int(dist["value"]))
-    elif kind == "shifted_poisson":
+    if kind == "fixed":   # no draw; clipped here, as np.clip costs more than the rest (the planner draws 100k's)
+        return np.full(size, min(max(int(dist["value"]), 1), cap), dtype=np.int64)
+    if kind == "shifted_poisson":
         out = shift + rng.poisson(max(float(dist["mean"]) - shift, 0.0), size)
     elif kind == "negative_binomial":
         m = max(float(dist["mean"]) - shift, 1e-12)

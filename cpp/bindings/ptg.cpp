@@ -1,0 +1,142 @@
+// Python face of the rollout planner's native try (used by warehouse/heuristics/rollout_native.py only).
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <string>
+#include <vector>
+
+#include "warehouse/ptg_rollout.hpp"
+
+namespace py = pybind11;
+using warehouse::PtgModel;
+using warehouse::PtgState;
+
+namespace {
+
+// dict[name] as a vector of T (any numeric array or sequence, cast); a missing key names itself
+template <class T>
+std::vector<T> field(const py::dict& d, const char* name) {
+    if (!d.contains(name)) throw py::value_error(std::string("ptg rollout state: missing field ") + name);
+    auto a = py::array_t<T, py::array::c_style | py::array::forcecast>::ensure(d[name]);
+    if (!a) throw py::value_error(std::string("ptg rollout state: field ") + name + " is not a numeric array");
+    return std::vector<T>(a.data(), a.data() + a.size());
+}
+
+template <class T>
+T scalar(const py::dict& d, const char* name) {
+    if (!d.contains(name)) throw py::value_error(std::string("ptg rollout state: missing field ") + name);
+    return d[name].cast<T>();
+}
+
+PtgState state_from(const PtgModel& m, const py::dict& d) {
+    PtgState s;
+    s.t = scalar<double>(d, "t");
+    s.seq = scalar<std::int64_t>(d, "seq");
+    s.steps = scalar<std::int64_t>(d, "steps");
+    const auto ht = field<double>(d, "heap_t");
+    const auto hs = field<std::int64_t>(d, "heap_seq");
+    const auto hk = field<int>(d, "heap_kind");
+    const auto ha = field<int>(d, "heap_agent");
+    if (hs.size() != ht.size() || hk.size() != ht.size() || ha.size() != ht.size())
+        throw py::value_error("ptg rollout state: heap_t, heap_seq, heap_kind and heap_agent differ in length");
+    for (std::size_t i = 0; i < ht.size(); ++i) s.heap.push_back({ht[i], hs[i], hk[i], ha[i]});
+    s.order_offsets = field<std::int64_t>(d, "order_offsets");
+    s.order_locs = field<int>(d, "order_locs");
+    s.order_units = field<int>(d, "order_units");
+    s.release_t = field<double>(d, "release_t");
+    s.next_order = scalar<int>(d, "next_order");
+    s.orders_done = scalar<int>(d, "orders_done");
+    s.lines_done = scalar<std::int64_t>(d, "lines_done");
+    s.cur = field<int>(d, "cur");
+    s.tgt = field<int>(d, "tgt");
+    s.agv_state = field<int>(d, "agv_state");
+    s.agv_order = field<int>(d, "agv_order");
+    s.agv_remaining = field<int>(d, "agv_remaining");
+    s.agv_need = field<std::uint8_t>(d, "agv_need");
+    s.agv_units = field<int>(d, "agv_units");
+    s.agv_arrive_t = field<double>(d, "agv_arrive_t");
+    s.pk_state = field<int>(d, "pk_state");
+    s.pk_serving = field<int>(d, "pk_serving");
+    s.loc_agv_count = field<int>(d, "loc_agv_count");
+    s.loc_picker = field<int>(d, "loc_picker");
+    const auto qo = field<std::int64_t>(d, "queue_offsets");
+    const auto qa = field<int>(d, "queue_agents");
+    if (qo.size() != static_cast<std::size_t>(m.L) + 1 || qo.front() != 0 ||
+        static_cast<std::size_t>(qo.back()) != qa.size())
+        throw py::value_error("ptg rollout state: queue_offsets must hold L + 1 offsets into queue_agents");
+    s.queues.resize(m.L);
+    for (int l = 0; l < m.L; ++l) s.queues[l].assign(qa.begin() + qo[l], qa.begin() + qo[l + 1]);
+    s.agv_mask = field<std::uint8_t>(d, "agv_mask");
+    s.pk_row = field<std::uint8_t>(d, "pk_row");
+    s.n_pk_opts = scalar<int>(d, "n_pk_opts");
+    s.check(m);
+    return s;
+}
+
+}  // namespace
+
+void bind_ptg(py::module_& m) {
+    py::class_<PtgModel>(m, "PtgRolloutModel",
+                         "A PTG layout's distances and the workers' times, for native rollout tries")
+        .def(py::init([](int V, int P, int n_delivery, py::array_t<double, py::array::c_style | py::array::forcecast> from,
+                         double agv_speed, double picker_speed, double pick_s, double pick_unit_s, double depot_s,
+                         double max_time_s, double idle_tick_s, std::int64_t max_steps, double cn_weight) {
+                 if (from.ndim() != 2 || from.shape(0) != from.shape(1))
+                     throw py::value_error("PtgRolloutModel: from must be a square [L, L] array of metres");
+                 PtgModel model;
+                 model.V = V;
+                 model.P = P;
+                 model.L = static_cast<int>(from.shape(0));
+                 model.n_delivery = n_delivery;
+                 model.from.assign(from.data(), from.data() + from.size());
+                 model.agv_speed = agv_speed;
+                 model.picker_speed = picker_speed;
+                 model.pick_s = pick_s;
+                 model.pick_unit_s = pick_unit_s;
+                 model.depot_s = depot_s;
+                 model.max_time_s = max_time_s;
+                 model.idle_tick_s = idle_tick_s;
+                 model.max_steps = max_steps;
+                 model.cn_weight = cn_weight;
+                 model.check();   // std::invalid_argument reaches Python as ValueError
+                 return model;
+             }),
+             py::arg("n_agvs"), py::arg("n_pickers"), py::arg("n_delivery"), py::arg("from_m"), py::arg("agv_speed"),
+             py::arg("picker_speed"), py::arg("pick_s"), py::arg("pick_unit_s"), py::arg("depot_s"),
+             py::arg("max_time_s"), py::arg("idle_tick_s"), py::arg("max_steps"), py::arg("cn_weight"))
+        .def(
+            "snapshot",
+            [](const PtgModel& model, const py::dict& fields) { return state_from(model, fields); },
+            py::arg("fields"), "A PtgRolloutState from the fields of a running episode (rollout_native.snapshot_fields)")
+        .def(
+            "play",
+            [](const PtgModel& model, const PtgState& state, const std::vector<std::int64_t>& agv_action,
+               const std::vector<std::int64_t>& picker_action, py::object future, double horizon_s) {
+                std::vector<std::int64_t> offsets;
+                std::vector<int> locs, units;
+                const bool replace = !future.is_none();
+                if (replace) {
+                    auto parts = future.cast<py::tuple>();
+                    if (parts.size() != 3)
+                        throw py::value_error("play: future must be (offsets, locations, units) or None");
+                    offsets = parts[0].cast<std::vector<std::int64_t>>();
+                    locs = parts[1].cast<std::vector<int>>();
+                    units = parts[2].cast<std::vector<int>>();
+                }
+                warehouse::PtgTryResult r{};
+                {   // std::invalid_argument reaches Python as ValueError
+                    py::gil_scoped_release release;
+                    r = warehouse::ptg_rollout_try(model, state, agv_action, picker_action, replace ? &offsets : nullptr,
+                                                   replace ? &locs : nullptr, replace ? &units : nullptr, horizon_s);
+                }
+                return py::make_tuple(r.lines_done, r.t, r.steps);
+            },
+            py::arg("state"), py::arg("agv_action"), py::arg("picker_action"), py::arg("future"), py::arg("horizon_s"),
+            "Copy state, replace its untaken orders with future (offsets, locations, units) unless None, step the "
+            "joint action, play CN for horizon_s seconds (< 0: to the end). Returns (lines picked, clock s, steps).");
+    py::class_<PtgState>(m, "PtgRolloutState", "A running PTG episode's state, as native rollout tries start from it")
+        .def_readonly("t", &PtgState::t)
+        .def_readonly("lines_done", &PtgState::lines_done)
+        .def_property_readonly("n_orders", &PtgState::n_orders);
+}

@@ -1,0 +1,93 @@
+// The rollout planner's try in C++: copy a PTG episode's state, step one joint action, then play CN.
+//
+// warehouse/heuristics/rollout.py spends its time in tries: a copy of the env steps a candidate joint
+// action, then Coordinated Nearest (CN) plays it for a horizon. In Python a 300 s try on PTG Medium
+// takes about 25 ms, nearly all of it small numpy calls (benchmarks/results/ptg_rollout_try.txt).
+// This is the same try on plain arrays: the event simulation of warehouse/envs/ptg/events.py and the
+// step of env.py (the parts that decide what happens next; metrics, observations and rewards are
+// left out) and CN's choices of warehouse/heuristics/coordinated_nearest.py. The arithmetic is the
+// Python code's, operation for operation, so a try ends with the same lines and the same clock,
+// bit for bit (tests/test_ptg_rollout_native.py compares them on thousands of tries).
+//
+// Only deterministic episodes: no pick-time noise, no replenishment (the Python planner keeps those).
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <vector>
+
+namespace warehouse {
+
+// What does not change within an episode: the layout's distances, the workers' speeds and times, CN's weight.
+struct PtgModel {
+    int V = 0;                    // AGVs
+    int P = 0;                    // pickers
+    int L = 0;                    // locations, delivery points first
+    int n_delivery = 0;
+    std::vector<double> from;     // [L * L] metres between locations
+    double agv_speed = 1.0;       // m/s
+    double picker_speed = 1.0;    // m/s
+    double pick_s = 0.0;          // seconds per line
+    double pick_unit_s = 0.0;     // seconds per unit after the first
+    double depot_s = 0.0;         // seconds at a delivery point
+    double max_time_s = 0.0;      // the episode's time limit
+    double idle_tick_s = 0.0;     // time that passes when everyone waits and nothing is pending
+    std::int64_t max_steps = -1;  // the env's step limit; -1: none
+    double cn_weight = 2.0;       // CN: metres of picker walk per metre of AGV travel
+
+    void check() const;           // throws std::invalid_argument naming the bad field
+};
+
+struct PtgEvent {
+    double t;
+    std::int64_t seq;
+    int kind;
+    int agent;
+};
+
+// The state of one episode mid-way, as warehouse/envs/ptg/events.py keeps it (the fields a try reads).
+struct PtgState {
+    double t = 0.0;
+    std::int64_t seq = 0;
+    std::int64_t steps = 0;
+    std::vector<PtgEvent> heap;            // a binary min-heap on (t, seq), as heapq keeps it
+    // orders: order k's lines are locs[offsets[k] .. offsets[k + 1]), with their units
+    std::vector<std::int64_t> order_offsets;
+    std::vector<int> order_locs;
+    std::vector<int> order_units;
+    std::vector<double> release_t;         // [orders] seconds at which each order is available
+    int next_order = 0;
+    int orders_done = 0;
+    std::int64_t lines_done = 0;
+    std::vector<int> cur, tgt;             // [V + P] location, target (-1: none); AGVs first
+    std::vector<int> agv_state, agv_order, agv_remaining;   // [V]
+    std::vector<std::uint8_t> agv_need;    // [V * L] lines left by location
+    std::vector<int> agv_units;            // [V * L]
+    std::vector<double> agv_arrive_t;      // [V]
+    std::vector<int> pk_state, pk_serving; // [P]
+    std::vector<int> loc_agv_count, loc_picker;   // [L]
+    std::vector<std::deque<int>> queues;   // [L] AGVs at each item location, head first
+    std::vector<std::uint8_t> agv_mask;    // [V * (L + 1)]
+    std::vector<std::uint8_t> pk_row;      // [L + 1] the locations a free picker may choose
+    int n_pk_opts = 0;
+    bool done = false;
+
+    void check(const PtgModel& model) const;   // throws std::invalid_argument naming the bad field
+    int n_orders() const { return static_cast<int>(order_offsets.size()) - 1; }
+};
+
+struct PtgTryResult {
+    std::int64_t lines_done;
+    double t;
+    std::int64_t steps;   // env steps the try took, the first (the given action) included
+};
+
+// Copy `start`, replace the orders from next_order on with `future` (when given: offsets of its orders,
+// their locations and units), step the joint action (agv_action [V], picker_action [P], 0 = no-op), then
+// play CN until the episode ends or `horizon_s` simulated seconds have passed (horizon_s < 0: no horizon).
+PtgTryResult ptg_rollout_try(const PtgModel& model, const PtgState& start, const std::vector<std::int64_t>& agv_action,
+                             const std::vector<std::int64_t>& picker_action, const std::vector<std::int64_t>* future_offsets,
+                             const std::vector<int>* future_locs, const std::vector<int>* future_units,
+                             double horizon_s);
+
+}  // namespace warehouse

@@ -1,0 +1,140 @@
+"""The rollout planner's native (C++) tries: the same lines and clock as the Python copies, bit for bit."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from warehouse.compile import load_layout
+from warehouse.envs.ptg.env import PTGEnv
+from warehouse.envs.ptg.testing import ptg_from_ascii
+from warehouse.heuristics.rollout import RolloutCN
+from warehouse.heuristics.rollout_native import NativeTries, future_orders, unsupported_reason
+
+TINY = "tests/data/layouts/valid/ptg_tiny.json"
+
+
+def aisles_env() -> PTGEnv:
+    """Orders released over time (Poisson), per-unit pick times, lines per order that vary, agents starting
+    anywhere: the paths of the sim that the shipped layouts leave quiet."""
+    lay = ptg_from_ascii(["D......D", ".r.r.r.r", ".r.r.r.r", ".r.r.r.r", "........"], n_agvs=4, n_pickers=2,
+                         levels=2, episode_orders=16, lines_per_order={"distribution": "shifted_poisson", "mean": 2.5, "shift": 1,
+                                                            "max": 4})
+    prof = dict(lay.orders)
+    prof["release"] = {"mode": "poisson", "rate_per_hour": 400.0, "initial": 4}
+    prof["units_per_line"] = {"distribution": "empirical", "values": [1, 2, 3], "weights": [0.5, 0.3, 0.2]}
+    return PTGEnv(lay, order_profile=prof, pick_unit_s=2.0, agv_start="random", picker_start="random")
+
+
+ENVS = {"tiny": lambda: PTGEnv(load_layout(TINY)), "aisles": aisles_env, "small": lambda: PTGEnv(load_layout("ptg/small"))}
+
+
+def random_legal(mask: dict[str, np.ndarray], rng: np.random.Generator, base: dict[str, np.ndarray]):
+    """``base`` with some deciding agents sent elsewhere or waiting (legal moves; pickers never share a location)."""
+    out = {k: v.copy() for k, v in base.items()}
+    for v in range(len(out["agv"])):
+        ok = np.flatnonzero(mask["agv"][v, 1:]) + 1
+        if ok.size and rng.random() < 0.5:
+            out["agv"][v] = rng.choice(ok) if rng.random() < 0.8 else 0   # a waiting AGV: the sim's idle ticks
+    used = set()
+    for p in range(len(out["picker"])):
+        ok = [a for a in np.flatnonzero(mask["picker"][p, 1:]) + 1 if a not in used]
+        if ok and rng.random() < 0.5:
+            out["picker"][p] = rng.choice(ok)
+        elif out["picker"][p] in used:
+            out["picker"][p] = 0
+        if out["picker"][p]:
+            used.add(int(out["picker"][p]))
+    return out
+
+
+@pytest.mark.parametrize("name", sorted(ENVS))
+def test_native_tries_end_as_the_python_copies_do(name):
+    env = ENVS[name]()
+    assert unsupported_reason(env) is None
+    python = RolloutCN(engine="python")
+    batch = env.reset(seed=11)
+    python.reset(env, 11)
+    native = NativeTries(env, python.weight)
+    rng = np.random.default_rng(5)
+    compared = differed = points = 0
+    while not batch.done and compared < 60:
+        cn = python.base.act(batch.obs, batch.mask)
+        trial = random_legal(batch.mask, rng, cn)
+        if env.steps % 2 == 0 and any((trial[k] != cn[k]).any() for k in cn):   # a move CN would not make
+            state = native.snapshot(env)
+            left = env.sim.n_orders - env.sim.next_order
+            futures = [None, ([], [])] + ([env.sampler.sample_given(env.item_weights, left, rng)] if left > 0 else [])
+            horizons = (30.0, 300.0, None) if points < 2 else (30.0, 300.0)   # to the end: slow in Python
+            for horizon in horizons:
+                for future in futures:
+                    python.horizon_s = horizon
+                    expected = python._play_copy(trial, future)
+                    got = native.play(state, trial, None if future is None else future_orders(*future), horizon)
+                    assert got == expected, (env.steps, horizon, future is None)
+                    compared += 1
+                    differed += expected != python._play_copy(cn, future)
+            points += 1
+        batch = env.step(cn)
+    assert compared >= 20
+    if name != "tiny":   # two AGVs on six locations: other moves often end the same
+        assert differed > 0   # the trial moves mattered: the tries are not all one copy
+
+
+@pytest.mark.parametrize("options", [{}, {"horizon_s": 60.0, "candidates": 2},
+                                     {"horizon_s": 60.0, "future_orders": "resampled", "future_samples": 3,
+                                      "depart_z": 1.0},
+                                     {"future_orders": "none"}])
+@pytest.mark.parametrize("name", ["tiny", "aisles"])
+def test_native_and_python_planners_make_the_same_moves(name, options):
+    runs = []
+    for engine in ("python", "auto"):
+        env = ENVS[name]()
+        planner = RolloutCN(engine=engine, **options)
+        batch = env.reset(seed=2)
+        planner.reset(env, 2)
+        assert (planner._native is None) == (engine == "python")
+        moves = []
+        while not batch.done:
+            actions = planner.act(batch.obs, batch.mask)
+            moves.append(np.concatenate([actions["agv"], actions["picker"]]))
+            batch = env.step(actions)
+        runs.append((np.stack(moves), env.episode_summary(), planner.tries))
+    (moves_py, summary_py, tries_py), (moves_native, summary_native, tries_native) = runs
+    assert np.array_equal(moves_py, moves_native)
+    assert summary_py == summary_native
+    assert tries_py == tries_native > 0
+
+
+def test_random_episodes_are_played_in_python_and_native_refuses_them():
+    noisy = PTGEnv(load_layout(TINY), noise="lognormal", noise_cv=0.2)
+    assert "random" in unsupported_reason(noisy)
+    auto = RolloutCN()
+    auto.reset(noisy, 0)
+    assert auto._native is None
+    with pytest.raises(ValueError, match="engine=native cannot play this episode: pick times are random"):
+        RolloutCN(engine="native").reset(noisy, 0)
+    with pytest.raises(ValueError, match="engine must be one of auto, native, python"):
+        RolloutCN(engine="gpu")
+
+
+def test_bad_tries_are_refused_with_what_is_wrong():
+    env = PTGEnv(load_layout(TINY))
+    batch = env.reset(seed=0)
+    native = NativeTries(env, 2.0)
+    state = native.snapshot(env)
+    V, P = env.n_agents["agv"], env.n_agents["picker"]
+    with pytest.raises(ValueError, match="agv_action has 1 elements, expected"):
+        native.model.play(state, [0], [0] * P, None, 60.0)
+    masked = int(np.flatnonzero(batch.mask["agv"][0] == 0)[0])
+    with pytest.raises(ValueError, match="agv action masked out"):
+        native.play(state, {"agv": np.array([masked] + [0] * (V - 1)), "picker": np.zeros(P, np.int64)}, None, 60.0)
+    with pytest.raises(ValueError, match="future orders: a line outside the item locations"):
+        native.play(state, {"agv": np.zeros(V, np.int64), "picker": np.zeros(P, np.int64)},
+                    future_orders([np.array([0])], [np.array([1])]), 60.0)
+    with pytest.raises(ValueError, match="missing field heap_t"):
+        native.model.snapshot({"t": 0.0, "seq": 0, "steps": 0})
+    other = PTGEnv(load_layout("ptg/small"))
+    other.reset(seed=0)
+    with pytest.raises(ValueError, match="the same layout"):
+        native.snapshot(other)
