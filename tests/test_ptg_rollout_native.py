@@ -26,7 +26,8 @@ def aisles_env() -> PTGEnv:
     return PTGEnv(lay, order_profile=prof, pick_unit_s=2.0, agv_start="random", picker_start="random")
 
 
-ENVS = {"tiny": lambda: PTGEnv(load_layout(TINY)), "aisles": aisles_env, "small": lambda: PTGEnv(load_layout("ptg/small"))}
+ENVS = {"tiny": lambda: PTGEnv(load_layout(TINY)), "aisles": aisles_env, "small": lambda: PTGEnv(load_layout("ptg/small")),
+        "capped": lambda: PTGEnv(load_layout("ptg/small"), max_steps=150)}   # episodes cut by the env's step limit
 
 
 def random_legal(mask: dict[str, np.ndarray], rng: np.random.Generator, base: dict[str, np.ndarray]):
