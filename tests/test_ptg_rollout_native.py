@@ -133,6 +133,22 @@ def test_bad_tries_are_refused_with_what_is_wrong():
     with pytest.raises(ValueError, match="future orders: a line outside the item locations"):
         native.play(state, {"agv": np.zeros(V, np.int64), "picker": np.zeros(P, np.int64)},
                     future_orders([np.array([0])], [np.array([1])]), 60.0)
+    moving = PTGEnv(load_layout(TINY))   # a few steps in, so that events are pending
+    b = moving.reset(seed=0)
+    cn = RolloutCN(candidates=1)
+    cn.reset(moving, 0)
+    for _ in range(3):
+        b = moving.step(cn.act(b.obs, b.mask))
+    fields = cn._native.snapshot_fields(moving)
+    assert len(fields["heap_t"]) > 0
+    native.model.snapshot(fields)   # as it is, it passes
+    fields["heap_agent"] = np.full(len(fields["heap_t"]), 99, np.int32)   # no such agent
+    with pytest.raises(ValueError, match="an event of an unknown kind or agent"):
+        native.model.snapshot(fields)
+    fields = native.snapshot_fields(env)
+    fields["order_locs"] = np.zeros_like(fields["order_locs"])   # delivery points are no order lines
+    with pytest.raises(ValueError, match="an order line outside the item locations"):
+        native.model.snapshot(fields)
     with pytest.raises(ValueError, match="missing field heap_t"):
         native.model.snapshot({"t": 0.0, "seq": 0, "steps": 0})
     other = PTGEnv(load_layout("ptg/small"))

@@ -108,7 +108,7 @@ void bind_ptg(py::module_& m) {
         .def(
             "snapshot",
             [](const PtgModel& model, const py::dict& fields) { return state_from(model, fields); },
-            py::arg("fields"), "A PtgRolloutState from the fields of a running episode (rollout_native.snapshot_fields)")
+            py::arg("fields"), "A PtgRolloutState from the fields of a running episode (NativeTries.snapshot_fields)")
         .def(
             "play",
             [](const PtgModel& model, const PtgState& state, const std::vector<std::int64_t>& agv_action,

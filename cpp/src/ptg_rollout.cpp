@@ -410,7 +410,28 @@ void PtgState::check(const PtgModel& m) const {
     need_size(queues, L, "state.queues");
     need_size(agv_mask, V * (L + 1), "state.agv_mask");
     need_size(pk_row, L + 1, "state.pk_row");
-    for (const auto& e : heap) need(e.agent >= 0 && e.kind >= 0 && e.kind <= E_ORDER_RELEASE, "state: a bad event");
+    // Ids index arrays without bounds checks later: every one is checked here, once per snapshot.
+    for (const auto& e : heap) {
+        const bool agv_event = e.kind == E_AGV_ARRIVE || e.kind == E_DEPOT_DONE;
+        const bool picker_event = e.kind == E_PICKER_ARRIVE || e.kind == E_PICK_DONE;
+        need((agv_event && e.agent >= 0 && e.agent < m.V) || (picker_event && e.agent >= 0 && e.agent < m.P) ||
+                 e.kind == E_ORDER_RELEASE,
+             "state: an event of an unknown kind or agent");
+    }
+    for (std::size_t j = 0; j < order_locs.size(); ++j)
+        need(order_locs[j] >= m.n_delivery && order_locs[j] < m.L, "state: an order line outside the item locations");
+    for (int k = 0; k < n_orders(); ++k)
+        need(order_offsets[k + 1] >= order_offsets[k], "state: order offsets must not decrease");
+    for (std::size_t v = 0; v < V; ++v)
+        need(agv_state[v] >= A_IDLE && agv_state[v] <= A_RETIRED && agv_order[v] >= -1 && agv_order[v] < n_orders(),
+             "state: an AGV with an unknown state or order");
+    for (std::size_t p = 0; p < P; ++p)
+        need(pk_state[p] >= P_IDLE && pk_state[p] <= P_PICK && pk_serving[p] >= -1 && pk_serving[p] < m.V,
+             "state: a picker with an unknown state or AGV");
+    for (std::size_t l = 0; l < L; ++l) {
+        need(loc_picker[l] >= -1 && loc_picker[l] < m.P, "state: a location held by an unknown picker");
+        for (int v : queues[l]) need(v >= 0 && v < m.V, "state: an unknown AGV in a queue");
+    }
 }
 
 PtgTryResult ptg_rollout_try(const PtgModel& model, const PtgState& start, const std::vector<std::int64_t>& agv_action,

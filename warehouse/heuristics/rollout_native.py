@@ -68,6 +68,10 @@ class NativeTries:
 
     def snapshot(self, env):
         """The state of ``env``'s running episode, for every try of one decision."""
+        return self.model.snapshot(self.snapshot_fields(env))
+
+    def snapshot_fields(self, env) -> dict:
+        """The arrays and numbers of ``env``'s running episode that a try reads, by name."""
         if env.layout is not self.layout:
             raise ValueError("snapshot() takes the env these tries were built for (the same layout)")
         sim = env.sim
@@ -80,7 +84,7 @@ class NativeTries:
             queue_offsets[loc + 1] = len(q)
             agents.extend(q)
         np.cumsum(queue_offsets, out=queue_offsets)
-        return self.model.snapshot({
+        return {
             "t": float(sim.t), "seq": int(sim.seq), "steps": int(env.steps),
             "heap_t": np.array([e[0] for e in heap], np.float64), "heap_seq": np.array([e[1] for e in heap], np.int64),
             "heap_kind": np.array([e[2] for e in heap], np.int32), "heap_agent": np.array([e[3] for e in heap], np.int32),
@@ -91,7 +95,7 @@ class NativeTries:
             "agv_units": sim.agv_units, "agv_arrive_t": sim.agv_arrive_t, "pk_state": sim.pk_state,
             "pk_serving": sim.pk_serving, "loc_agv_count": sim.loc_agv_count, "loc_picker": sim.loc_picker,
             "queue_offsets": queue_offsets, "queue_agents": np.array(agents, np.int32), "agv_mask": sim.agv_mask,
-            "pk_row": sim.pk_row, "n_pk_opts": int(sim.n_pk_opts)})
+            "pk_row": sim.pk_row, "n_pk_opts": int(sim.n_pk_opts)}
 
     def play(self, state, actions: dict[str, np.ndarray], future, horizon_s: float | None) -> tuple[float, float]:
         """(lines picked, -seconds) at the end of a try, as ``RolloutCN._play_copy`` returns them; ``future``:
