@@ -4,7 +4,7 @@
 # Background:  nohup sh benchmarks/results/table1_run.sh > results/table1.log 2>&1 &
 #
 # Phase 1: the heuristics on all six layouts (FM, PDM, NL and CN on PTG; CTA on GTP) and the rollout planner on PTG
-# Medium, through `warehouse sweep`.
+# Small and Medium, through `warehouse sweep`.
 # Phase 2: the learners, through benchmarks/results/train_learning.sh (10,000-episode runs bounded by time,
 #          lr 1e-3; see that script for the job list). Every phase is bounded by `timeout` and resumes
 #          when this script is rerun (learners checkpoint on SIGTERM).
@@ -34,10 +34,10 @@ echo "table1: FM/PDM sweep exit $?"
 timeout -k 60 "$HEUR_LIMIT" $WAREHOUSE sweep --algos cta --layouts gtp/small gtp/large \
     --seeds "$HEUR_SEEDS" --episodes "$HEUR_EPISODES" --workers "$WORKERS" --out "$OUT"
 echo "table1: CTA sweep exit $?"
-# The rollout planner that does not know the order queue (not in the paper), on PTG Medium only: 5 seeds x 50
-# episodes take about 35 minutes on 2 cores with its C++ tries (docs/ptg.md).
+# The rollout planner that does not know the order queue (not in the paper), on PTG Small and Medium: 5 seeds x 50
+# episodes take about 20 (Small) and 35 (Medium) minutes on 2 cores with its C++ tries (docs/ptg.md).
 timeout -k 60 "$HEUR_LIMIT" $WAREHOUSE sweep --algos "rollout:horizon_s=300,future_orders=resampled,future_samples=8,depart_z=2" \
-    --layouts ptg/medium --seeds "$HEUR_SEEDS" --episodes "$HEUR_EPISODES" --workers "$WORKERS" --out "$OUT"
+    --layouts ptg/small ptg/medium --seeds "$HEUR_SEEDS" --episodes "$HEUR_EPISODES" --workers "$WORKERS" --out "$OUT"
 echo "table1: planner sweep exit $?"
 fi
 # 2. learners
