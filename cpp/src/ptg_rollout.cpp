@@ -134,14 +134,15 @@ public:
             agv[v] = best + 1;
         }
         if (s_.n_pk_opts <= 0) return;   // no picker has a location to choose
+        // Every idle picker's mask is pk_row (PTGEnv._masks), so whether it has a choice is one question.
+        bool any_option = false;
+        for (int l = 0; l < L && !any_option; ++l) any_option = s_.pk_row[l + 1] != 0;
+        if (!any_option) return;
         agv_there();
         taken_.assign(L, 0);
         const double t = s_.t;
         for (int p = 0; p < P; ++p) {
             if (s_.pk_state[p] != P_IDLE) continue;
-            bool any = false;
-            for (int l = 0; l < L && !any; ++l) any = s_.pk_row[l + 1] != 0;
-            if (!any) continue;
             const double* d = &m_.from[static_cast<std::size_t>(s_.cur[V + p]) * L];
             int best = -1;
             double best_start = kInf;

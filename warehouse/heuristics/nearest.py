@@ -16,6 +16,13 @@ from __future__ import annotations
 import numpy as np
 
 
+def location_metres(layout) -> np.ndarray:
+    """float64 [L, L]: the layout's travel metres between locations (NL's and CN's table; the rollout
+    planner's native tries play on this same table, so their choices match CN's to the bit)."""
+    di = np.asarray(layout.location_dist_index, dtype=np.int64)
+    return np.asarray(layout.dist_m, dtype=np.float64)[di][:, di]
+
+
 class NearestLocation:
     def __init__(self) -> None:
         self.env = None
@@ -24,9 +31,7 @@ class NearestLocation:
         if getattr(env, "paradigm", None) != "ptg":
             raise ValueError("NL needs a PTG env (warehouse.envs.ptg.PTGEnv)")
         self.env = env
-        lay = env.layout
-        di = np.asarray(lay.location_dist_index, dtype=np.int64)
-        self._from = np.asarray(lay.dist_m, dtype=np.float64)[di][:, di]   # [L, L] metres between locations
+        self._from = location_metres(env.layout)
 
     def follow(self, env) -> None:
         """Play ``env``, a copy (``PTGEnv.clone``) of the env this policy was reset with, without a reset:

@@ -82,10 +82,13 @@ class RolloutCN:
         self.base.reset(env, seed)
         self._player.reset(env, seed)
         self.env = env
-        reason = unsupported_reason(env) if self.engine != "python" else "engine=python"
-        if reason is not None and self.engine == "native":
-            raise ValueError(f"rollout engine=native cannot play this episode: {reason}; use engine=python or auto")
-        self._native = NativeTries(env, self.weight) if reason is None else None
+        self._native = None
+        if self.engine != "python":
+            reason = unsupported_reason(env)
+            if reason is None:
+                self._native = NativeTries(env, self.weight)
+            elif self.engine == "native":
+                raise ValueError(f"rollout engine=native cannot play this episode: {reason}; use engine=python or auto")
         # Its own stream, apart from the env's, so the real episode draws what it would draw without the planner.
         self._rng = np.random.default_rng(None if seed is None else [int(seed), 0x0DE5])
 

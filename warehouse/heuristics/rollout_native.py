@@ -4,8 +4,8 @@ A try copies the env, steps a candidate joint action and plays CN for the horizo
 (``RolloutCN._play_copy``). The native try does the same on arrays taken from the env once per
 decision (``snapshot``) and returns the same lines and clock, bit for bit
 (``tests/test_ptg_rollout_native.py``). It covers what the shipped PTG layouts use: no pick-time
-noise and no replenishment, whose random draws only the Python env makes; ``NativeTries.supports``
-says whether an env qualifies, and the planner plays the others in Python.
+noise and no replenishment, whose random draws only the Python env makes; ``unsupported_reason``
+says why an env does not qualify, and the planner plays those in Python.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from warehouse.envs.ptg.params import IDLE_TICK_S
+from warehouse.heuristics.nearest import location_metres
 
 try:
     from warehouse._core import PtgRolloutModel  # type: ignore[attr-defined]
@@ -53,18 +54,12 @@ class NativeTries:
         if reason is not None:
             raise ValueError(f"native rollout tries need a deterministic PTG episode: {reason}")
         lay, p = env.layout, env.params
-        di = np.asarray(lay.location_dist_index, dtype=np.int64)
-        from_m = np.ascontiguousarray(np.asarray(lay.dist_m, dtype=np.float64)[di][:, di])   # CN's own table
         self.layout = lay
         self.model = PtgRolloutModel(
-            n_agvs=p.n_agvs, n_pickers=p.n_pickers, n_delivery=lay.n_delivery, from_m=from_m,
+            n_agvs=p.n_agvs, n_pickers=p.n_pickers, n_delivery=lay.n_delivery, from_m=location_metres(lay),
             agv_speed=p.agv_speed, picker_speed=p.picker_speed, pick_s=p.pick_s, pick_unit_s=p.pick_unit_s,
             depot_s=p.depot_s, max_time_s=p.max_time_s, idle_tick_s=IDLE_TICK_S,
             max_steps=-1 if env.max_steps is None else int(env.max_steps), cn_weight=float(weight))
-
-    @staticmethod
-    def supports(env) -> bool:
-        return unsupported_reason(env) is None
 
     def snapshot(self, env):
         """The state of ``env``'s running episode, for every try of one decision."""
