@@ -53,15 +53,16 @@ def test_run_cli_takes_options_and_they_change_the_moves(tmp_path, capsys):
 
 
 def test_run_cli_names_why_a_policy_cannot_play_the_layout(tmp_path, capsys):
-    """A policy that refuses the env at reset (the native planner on random pick times) gets an error, not a traceback,
-    and writes nothing."""
-    noisy = tmp_path / "noisy.json"
+    """A policy that refuses the env at reset (the native planner on random replenishment) gets an error, not a
+    traceback, and writes nothing."""
+    replenished = tmp_path / "replenished.json"
     doc = json.loads(open(TINY).read())
-    doc["workers"]["picker"]["pick_time_noise"] = {"distribution": "lognormal", "cv": 0.2}
-    noisy.write_text(json.dumps(doc))
+    doc["orders"]["replenishment"] = {"probability_per_pick": 0.2, "duration_s": 30.0}
+    replenished.write_text(json.dumps(doc))
     out = tmp_path / "out"
-    code = main(["run", str(noisy), "--policy", "rollout:engine=native", "--episodes", "1", "--quiet", "--out", str(out)])
+    code = main(["run", str(replenished), "--policy", "rollout:engine=native", "--episodes", "1", "--quiet",
+                 "--out", str(out)])
     assert code != 0
-    assert "engine=native cannot play this episode: pick times are random" in capsys.readouterr().err
+    assert "engine=native cannot play this episode: locations are replenished at random" in capsys.readouterr().err
     assert not out.exists()
-    assert main(["run", str(noisy), "--policy", "rollout:engine=auto", "--episodes", "1", "--quiet"]) == 0
+    assert main(["run", str(replenished), "--policy", "rollout:engine=auto", "--episodes", "1", "--quiet"]) == 0

@@ -27,7 +27,11 @@ def aisles_env() -> PTGEnv:
 
 
 ENVS = {"tiny": lambda: PTGEnv(load_layout(TINY)), "aisles": aisles_env, "small": lambda: PTGEnv(load_layout("ptg/small")),
-        "capped": lambda: PTGEnv(load_layout("ptg/small"), max_steps=150)}   # episodes cut by the env's step limit
+        "capped": lambda: PTGEnv(load_layout("ptg/small"), max_steps=150),   # episodes cut by the env's step limit
+        # random pick times, each of pick_duration's three forms (normal with cv 0.5 clamps some picks at 0 s)
+        "normal": lambda: PTGEnv(load_layout("ptg/small"), noise="normal", noise_cv=0.5),
+        "lognormal": lambda: PTGEnv(load_layout(TINY), noise="lognormal", noise_cv=0.3),
+        "uniform": lambda: PTGEnv(load_layout("ptg/small"), noise="uniform", noise_cv=0.2)}
 
 
 def random_legal(mask: dict[str, np.ndarray], rng: np.random.Generator, base: dict[str, np.ndarray]):
@@ -63,9 +67,11 @@ def test_native_tries_end_as_the_python_copies_do(name):
         cn = python.base.act(batch.obs, batch.mask)
         trial = random_legal(batch.mask, rng, cn)
         if env.steps % 2 == 0 and any((trial[k] != cn[k]).any() for k in cn):   # a move CN would not make
-            state = native.snapshot(env)
             left = env.sim.n_orders - env.sim.next_order
             futures = [None, ([], [])] + ([env.sampler.sample_given(env.item_weights, left, rng)] if left > 0 else [])
+            # the most lines any future holds (the real one included), so a noisy snapshot draws enough pick times
+            lines = [sum(map(len, env.sim.orders_locs[env.sim.next_order:]))]
+            state = native.snapshot(env, future_lines=max(lines + [sum(map(len, f[0])) for f in futures[1:]]))
             horizons = (30.0, 300.0, None) if points < 2 else (30.0, 300.0)   # to the end: slow in Python
             for horizon in horizons:
                 for future in futures:
@@ -86,7 +92,7 @@ def test_native_tries_end_as_the_python_copies_do(name):
                                      {"horizon_s": 60.0, "future_orders": "resampled", "future_samples": 3,
                                       "depart_z": 1.0},
                                      {"future_orders": "none"}])
-@pytest.mark.parametrize("name", ["tiny", "aisles"])
+@pytest.mark.parametrize("name", ["tiny", "aisles", "lognormal"])
 def test_native_and_python_planners_make_the_same_moves(name, options):
     runs = []
     for engine in ("python", "auto"):
@@ -107,16 +113,41 @@ def test_native_and_python_planners_make_the_same_moves(name, options):
     assert tries_py == tries_native > 0
 
 
-def test_random_episodes_are_played_in_python_and_native_refuses_them():
-    noisy = PTGEnv(load_layout(TINY), noise="lognormal", noise_cv=0.2)
-    assert "random" in unsupported_reason(noisy)
+def test_replenished_episodes_are_played_in_python_and_native_refuses_them():
+    lay = load_layout("layouts/examples/ptg-one-way-abc.json")
+    env = PTGEnv(lay)
+    assert env.sampler.replenish_p > 0
+    assert "replenished" in unsupported_reason(env)
     auto = RolloutCN()
-    auto.reset(noisy, 0)
+    auto.reset(env, 0)
     assert auto._native is None
-    with pytest.raises(ValueError, match="engine=native cannot play this episode: pick times are random"):
-        RolloutCN(engine="native").reset(noisy, 0)
+    with pytest.raises(ValueError, match="engine=native cannot play this episode: locations are replenished"):
+        RolloutCN(engine="native").reset(env, 0)
     with pytest.raises(ValueError, match="engine must be one of auto, native, python"):
         RolloutCN(engine="gpu")
+
+
+def test_noisy_tries_need_enough_pick_time_draws():
+    """The draws are the env generator's own: a try that ran out of them would be a wrong try, so it fails."""
+    env = PTGEnv(load_layout(TINY), noise="normal", noise_cv=0.2)
+    batch = env.reset(seed=0)
+    native = NativeTries(env, 2.0)
+    cn = RolloutCN(candidates=1)
+    cn.reset(env, 0)
+    actions = cn.act(batch.obs, batch.mask)
+    fields = native.snapshot_fields(env)
+    assert len(fields["pick_factors"]) == env.sim.lines_total   # nothing picked yet: every line may be
+    state = native.snapshot(env)
+    assert native.play(state, actions, None, None)[0] == env.sim.lines_total
+    fields["pick_factors"] = fields["pick_factors"][:2]
+    with pytest.raises(ValueError, match="pick-time draws ran out"):
+        native.play(native.model.snapshot(fields), actions, None, None)
+    del fields["pick_factors"]
+    with pytest.raises(ValueError, match="pick times are random but the snapshot has no pick_factors"):
+        native.model.snapshot(fields)
+    before = env.sim.rng.bit_generator.state
+    native.snapshot(env)
+    assert env.sim.rng.bit_generator.state == before   # the snapshot draws from a copy
 
 
 def test_bad_tries_are_refused_with_what_is_wrong():

@@ -3,6 +3,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -70,6 +71,8 @@ PtgState state_from(const PtgModel& m, const py::dict& d) {
     s.agv_mask = field<std::uint8_t>(d, "agv_mask");
     s.pk_row = field<std::uint8_t>(d, "pk_row");
     s.n_pk_opts = scalar<int>(d, "n_pk_opts");
+    if (d.contains("pick_factors"))
+        s.pick_factors = std::make_shared<const std::vector<double>>(field<double>(d, "pick_factors"));
     s.check(m);
     return s;
 }
@@ -81,7 +84,7 @@ void bind_ptg(py::module_& m) {
                          "A PTG layout's distances and the workers' times, for native rollout tries")
         .def(py::init([](int V, int P, int n_delivery, py::array_t<double, py::array::c_style | py::array::forcecast> from,
                          double agv_speed, double picker_speed, double pick_s, double pick_unit_s, double depot_s,
-                         double max_time_s, double idle_tick_s, std::int64_t max_steps, double cn_weight) {
+                         double max_time_s, double idle_tick_s, std::int64_t max_steps, double cn_weight, int pick_noise) {
                  if (from.ndim() != 2 || from.shape(0) != from.shape(1))
                      throw py::value_error("PtgRolloutModel: from must be a square [L, L] array of metres");
                  PtgModel model;
@@ -99,12 +102,14 @@ void bind_ptg(py::module_& m) {
                  model.idle_tick_s = idle_tick_s;
                  model.max_steps = max_steps;
                  model.cn_weight = cn_weight;
+                 model.pick_noise = pick_noise;
                  model.check();   // std::invalid_argument reaches Python as ValueError
                  return model;
              }),
              py::arg("n_agvs"), py::arg("n_pickers"), py::arg("n_delivery"), py::arg("from_m"), py::arg("agv_speed"),
              py::arg("picker_speed"), py::arg("pick_s"), py::arg("pick_unit_s"), py::arg("depot_s"),
-             py::arg("max_time_s"), py::arg("idle_tick_s"), py::arg("max_steps"), py::arg("cn_weight"))
+             py::arg("max_time_s"), py::arg("idle_tick_s"), py::arg("max_steps"), py::arg("cn_weight"),
+             py::arg("pick_noise") = 0)
         .def(
             "snapshot",
             [](const PtgModel& model, const py::dict& fields) { return state_from(model, fields); },

@@ -268,10 +268,17 @@ private:
         }
     }
 
-    // PTGSim._start_pick (no noise, no replenishment: pick_duration is its base)
+    // PTGSim._start_pick and pick_duration (no replenishment)
     void start_pick(int p, int v, int loc) {
         const int units = s_.agv_units[static_cast<std::size_t>(v) * m_.L + loc];
-        const double dur = m_.pick_s + m_.pick_unit_s * std::max(units - 1, 0);
+        const double base = m_.pick_s + m_.pick_unit_s * std::max(units - 1, 0);
+        double dur = base;
+        if (m_.pick_noise != 0 && base > 0) {   // Python draws only then
+            const auto& factors = *s_.pick_factors;
+            need(s_.next_factor < factors.size(), "the snapshot's pick-time draws ran out (too few pick_factors)");
+            const double f = factors[s_.next_factor++];
+            dur = m_.pick_noise == 1 ? std::max(0.0, base * f) : base * f;
+        }
         s_.pk_state[p] = P_PICK;
         s_.pk_serving[p] = v;
         s_.agv_state[v] = A_PICKED;
@@ -384,6 +391,7 @@ void PtgModel::check() const {
     need_size(from, static_cast<std::size_t>(L) * L, "model.from");
     need(agv_speed > 0 && picker_speed > 0, "model: speeds must be > 0");
     need(pick_s >= 0 && pick_unit_s >= 0 && depot_s >= 0 && idle_tick_s > 0, "model: times must be >= 0");
+    need(pick_noise >= 0 && pick_noise <= 2, "model: pick_noise must be 0 (none), 1 (normal) or 2 (lognormal, uniform)");
 }
 
 void PtgState::check(const PtgModel& m) const {
@@ -429,6 +437,7 @@ void PtgState::check(const PtgModel& m) const {
     for (std::size_t p = 0; p < P; ++p)
         need(pk_state[p] >= P_IDLE && pk_state[p] <= P_PICK && pk_serving[p] >= -1 && pk_serving[p] < m.V,
              "state: a picker with an unknown state or AGV");
+    need(m.pick_noise == 0 || pick_factors != nullptr, "state: pick times are random but the snapshot has no pick_factors");
     for (std::size_t l = 0; l < L; ++l) {
         need(loc_picker[l] >= -1 && loc_picker[l] < m.P, "state: a location held by an unknown picker");
         for (int v : queues[l]) need(v >= 0 && v < m.V, "state: an unknown AGV in a queue");

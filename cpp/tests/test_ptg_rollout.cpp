@@ -1,6 +1,7 @@
 // The native rollout try without Python: a one-line episode timed by hand, the horizon, replaced future
-// orders, bad input. (Bit-for-bit equality with the Python tries is tested from pytest:
+// orders, random pick times, bad input. (Bit-for-bit equality with the Python tries is tested from pytest:
 // tests/test_ptg_rollout_native.py.)
+#include <memory>
 #include <vector>
 
 #include "check.hpp"
@@ -99,6 +100,27 @@ void test_future_orders_replace_the_untaken_ones() {
     CHECK(e.lines_done == 1 && e.t == 58.0);
 }
 
+void test_random_pick_times_come_from_the_snapshot() {
+    PtgModel m = corridor_model();
+    PtgState s = corridor_start();
+    // The pick (8 s base) takes 1.5x as long: it runs 10-22 s, so the episode ends 4 s later than by hand above.
+    m.pick_noise = 2;
+    s.pick_factors = std::make_shared<const std::vector<double>>(std::vector<double>{1.5});
+    CHECK(ptg_rollout_try(m, s, {3}, {0}, nullptr, nullptr, nullptr, -1.0).t == 62.0);
+    // Normal noise clamps a negative pick time at 0 s (pick_duration's max(0, ...)): 8 s sooner than by hand.
+    m.pick_noise = 1;
+    s.pick_factors = std::make_shared<const std::vector<double>>(std::vector<double>{-0.25});
+    CHECK(ptg_rollout_try(m, s, {3}, {0}, nullptr, nullptr, nullptr, -1.0).t == 50.0);
+    // Every try of a snapshot starts from its first draw; a try that needs more draws than it holds fails.
+    CHECK(ptg_rollout_try(m, s, {3}, {0}, nullptr, nullptr, nullptr, -1.0).t == 50.0);
+    s.pick_factors = std::make_shared<const std::vector<double>>();
+    CHECK(check::rejects([&] { ptg_rollout_try(m, s, {3}, {0}, nullptr, nullptr, nullptr, -1.0); }));
+    s.pick_factors = nullptr;
+    CHECK(check::rejects([&] { s.check(m); }));
+    m.pick_noise = 3;
+    CHECK(check::rejects([&] { m.check(); }));
+}
+
 void test_bad_input_is_refused() {
     const PtgModel m = corridor_model();
     const PtgState s = corridor_start();
@@ -124,6 +146,7 @@ void test_bad_input_is_refused() {
 int main() {
     test_one_line_by_hand();
     test_future_orders_replace_the_untaken_ones();
+    test_random_pick_times_come_from_the_snapshot();
     test_bad_input_is_refused();
     return check::report("test_ptg_rollout");
 }

@@ -20,9 +20,9 @@ a resampled planner keep its current move unless another one's paired gain over 
 that many standard errors above zero: without it the best of a few noisy scores is often a worse
 move than CN's, and the planner falls below CN (``benchmarks/results/ptg_rollout_future_orders.txt``).
 
-Every decision plays out several copies of the episode ahead. On deterministic episodes (no
-pick-time noise, no replenishment: every shipped PTG layout) the copies are played in C++
-(``warehouse.heuristics.rollout_native``), with the same lines and clock as the Python copies to
+Every decision plays out several copies of the episode ahead. Unless locations are replenished at
+random, the copies are played in C++ (``warehouse.heuristics.rollout_native``; random pick times
+included, from the env's own generator), with the same lines and clock as the Python copies to
 the bit, about 15-30x faster per try (``benchmarks/results/ptg_rollout_try.txt``);
 ``engine="python"`` plays them in Python, ``engine="native"`` refuses an episode it cannot play.
 """
@@ -141,8 +141,9 @@ class RolloutCN:
         if self._native is None:
             return np.array([self._play_copy(actions, future) for future in self._futures])
         if self._snapshot is None:
-            self._snapshot = self._native.snapshot(self.env)
             self._native_futures = [None if f is None else native_future(*f) for f in self._futures]
+            lines = None if None in self._native_futures else max(len(f[1]) for f in self._native_futures)
+            self._snapshot = self._native.snapshot(self.env, future_lines=lines)
         self.tries += len(self._native_futures)
         return np.array([self._native.play(self._snapshot, actions, future, self.horizon_s)
                          for future in self._native_futures])

@@ -1,14 +1,18 @@
-"""The rollout planner's tries in C++ (``warehouse._core.PtgRolloutModel``), for deterministic PTG episodes.
+"""The rollout planner's tries in C++ (``warehouse._core.PtgRolloutModel``).
 
 A try copies the env, steps a candidate joint action and plays CN for the horizon
 (``RolloutCN._play_copy``). The native try does the same on arrays taken from the env once per
 decision (``snapshot``) and returns the same lines and clock, bit for bit
-(``tests/test_ptg_rollout_native.py``). It covers what the shipped PTG layouts use: no pick-time
-noise and no replenishment, whose random draws only the Python env makes; ``unsupported_reason``
-says why an env does not qualify, and the planner plays those in Python.
+(``tests/test_ptg_rollout_native.py``). Random pick times are played from draws made here: a copy
+of the env's generator draws each pick's factor, in the order the Python copy would draw it, once
+per snapshot. Replenishment draws are interleaved with those and change which locations are open,
+so episodes with replenishment stay in Python; ``unsupported_reason`` says why an env does not
+qualify, and the planner plays those in Python.
 """
 
 from __future__ import annotations
+
+import copy
 
 import numpy as np
 
@@ -25,12 +29,30 @@ def unsupported_reason(env) -> str | None:
     """Why ``env``'s episodes cannot be tried natively, or None when they can."""
     if PtgRolloutModel is None:
         return "the C++ extension warehouse._core is not built"
-    p = env.params
-    if p.noise != "none" and p.noise_cv > 0:
-        return f"pick times are random (noise {p.noise}, cv {p.noise_cv})"
     if env.sampler.replenish_p > 0:
         return "locations are replenished at random"
     return None
+
+
+def pick_noise_kind(params) -> int:
+    """PtgRolloutModel's ``pick_noise``: how events.py's ``pick_duration`` meets its draw (0: no draw)."""
+    if params.noise == "none" or params.noise_cv <= 0:
+        return 0
+    return 1 if params.noise == "normal" else 2
+
+
+def pick_factors(params, rng: np.random.Generator, n: int) -> np.ndarray:
+    """The factors of ``n`` picks that ``pick_duration`` would draw from ``rng`` one at a time, drawn at once
+    (numpy's generator gives the same numbers either way) with its arithmetic: a pick takes
+    max(0, base * factor) (normal) or base * factor seconds."""
+    cv = params.noise_cv
+    if params.noise == "normal":
+        return 1.0 + cv * rng.standard_normal(n)
+    if params.noise == "lognormal":
+        s2 = np.log1p(cv * cv)
+        return np.exp(np.sqrt(s2) * rng.standard_normal(n) - 0.5 * s2)
+    half = cv * np.sqrt(3.0)
+    return rng.uniform(1.0 - half, 1.0 + half, n)
 
 
 def _csr(parts: list) -> tuple[np.ndarray, np.ndarray]:
@@ -52,21 +74,25 @@ class NativeTries:
     def __init__(self, env, weight: float) -> None:
         reason = unsupported_reason(env)
         if reason is not None:
-            raise ValueError(f"native rollout tries need a deterministic PTG episode: {reason}")
+            raise ValueError(f"native rollout tries cannot play this PTG episode: {reason}")
         lay, p = env.layout, env.params
-        self.layout = lay
+        self.layout, self.params = lay, p
+        self.pick_noise = pick_noise_kind(p)
         self.model = PtgRolloutModel(
             n_agvs=p.n_agvs, n_pickers=p.n_pickers, n_delivery=lay.n_delivery, from_m=location_metres(lay),
             agv_speed=p.agv_speed, picker_speed=p.picker_speed, pick_s=p.pick_s, pick_unit_s=p.pick_unit_s,
             depot_s=p.depot_s, max_time_s=p.max_time_s, idle_tick_s=IDLE_TICK_S,
-            max_steps=-1 if env.max_steps is None else int(env.max_steps), cn_weight=float(weight))
+            max_steps=-1 if env.max_steps is None else int(env.max_steps), cn_weight=float(weight),
+            pick_noise=self.pick_noise)
 
-    def snapshot(self, env):
-        """The state of ``env``'s running episode, for every try of one decision."""
-        return self.model.snapshot(self.snapshot_fields(env))
+    def snapshot(self, env, future_lines: int | None = None):
+        """The state of ``env``'s running episode, for every try of one decision. ``future_lines``: the most
+        lines any try's future orders hold (None: the tries play the real ones)."""
+        return self.model.snapshot(self.snapshot_fields(env, future_lines))
 
-    def snapshot_fields(self, env) -> dict:
-        """The arrays and numbers of ``env``'s running episode that a try reads, by name."""
+    def snapshot_fields(self, env, future_lines: int | None = None) -> dict:
+        """The arrays and numbers of ``env``'s running episode that a try reads, by name; with random pick
+        times, also the factors of every pick a try could start (``future_lines`` as in ``snapshot``)."""
         if env.layout is not self.layout:
             raise ValueError("snapshot() takes the env these tries were built for (the same layout)")
         sim = env.sim
@@ -79,7 +105,7 @@ class NativeTries:
             queue_offsets[loc + 1] = len(q)
             agents.extend(q)
         np.cumsum(queue_offsets, out=queue_offsets)
-        return {
+        fields = {
             "t": float(sim.t), "seq": int(sim.seq), "steps": int(env.steps),
             "heap_t": np.array([e[0] for e in heap], np.float64), "heap_seq": np.array([e[1] for e in heap], np.int64),
             "heap_kind": np.array([e[2] for e in heap], np.int32), "heap_agent": np.array([e[3] for e in heap], np.int32),
@@ -91,6 +117,13 @@ class NativeTries:
             "pk_serving": sim.pk_serving, "loc_agv_count": sim.loc_agv_count, "loc_picker": sim.loc_picker,
             "queue_offsets": queue_offsets, "queue_agents": np.array(agents, np.int32), "agv_mask": sim.agv_mask,
             "pk_row": sim.pk_row, "n_pk_opts": int(sim.n_pk_opts)}
+        if self.pick_noise:
+            # A try picks at most every line not yet picked: those of the orders taken, then its future's.
+            taken = int(order_offsets[sim.next_order])
+            later = int(order_offsets[-1]) - taken if future_lines is None else int(future_lines)
+            fields["pick_factors"] = pick_factors(self.params, copy.deepcopy(sim.rng),
+                                                  taken - int(sim.lines_done) + later)
+        return fields
 
     def play(self, state, actions: dict[str, np.ndarray], future, horizon_s: float | None) -> tuple[float, float]:
         """(lines picked, -seconds) at the end of a try, as ``RolloutCN._play_copy`` returns them; ``future``:

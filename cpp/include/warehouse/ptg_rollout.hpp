@@ -9,11 +9,13 @@
 // Python code's, operation for operation, so a try ends with the same lines and the same clock,
 // bit for bit (tests/test_ptg_rollout_native.py compares them on thousands of tries).
 //
-// Only deterministic episodes: no pick-time noise, no replenishment (the Python planner keeps those).
+// Pick-time noise is played from draws made in Python (numpy's generator, copied at the snapshot), so
+// noisy episodes match too. Replenishment is not played here: the Python planner keeps those episodes.
 #pragma once
 
 #include <cstdint>
 #include <deque>
+#include <memory>
 #include <vector>
 
 namespace warehouse {
@@ -34,6 +36,9 @@ struct PtgModel {
     double idle_tick_s = 0.0;     // time that passes when everyone waits and nothing is pending
     std::int64_t max_steps = -1;  // the env's step limit; -1: none
     double cn_weight = 2.0;       // CN: metres of picker walk per metre of AGV travel
+    // How a pick's base time meets its draw (events.py's pick_duration): 0 no noise; 1 normal,
+    // max(0, base * factor); 2 lognormal or uniform, base * factor.
+    int pick_noise = 0;
 
     void check() const;           // throws std::invalid_argument naming the bad field
 };
@@ -71,6 +76,10 @@ struct PtgState {
     std::vector<std::uint8_t> pk_row;      // [L + 1] the locations a free picker may choose
     int n_pk_opts = 0;
     bool done = false;
+    // pick_duration's factors, in the order the env's generator would draw them from this state on: one
+    // per pick of a line with a base time > 0. Shared, not copied, by the tries of one snapshot.
+    std::shared_ptr<const std::vector<double>> pick_factors;
+    std::size_t next_factor = 0;
 
     void check(const PtgModel& model) const;   // throws std::invalid_argument naming the bad field
     int n_orders() const { return static_cast<int>(order_offsets.size()) - 1; }
