@@ -52,17 +52,14 @@ def test_run_cli_takes_options_and_they_change_the_moves(tmp_path, capsys):
     assert "'cand'" in capsys.readouterr().err
 
 
-def test_run_cli_names_why_a_policy_cannot_play_the_layout(tmp_path, capsys):
-    """A policy that refuses the env at reset (the native planner on random replenishment) gets an error, not a
-    traceback, and writes nothing."""
-    replenished = tmp_path / "replenished.json"
-    doc = json.loads(open(TINY).read())
-    doc["orders"]["replenishment"] = {"probability_per_pick": 0.2, "duration_s": 30.0}
-    replenished.write_text(json.dumps(doc))
+def test_run_cli_names_why_a_policy_cannot_play_the_layout(tmp_path, capsys, monkeypatch):
+    """A policy that refuses the env at reset (the native planner on an install without the C++ extension) gets an
+    error, not a traceback, and writes nothing."""
+    import warehouse.heuristics.rollout_native as rollout_native
+    monkeypatch.setattr(rollout_native, "PtgRolloutModel", None)
     out = tmp_path / "out"
-    code = main(["run", str(replenished), "--policy", "rollout:engine=native", "--episodes", "1", "--quiet",
-                 "--out", str(out)])
+    code = main(["run", TINY, "--policy", "rollout:engine=native", "--episodes", "1", "--quiet", "--out", str(out)])
     assert code != 0
-    assert "engine=native cannot play this episode: locations are replenished at random" in capsys.readouterr().err
+    assert "engine=native cannot play this episode: the C++ extension warehouse._core is not built" in capsys.readouterr().err
     assert not out.exists()
-    assert main(["run", str(replenished), "--policy", "rollout:engine=auto", "--episodes", "1", "--quiet"]) == 0
+    assert main(["run", TINY, "--policy", "rollout:engine=auto", "--episodes", "1", "--quiet"]) == 0   # Python copies

@@ -9,7 +9,7 @@ from warehouse.compile import load_layout
 from warehouse.envs.ptg.env import PTGEnv
 from warehouse.envs.ptg.testing import ptg_from_ascii
 from warehouse.heuristics.rollout import RolloutCN
-from warehouse.heuristics.rollout_native import NativeTries, future_orders, unsupported_reason
+from warehouse.heuristics.rollout_native import NativeTries, Snapshot, future_orders, unsupported_reason
 
 TINY = "tests/data/layouts/valid/ptg_tiny.json"
 
@@ -26,12 +26,24 @@ def aisles_env() -> PTGEnv:
     return PTGEnv(lay, order_profile=prof, pick_unit_s=2.0, agv_start="random", picker_start="random")
 
 
+def replenished_env(layout: str = TINY, **kw) -> PTGEnv:
+    """A layout with a high chance of replenishment, so that tries meet closed locations often."""
+    lay = load_layout(layout)
+    prof = dict(lay.orders)
+    prof["replenishment"] = {"probability_per_pick": 0.3, "duration_s": 40.0}
+    return PTGEnv(lay, order_profile=prof, **kw)
+
+
 ENVS = {"tiny": lambda: PTGEnv(load_layout(TINY)), "aisles": aisles_env, "small": lambda: PTGEnv(load_layout("ptg/small")),
         "capped": lambda: PTGEnv(load_layout("ptg/small"), max_steps=150),   # episodes cut by the env's step limit
         # random pick times, each of pick_duration's three forms (normal with cv 0.5 clamps some picks at 0 s)
         "normal": lambda: PTGEnv(load_layout("ptg/small"), noise="normal", noise_cv=0.5),
         "lognormal": lambda: PTGEnv(load_layout(TINY), noise="lognormal", noise_cv=0.3),
-        "uniform": lambda: PTGEnv(load_layout("ptg/small"), noise="uniform", noise_cv=0.2)}
+        "uniform": lambda: PTGEnv(load_layout("ptg/small"), noise="uniform", noise_cv=0.2),
+        # replenishment closes locations at random, its draws interleaved with the pick times'
+        "replenished": lambda: PTGEnv(load_layout("layouts/examples/ptg-one-way-abc.json")),
+        "replenished+noise": lambda: replenished_env("ptg/small", noise="lognormal", noise_cv=0.3),
+        "tiny, replenished+noise": lambda: replenished_env(noise="normal", noise_cv=0.3)}
 
 
 def random_legal(mask: dict[str, np.ndarray], rng: np.random.Generator, base: dict[str, np.ndarray]):
@@ -53,7 +65,7 @@ def random_legal(mask: dict[str, np.ndarray], rng: np.random.Generator, base: di
     return out
 
 
-@pytest.mark.parametrize("name", sorted(ENVS))
+@pytest.mark.parametrize("name", sorted(set(ENVS) - {"tiny, replenished+noise"}))   # too short for 20 tries
 def test_native_tries_end_as_the_python_copies_do(name):
     env = ENVS[name]()
     assert unsupported_reason(env) is None
@@ -92,7 +104,7 @@ def test_native_tries_end_as_the_python_copies_do(name):
                                      {"horizon_s": 60.0, "future_orders": "resampled", "future_samples": 3,
                                       "depart_z": 1.0},
                                      {"future_orders": "none"}])
-@pytest.mark.parametrize("name", ["tiny", "aisles", "lognormal"])
+@pytest.mark.parametrize("name", ["tiny", "aisles", "lognormal", "tiny, replenished+noise"])
 def test_native_and_python_planners_make_the_same_moves(name, options):
     runs = []
     for engine in ("python", "auto"):
@@ -113,41 +125,57 @@ def test_native_and_python_planners_make_the_same_moves(name, options):
     assert tries_py == tries_native > 0
 
 
-def test_replenished_episodes_are_played_in_python_and_native_refuses_them():
-    lay = load_layout("layouts/examples/ptg-one-way-abc.json")
-    env = PTGEnv(lay)
-    assert env.sampler.replenish_p > 0
-    assert "replenished" in unsupported_reason(env)
+def test_native_engine_needs_the_extension(monkeypatch):
+    import warehouse.heuristics.rollout_native as rollout_native
+    monkeypatch.setattr(rollout_native, "PtgRolloutModel", None)
+    env = PTGEnv(load_layout(TINY))
+    assert "not built" in unsupported_reason(env)
     auto = RolloutCN()
     auto.reset(env, 0)
-    assert auto._native is None
-    with pytest.raises(ValueError, match="engine=native cannot play this episode: locations are replenished"):
+    assert auto._native is None   # auto falls back to the Python copies
+    with pytest.raises(ValueError, match="engine=native cannot play this episode: the C\\+\\+ extension"):
         RolloutCN(engine="native").reset(env, 0)
     with pytest.raises(ValueError, match="engine must be one of auto, native, python"):
         RolloutCN(engine="gpu")
 
 
-def test_noisy_tries_need_enough_pick_time_draws():
-    """The draws are the env generator's own: a try that ran out of them would be a wrong try, so it fails."""
-    env = PTGEnv(load_layout(TINY), noise="normal", noise_cv=0.2)
+def first_decision(env: PTGEnv):
+    """``env`` reset (seed 0), its native tries, and CN's first joint action."""
     batch = env.reset(seed=0)
-    native = NativeTries(env, 2.0)
     cn = RolloutCN(candidates=1)
     cn.reset(env, 0)
-    actions = cn.act(batch.obs, batch.mask)
+    return env, NativeTries(env, 2.0), cn.act(batch.obs, batch.mask)
+
+
+def test_noisy_tries_need_enough_pick_time_draws():
+    """The draws are the env generator's own: a try that ran out of them would be a wrong try, so it fails."""
+    env, native, actions = first_decision(PTGEnv(load_layout(TINY), noise="normal", noise_cv=0.2))
     fields = native.snapshot_fields(env)
     assert len(fields["pick_factors"]) == env.sim.lines_total   # nothing picked yet: every line may be
     state = native.snapshot(env)
     assert native.play(state, actions, None, None)[0] == env.sim.lines_total
     fields["pick_factors"] = fields["pick_factors"][:2]
     with pytest.raises(ValueError, match="pick-time draws ran out"):
-        native.play(native.model.snapshot(fields), actions, None, None)
+        native.play(Snapshot(native.model.snapshot(fields), None), actions, None, None)
     del fields["pick_factors"]
     with pytest.raises(ValueError, match="pick times are random but the snapshot has no pick_factors"):
-        native.model.snapshot(fields)
+        native.play(Snapshot(native.model.snapshot(fields), None), actions, None, None)
     before = env.sim.rng.bit_generator.state
     native.snapshot(env)
     assert env.sim.rng.bit_generator.state == before   # the snapshot draws from a copy
+
+
+def test_replenished_tries_draw_from_their_own_copy_of_the_generator():
+    env, native, actions = first_decision(replenished_env())
+    snap = native.snapshot(env)
+    assert snap.rng is not None and "pick_factors" not in native.snapshot_fields(env)
+    first = native.play(snap, actions, None, None)
+    assert native.play(snap, actions, None, None) == first   # each try starts from the snapshot's generator
+    before = env.sim.rng.bit_generator.state
+    native.play(snap, actions, None, None)
+    assert env.sim.rng.bit_generator.state == before
+    with pytest.raises(ValueError, match="replenished at random: a try needs its draws"):
+        native.model.play(snap.core, actions["agv"], actions["picker"], None, -1.0)
 
 
 def test_bad_tries_are_refused_with_what_is_wrong():
@@ -157,7 +185,7 @@ def test_bad_tries_are_refused_with_what_is_wrong():
     state = native.snapshot(env)
     V, P = env.n_agents["agv"], env.n_agents["picker"]
     with pytest.raises(ValueError, match="agv_action has 1 elements, expected"):
-        native.model.play(state, [0], [0] * P, None, 60.0)
+        native.model.play(state.core, [0], [0] * P, None, 60.0)
     masked = int(np.flatnonzero(batch.mask["agv"][0] == 0)[0])
     with pytest.raises(ValueError, match="agv action masked out"):
         native.play(state, {"agv": np.array([masked] + [0] * (V - 1)), "picker": np.zeros(P, np.int64)}, None, 60.0)

@@ -68,6 +68,7 @@ PtgState state_from(const PtgModel& m, const py::dict& d) {
         throw py::value_error("ptg rollout state: queue_offsets must hold L + 1 offsets into queue_agents");
     s.queues.resize(m.L);
     for (int l = 0; l < m.L; ++l) s.queues[l].assign(qa.begin() + qo[l], qa.begin() + qo[l + 1]);
+    s.loc_blocked_until = field<double>(d, "loc_blocked_until");
     s.agv_mask = field<std::uint8_t>(d, "agv_mask");
     s.pk_row = field<std::uint8_t>(d, "pk_row");
     s.n_pk_opts = scalar<int>(d, "n_pk_opts");
@@ -77,6 +78,18 @@ PtgState state_from(const PtgModel& m, const py::dict& d) {
     return s;
 }
 
+// A try's draws from a Python object with pick_factor() and random() (a copy of the env's generator): called
+// with the GIL held, one draw at a time, as the try plays.
+class PyDraws : public warehouse::PtgDraws {
+public:
+    explicit PyDraws(const py::object& source) : pick_(source.attr("pick_factor")), uniform_(source.attr("random")) {}
+    double pick_factor() override { return pick_().cast<double>(); }
+    double uniform() override { return uniform_().cast<double>(); }
+
+private:
+    py::object pick_, uniform_;
+};
+
 }  // namespace
 
 void bind_ptg(py::module_& m) {
@@ -84,7 +97,8 @@ void bind_ptg(py::module_& m) {
                          "A PTG layout's distances and the workers' times, for native rollout tries")
         .def(py::init([](int V, int P, int n_delivery, py::array_t<double, py::array::c_style | py::array::forcecast> from,
                          double agv_speed, double picker_speed, double pick_s, double pick_unit_s, double depot_s,
-                         double max_time_s, double idle_tick_s, std::int64_t max_steps, double cn_weight, int pick_noise) {
+                         double max_time_s, double idle_tick_s, std::int64_t max_steps, double cn_weight, int pick_noise,
+                         double replenish_p, double replenish_s) {
                  if (from.ndim() != 2 || from.shape(0) != from.shape(1))
                      throw py::value_error("PtgRolloutModel: from must be a square [L, L] array of metres");
                  PtgModel model;
@@ -103,13 +117,15 @@ void bind_ptg(py::module_& m) {
                  model.max_steps = max_steps;
                  model.cn_weight = cn_weight;
                  model.pick_noise = pick_noise;
+                 model.replenish_p = replenish_p;
+                 model.replenish_s = replenish_s;
                  model.check();   // std::invalid_argument reaches Python as ValueError
                  return model;
              }),
              py::arg("n_agvs"), py::arg("n_pickers"), py::arg("n_delivery"), py::arg("from_m"), py::arg("agv_speed"),
              py::arg("picker_speed"), py::arg("pick_s"), py::arg("pick_unit_s"), py::arg("depot_s"),
              py::arg("max_time_s"), py::arg("idle_tick_s"), py::arg("max_steps"), py::arg("cn_weight"),
-             py::arg("pick_noise") = 0)
+             py::arg("pick_noise") = 0, py::arg("replenish_p") = 0.0, py::arg("replenish_s") = 0.0)
         .def(
             "snapshot",
             [](const PtgModel& model, const py::dict& fields) { return state_from(model, fields); },
@@ -117,7 +133,7 @@ void bind_ptg(py::module_& m) {
         .def(
             "play",
             [](const PtgModel& model, const PtgState& state, const std::vector<std::int64_t>& agv_action,
-               const std::vector<std::int64_t>& picker_action, py::object future, double horizon_s) {
+               const std::vector<std::int64_t>& picker_action, py::object future, double horizon_s, py::object draws) {
                 std::vector<std::int64_t> offsets;
                 std::vector<int> locs, units;
                 const bool replace = !future.is_none();
@@ -130,7 +146,13 @@ void bind_ptg(py::module_& m) {
                     units = parts[2].cast<std::vector<int>>();
                 }
                 warehouse::PtgTryResult r{};
-                {   // std::invalid_argument reaches Python as ValueError
+                // std::invalid_argument reaches Python as ValueError
+                if (!draws.is_none()) {   // the draws call Python: the GIL stays held
+                    PyDraws source(draws);
+                    r = warehouse::ptg_rollout_try(model, state, agv_action, picker_action, replace ? &offsets : nullptr,
+                                                   replace ? &locs : nullptr, replace ? &units : nullptr, horizon_s,
+                                                   &source);
+                } else {
                     py::gil_scoped_release release;
                     r = warehouse::ptg_rollout_try(model, state, agv_action, picker_action, replace ? &offsets : nullptr,
                                                    replace ? &locs : nullptr, replace ? &units : nullptr, horizon_s);
@@ -138,8 +160,11 @@ void bind_ptg(py::module_& m) {
                 return py::make_tuple(r.lines_done, r.t, r.steps);
             },
             py::arg("state"), py::arg("agv_action"), py::arg("picker_action"), py::arg("future"), py::arg("horizon_s"),
+            py::arg("draws") = py::none(),
             "Copy state, replace its untaken orders with future (offsets, locations, units) unless None, step the "
-            "joint action, play CN for horizon_s seconds (< 0: to the end). Returns (lines picked, clock s, steps).");
+            "joint action, play CN for horizon_s seconds (< 0: to the end). draws: None (the snapshot's pick_factors "
+            "serve) or an object with pick_factor() and random(), asked for each draw in turn (needed with "
+            "replenishment). Returns (lines picked, clock s, steps).");
     py::class_<PtgState>(m, "PtgRolloutState", "A running PTG episode's state, as native rollout tries start from it")
         .def_readonly("t", &PtgState::t)
         .def_readonly("lines_done", &PtgState::lines_done)

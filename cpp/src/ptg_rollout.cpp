@@ -39,7 +39,7 @@ void need_size(const std::vector<T>& v, std::size_t n, const char* name) {
 // The copy a try plays: PTGSim + the parts of PTGEnv.step and CoordinatedNearest.act that decide what happens.
 class Twin {
 public:
-    Twin(const PtgModel& m, const PtgState& s) : m_(m), s_(s) {}
+    Twin(const PtgModel& m, const PtgState& s, PtgDraws* draws) : m_(m), s_(s), draws_(draws) {}
 
     PtgState& state() { return s_; }
 
@@ -268,17 +268,24 @@ private:
         }
     }
 
-    // PTGSim._start_pick and pick_duration (no replenishment)
+    // PTGSim._start_pick and pick_duration
     void start_pick(int p, int v, int loc) {
         const int units = s_.agv_units[static_cast<std::size_t>(v) * m_.L + loc];
         const double base = m_.pick_s + m_.pick_unit_s * std::max(units - 1, 0);
         double dur = base;
         if (m_.pick_noise != 0 && base > 0) {   // Python draws only then
-            const auto& factors = *s_.pick_factors;
-            need(s_.next_factor < factors.size(), "the snapshot's pick-time draws ran out (too few pick_factors)");
-            const double f = factors[s_.next_factor++];
+            double f;
+            if (draws_ != nullptr) {
+                f = draws_->pick_factor();
+            } else {
+                const auto& factors = *s_.pick_factors;
+                need(s_.next_factor < factors.size(), "the snapshot's pick-time draws ran out (too few pick_factors)");
+                f = factors[s_.next_factor++];
+            }
             dur = m_.pick_noise == 1 ? std::max(0.0, base * f) : base * f;
         }
+        const double blocked = s_.loc_blocked_until[loc] - s_.t;
+        if (blocked > 0) dur += blocked;   // the location is being replenished: wait for it, then pick
         s_.pk_state[p] = P_PICK;
         s_.pk_serving[p] = v;
         s_.agv_state[v] = A_PICKED;
@@ -324,6 +331,7 @@ private:
         const int loc = s_.tgt[m_.V + p];
         s_.queues[loc].pop_front();
         s_.lines_done += 1;
+        if (m_.replenish_p > 0 && draws_->uniform() < m_.replenish_p) s_.loc_blocked_until[loc] = s_.t + m_.replenish_s;
         s_.agv_need[static_cast<std::size_t>(v) * m_.L + loc] = 0;
         s_.agv_remaining[v] -= 1;
         s_.agv_state[v] = A_IDLE;
@@ -378,6 +386,7 @@ private:
 
     const PtgModel& m_;
     PtgState s_;
+    PtgDraws* draws_;
     bool fresh_ = false;
     std::vector<double> walk_, there_;
     std::vector<std::uint8_t> taken_;
@@ -392,6 +401,7 @@ void PtgModel::check() const {
     need(agv_speed > 0 && picker_speed > 0, "model: speeds must be > 0");
     need(pick_s >= 0 && pick_unit_s >= 0 && depot_s >= 0 && idle_tick_s > 0, "model: times must be >= 0");
     need(pick_noise >= 0 && pick_noise <= 2, "model: pick_noise must be 0 (none), 1 (normal) or 2 (lognormal, uniform)");
+    need(replenish_p >= 0 && replenish_p <= 1 && replenish_s >= 0, "model: replenish_p must be in [0, 1], replenish_s >= 0");
 }
 
 void PtgState::check(const PtgModel& m) const {
@@ -437,7 +447,7 @@ void PtgState::check(const PtgModel& m) const {
     for (std::size_t p = 0; p < P; ++p)
         need(pk_state[p] >= P_IDLE && pk_state[p] <= P_PICK && pk_serving[p] >= -1 && pk_serving[p] < m.V,
              "state: a picker with an unknown state or AGV");
-    need(m.pick_noise == 0 || pick_factors != nullptr, "state: pick times are random but the snapshot has no pick_factors");
+    need_size(loc_blocked_until, L, "state.loc_blocked_until");
     for (std::size_t l = 0; l < L; ++l) {
         need(loc_picker[l] >= -1 && loc_picker[l] < m.P, "state: a location held by an unknown picker");
         for (int v : queues[l]) need(v >= 0 && v < m.V, "state: an unknown AGV in a queue");
@@ -447,11 +457,15 @@ void PtgState::check(const PtgModel& m) const {
 PtgTryResult ptg_rollout_try(const PtgModel& model, const PtgState& start, const std::vector<std::int64_t>& agv_action,
                              const std::vector<std::int64_t>& picker_action, const std::vector<std::int64_t>* future_offsets,
                              const std::vector<int>* future_locs, const std::vector<int>* future_units,
-                             double horizon_s) {
+                             double horizon_s, PtgDraws* draws) {
     need(!start.done, "the episode is over: a try needs a running one");
+    need(draws != nullptr || model.replenish_p == 0,
+         "locations are replenished at random: a try needs its draws one at a time (PtgDraws)");
+    need(draws != nullptr || model.pick_noise == 0 || start.pick_factors != nullptr,
+         "pick times are random but the snapshot has no pick_factors and the try no draws");
     need_size(agv_action, static_cast<std::size_t>(model.V), "agv_action");
     need_size(picker_action, static_cast<std::size_t>(model.P), "picker_action");
-    Twin twin(model, start);
+    Twin twin(model, start, draws);
     PtgState& s = twin.state();
     std::make_heap(s.heap.begin(), s.heap.end(), Later());
     if (future_offsets != nullptr) twin.replace_future(*future_offsets, *future_locs, *future_units);

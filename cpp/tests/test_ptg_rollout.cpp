@@ -1,5 +1,5 @@
 // The native rollout try without Python: a one-line episode timed by hand, the horizon, replaced future
-// orders, random pick times, bad input. (Bit-for-bit equality with the Python tries is tested from pytest:
+// orders, random pick times, replenishment, bad input. (Bit-for-bit equality with the Python tries is tested from pytest:
 // tests/test_ptg_rollout_native.py.)
 #include <memory>
 #include <vector>
@@ -51,6 +51,7 @@ PtgState corridor_start() {
     s.loc_agv_count = {0, 0, 0};
     s.loc_picker = {-1, -1, -1};
     s.queues.resize(3);
+    s.loc_blocked_until = {0.0, 0.0, 0.0};
     s.agv_mask = {1, 0, 0, 1};   // no-op, delivery, item 1, item 2
     s.pk_row = {0, 0, 0, 0};
     return s;
@@ -116,9 +117,46 @@ void test_random_pick_times_come_from_the_snapshot() {
     s.pick_factors = std::make_shared<const std::vector<double>>();
     CHECK(check::rejects([&] { ptg_rollout_try(m, s, {3}, {0}, nullptr, nullptr, nullptr, -1.0); }));
     s.pick_factors = nullptr;
-    CHECK(check::rejects([&] { s.check(m); }));
+    CHECK(check::rejects([&] { ptg_rollout_try(m, s, {3}, {0}, nullptr, nullptr, nullptr, -1.0); }));
     m.pick_noise = 3;
     CHECK(check::rejects([&] { m.check(); }));
+}
+
+// Draws as a test gives them: every pick at its base time, every replenishment draw the same.
+struct FixedDraws : warehouse::PtgDraws {
+    double u = 0.0;
+    int asked = 0;
+    double pick_factor() override { return 1.0; }
+    double uniform() override {
+        ++asked;
+        return u;
+    }
+};
+
+void test_replenishment_closes_the_location() {
+    PtgModel m = corridor_model();
+    m.replenish_p = 0.5;
+    m.replenish_s = 100.0;
+    PtgState s = corridor_start();
+    s.release_t = {0.0, 0.0};
+    // A second order for location 2 again: by hand as in the future-orders test, the AGV is back there at 68 s.
+    const std::vector<std::int64_t> offsets = {0, 1};
+    const std::vector<int> locs = {2}, units = {1};
+    FixedDraws never;
+    never.u = 0.9;   // >= replenish_p: no replenishment. The second pick runs 68-76 s, back at 86 s, done at 116 s.
+    const auto open = ptg_rollout_try(m, s, {3}, {0}, &offsets, &locs, &units, -1.0, &never);
+    CHECK(open.lines_done == 2 && open.t == 116.0);
+    CHECK(never.asked == 2);   // one draw per finished pick
+    FixedDraws always;
+    always.u = 0.1;   // the first pick (done at 18 s) closes location 2 until 118 s: the second pick waits 50 s
+    const auto closed = ptg_rollout_try(m, s, {3}, {0}, &offsets, &locs, &units, -1.0, &always);
+    CHECK(closed.lines_done == 2 && closed.t == 166.0);
+    // Without draws a replenished episode cannot be tried; a closed location in the snapshot delays its pick.
+    CHECK(check::rejects([&] { ptg_rollout_try(m, s, {3}, {0}, nullptr, nullptr, nullptr, -1.0); }));
+    PtgModel plain = corridor_model();
+    PtgState later = corridor_start();
+    later.loc_blocked_until = {0.0, 0.0, 30.0};   // closed until 30 s: the pick runs 30-38 s instead of 10-18 s
+    CHECK(ptg_rollout_try(plain, later, {3}, {0}, nullptr, nullptr, nullptr, -1.0).t == 78.0);
 }
 
 void test_bad_input_is_refused() {
@@ -147,6 +185,7 @@ int main() {
     test_one_line_by_hand();
     test_future_orders_replace_the_untaken_ones();
     test_random_pick_times_come_from_the_snapshot();
+    test_replenishment_closes_the_location();
     test_bad_input_is_refused();
     return check::report("test_ptg_rollout");
 }

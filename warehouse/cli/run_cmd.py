@@ -82,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         env = make_env(layout, **kw)
         policy = _make_policy(args.policy, layout.paradigm)
-        # A policy that cannot play this env says so at reset (rollout:engine=native on random replenishment):
+        # A policy that cannot play this env says so at reset (rollout:engine=native without the C++ extension):
         # ask once here, so that it is an error message rather than a traceback. Every episode resets both again.
         env.reset(seed=args.seed)
         policy.reset(env, seed=args.seed)

@@ -20,11 +20,12 @@ a resampled planner keep its current move unless another one's paired gain over 
 that many standard errors above zero: without it the best of a few noisy scores is often a worse
 move than CN's, and the planner falls below CN (``benchmarks/results/ptg_rollout_future_orders.txt``).
 
-Every decision plays out several copies of the episode ahead. Unless locations are replenished at
-random, the copies are played in C++ (``warehouse.heuristics.rollout_native``; random pick times
-included, from the env's own generator), with the same lines and clock as the Python copies to
-the bit, about 15-30x faster per try (``benchmarks/results/ptg_rollout_try.txt``);
-``engine="python"`` plays them in Python, ``engine="native"`` refuses an episode it cannot play.
+Every decision plays out several copies of the episode ahead. Where the C++ extension is built the
+copies are played there (``warehouse.heuristics.rollout_native``; random pick times and
+replenishment included, drawn from copies of the env's own generator), with the same lines and
+clock as the Python copies to the bit, about 10-30x faster per try
+(``benchmarks/results/ptg_rollout_try.txt``); ``engine="python"`` plays them in Python,
+``engine="native"`` refuses to fall back to Python when the extension is missing.
 """
 
 from __future__ import annotations

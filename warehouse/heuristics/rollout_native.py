@@ -3,11 +3,11 @@
 A try copies the env, steps a candidate joint action and plays CN for the horizon
 (``RolloutCN._play_copy``). The native try does the same on arrays taken from the env once per
 decision (``snapshot``) and returns the same lines and clock, bit for bit
-(``tests/test_ptg_rollout_native.py``). Random pick times are played from draws made here: a copy
-of the env's generator draws each pick's factor, in the order the Python copy would draw it, once
-per snapshot. Replenishment draws are interleaved with those and change which locations are open,
-so episodes with replenishment stay in Python; ``unsupported_reason`` says why an env does not
-qualify, and the planner plays those in Python.
+(``tests/test_ptg_rollout_native.py``). Its random draws are the env generator's own, from a copy
+taken at the snapshot: random pick times alone are drawn there at once, the factor of every pick
+a try could start, in the order the Python copy would draw them; with replenishment the two kinds
+of draw interleave as the try plays, so each try asks its own copy of the generator for them one
+at a time (slower: a Python call per draw).
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ import copy
 
 import numpy as np
 
+from warehouse.envs.ptg.events import pick_factor
 from warehouse.envs.ptg.params import IDLE_TICK_S
 from warehouse.heuristics.nearest import location_metres
 
@@ -29,8 +30,6 @@ def unsupported_reason(env) -> str | None:
     """Why ``env``'s episodes cannot be tried natively, or None when they can."""
     if PtgRolloutModel is None:
         return "the C++ extension warehouse._core is not built"
-    if env.sampler.replenish_p > 0:
-        return "locations are replenished at random"
     return None
 
 
@@ -42,9 +41,9 @@ def pick_noise_kind(params) -> int:
 
 
 def pick_factors(params, rng: np.random.Generator, n: int) -> np.ndarray:
-    """The factors of ``n`` picks that ``pick_duration`` would draw from ``rng`` one at a time, drawn at once
-    (numpy's generator gives the same numbers either way) with its arithmetic: a pick takes
-    max(0, base * factor) (normal) or base * factor seconds."""
+    """The factors of ``n`` picks that events.py's ``pick_factor`` would draw from ``rng`` one at a time,
+    drawn at once (numpy's generator gives the same numbers either way) with its arithmetic: a pick
+    takes max(0, base * factor) (normal) or base * factor seconds."""
     cv = params.noise_cv
     if params.noise == "normal":
         return 1.0 + cv * rng.standard_normal(n)
@@ -68,6 +67,29 @@ def future_orders(locs: list, units: list) -> tuple[np.ndarray, np.ndarray, np.n
     return offsets, flat_locs, _csr(list(units))[1]
 
 
+class TryDraws:
+    """One try's random draws, one at a time, from its own copy of the env's generator (with replenishment)."""
+
+    def __init__(self, params, rng: np.random.Generator) -> None:
+        self.params, self.rng = params, rng
+
+    def pick_factor(self) -> float:
+        return pick_factor(self.params, self.rng)
+
+    def random(self) -> float:
+        return self.rng.random()
+
+
+class Snapshot:
+    """A running episode's state as every try of one decision starts from it: the native state, and with
+    replenishment a copy of the env's generator (each try draws from its own copy of that)."""
+
+    __slots__ = ("core", "rng")
+
+    def __init__(self, core, rng: np.random.Generator | None) -> None:
+        self.core, self.rng = core, rng
+
+
 class NativeTries:
     """Native tries on one env and its copies: the layout's model is built once, a snapshot per decision."""
 
@@ -78,17 +100,20 @@ class NativeTries:
         lay, p = env.layout, env.params
         self.layout, self.params = lay, p
         self.pick_noise = pick_noise_kind(p)
+        self.replenished = env.sampler.replenish_p > 0
         self.model = PtgRolloutModel(
             n_agvs=p.n_agvs, n_pickers=p.n_pickers, n_delivery=lay.n_delivery, from_m=location_metres(lay),
             agv_speed=p.agv_speed, picker_speed=p.picker_speed, pick_s=p.pick_s, pick_unit_s=p.pick_unit_s,
             depot_s=p.depot_s, max_time_s=p.max_time_s, idle_tick_s=IDLE_TICK_S,
             max_steps=-1 if env.max_steps is None else int(env.max_steps), cn_weight=float(weight),
-            pick_noise=self.pick_noise)
+            pick_noise=self.pick_noise, replenish_p=float(env.sampler.replenish_p),
+            replenish_s=float(env.sampler.replenish_s))
 
-    def snapshot(self, env, future_lines: int | None = None):
+    def snapshot(self, env, future_lines: int | None = None) -> Snapshot:
         """The state of ``env``'s running episode, for every try of one decision. ``future_lines``: the most
         lines any try's future orders hold (None: the tries play the real ones)."""
-        return self.model.snapshot(self.snapshot_fields(env, future_lines))
+        core = self.model.snapshot(self.snapshot_fields(env, future_lines))
+        return Snapshot(core, copy.deepcopy(env.sim.rng) if self.replenished else None)
 
     def snapshot_fields(self, env, future_lines: int | None = None) -> dict:
         """The arrays and numbers of ``env``'s running episode that a try reads, by name; with random pick
@@ -116,8 +141,8 @@ class NativeTries:
             "agv_units": sim.agv_units, "agv_arrive_t": sim.agv_arrive_t, "pk_state": sim.pk_state,
             "pk_serving": sim.pk_serving, "loc_agv_count": sim.loc_agv_count, "loc_picker": sim.loc_picker,
             "queue_offsets": queue_offsets, "queue_agents": np.array(agents, np.int32), "agv_mask": sim.agv_mask,
-            "pk_row": sim.pk_row, "n_pk_opts": int(sim.n_pk_opts)}
-        if self.pick_noise:
+            "pk_row": sim.pk_row, "n_pk_opts": int(sim.n_pk_opts), "loc_blocked_until": sim.loc_blocked_until}
+        if self.pick_noise and not self.replenished:   # with replenishment each try draws as it plays
             # A try picks at most every line not yet picked: those of the orders taken, then its future's.
             taken = int(order_offsets[sim.next_order])
             later = int(order_offsets[-1]) - taken if future_lines is None else int(future_lines)
@@ -125,9 +150,12 @@ class NativeTries:
                                                   taken - int(sim.lines_done) + later)
         return fields
 
-    def play(self, state, actions: dict[str, np.ndarray], future, horizon_s: float | None) -> tuple[float, float]:
+    def play(self, snapshot: Snapshot, actions: dict[str, np.ndarray], future,
+             horizon_s: float | None) -> tuple[float, float]:
         """(lines picked, -seconds) at the end of a try, as ``RolloutCN._play_copy`` returns them; ``future``:
         None (the real orders) or ``future_orders(...)``."""
-        lines, t, _ = self.model.play(state, np.asarray(actions["agv"], np.int64), np.asarray(actions["picker"], np.int64),
-                                      future, -1.0 if horizon_s is None else float(horizon_s))
+        draws = None if snapshot.rng is None else TryDraws(self.params, copy.deepcopy(snapshot.rng))
+        lines, t, _ = self.model.play(snapshot.core, np.asarray(actions["agv"], np.int64),
+                                      np.asarray(actions["picker"], np.int64), future,
+                                      -1.0 if horizon_s is None else float(horizon_s), draws)
         return float(lines), -float(t)

@@ -9,8 +9,9 @@
 // Python code's, operation for operation, so a try ends with the same lines and the same clock,
 // bit for bit (tests/test_ptg_rollout_native.py compares them on thousands of tries).
 //
-// Pick-time noise is played from draws made in Python (numpy's generator, copied at the snapshot), so
-// noisy episodes match too. Replenishment is not played here: the Python planner keeps those episodes.
+// Random pick times and replenishment are played from the env's own generator (numpy's, copied at the
+// snapshot), so those episodes match too: without replenishment the pick times' factors are drawn at the
+// snapshot (`pick_factors`); with it the draws interleave, so each try asks a PtgDraws for them in turn.
 #pragma once
 
 #include <cstdint>
@@ -39,6 +40,8 @@ struct PtgModel {
     // How a pick's base time meets its draw (events.py's pick_duration): 0 no noise; 1 normal,
     // max(0, base * factor); 2 lognormal or uniform, base * factor.
     int pick_noise = 0;
+    double replenish_p = 0.0;     // chance that a finished pick closes its location for replenishment
+    double replenish_s = 0.0;     // seconds it stays closed (a pick there waits for it)
 
     void check() const;           // throws std::invalid_argument naming the bad field
 };
@@ -72,6 +75,7 @@ struct PtgState {
     std::vector<int> pk_state, pk_serving; // [P]
     std::vector<int> loc_agv_count, loc_picker;   // [L]
     std::vector<std::deque<int>> queues;   // [L] AGVs at each item location, head first
+    std::vector<double> loc_blocked_until; // [L] seconds at which each location's replenishment ends
     std::vector<std::uint8_t> agv_mask;    // [V * (L + 1)]
     std::vector<std::uint8_t> pk_row;      // [L + 1] the locations a free picker may choose
     int n_pk_opts = 0;
@@ -85,6 +89,13 @@ struct PtgState {
     int n_orders() const { return static_cast<int>(order_offsets.size()) - 1; }
 };
 
+// A try's random draws, one at a time, in the order the env's generator would give them (with replenishment).
+struct PtgDraws {
+    virtual ~PtgDraws() = default;
+    virtual double pick_factor() = 0;   // events.py's pick_factor for the next noisy pick
+    virtual double uniform() = 0;       // the generator's random() for the next replenishment draw
+};
+
 struct PtgTryResult {
     std::int64_t lines_done;
     double t;
@@ -94,9 +105,11 @@ struct PtgTryResult {
 // Copy `start`, replace the orders from next_order on with `future` (when given: offsets of its orders,
 // their locations and units), step the joint action (agv_action [V], picker_action [P], 0 = no-op), then
 // play CN until the episode ends or `horizon_s` simulated seconds have passed (horizon_s < 0: no horizon).
+// `draws`: where the try's random draws come from; needed with replenishment, else the snapshot's
+// pick_factors serve.
 PtgTryResult ptg_rollout_try(const PtgModel& model, const PtgState& start, const std::vector<std::int64_t>& agv_action,
                              const std::vector<std::int64_t>& picker_action, const std::vector<std::int64_t>* future_offsets,
                              const std::vector<int>* future_locs, const std::vector<int>* future_units,
-                             double horizon_s);
+                             double horizon_s, PtgDraws* draws = nullptr);
 
 }  // namespace warehouse

@@ -44,6 +44,20 @@ REWARD_RECEIVE = 0.1   # AGV, per item received
 REWARD_DELIVER = 0.1   # AGV, per order delivered
 
 
+
+def pick_factor(p, rng: np.random.Generator) -> float:
+    """One draw of a noisy pick's time over its base (``p.noise`` not none): normal 1 + cv z (the pick
+    time is clamped at 0), lognormal with mean 1, or uniform with the given cv. The native rollout
+    tries draw through this function too, so their picks take what the env's would."""
+    cv = p.noise_cv
+    if p.noise == "normal":
+        return 1.0 + cv * float(rng.standard_normal())
+    if p.noise == "lognormal":
+        s2 = np.log1p(cv * cv)
+        return float(np.exp(np.sqrt(s2) * rng.standard_normal() - 0.5 * s2))
+    half = cv * np.sqrt(3.0)  # uniform with the given cv
+    return float(rng.uniform(1.0 - half, 1.0 + half))
+
 class PTGSim:
     """Mutable simulation state of one episode plus the event queue."""
 
@@ -231,14 +245,8 @@ class PTGSim:
         base = p.pick_s + p.pick_unit_s * max(units - 1, 0)
         if p.noise == "none" or p.noise_cv <= 0 or base <= 0:
             return base
-        cv = p.noise_cv
-        if p.noise == "normal":
-            return max(0.0, base * (1.0 + cv * float(self.rng.standard_normal())))
-        if p.noise == "lognormal":
-            s2 = np.log1p(cv * cv)
-            return base * float(np.exp(np.sqrt(s2) * self.rng.standard_normal() - 0.5 * s2))
-        half = cv * np.sqrt(3.0)  # uniform with the given cv
-        return base * float(self.rng.uniform(1.0 - half, 1.0 + half))
+        factor = pick_factor(p, self.rng)
+        return max(0.0, base * factor) if p.noise == "normal" else base * factor
 
     # ---------------------------------------------------------------- actions
     def agv_go(self, v: int, loc: int) -> None:
