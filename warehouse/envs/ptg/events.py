@@ -45,7 +45,7 @@ REWARD_DELIVER = 0.1   # AGV, per order delivered
 
 
 
-def pick_factor(p, rng: np.random.Generator) -> float:
+def pick_factor(p: PTGParams, rng: np.random.Generator) -> float:
     """One draw of a noisy pick's time over its base (``p.noise`` not none): normal 1 + cv z (the pick
     time is clamped at 0), lognormal with mean 1, or uniform with the given cv. The native rollout
     tries draw through this function too, so their picks take what the env's would."""
