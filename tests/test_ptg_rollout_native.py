@@ -7,9 +7,11 @@ import pytest
 
 from warehouse.compile import load_layout
 from warehouse.envs.ptg.env import PTGEnv
+from warehouse.envs.ptg.events import pick_factor
 from warehouse.envs.ptg.testing import ptg_from_ascii
 from warehouse.heuristics.rollout import RolloutCN
-from warehouse.heuristics.rollout_native import NativeTries, Snapshot, future_orders, unsupported_reason
+from warehouse.heuristics.rollout_native import (NativeTries, Snapshot, future_orders, pick_factors, pick_noise_kind,
+                                              unsupported_reason)
 
 TINY = "tests/data/layouts/valid/ptg_tiny.json"
 
@@ -137,6 +139,16 @@ def test_native_engine_needs_the_extension(monkeypatch):
         RolloutCN(engine="native").reset(env, 0)
     with pytest.raises(ValueError, match="engine must be one of auto, native, python"):
         RolloutCN(engine="gpu")
+
+
+@pytest.mark.parametrize("noise,cv", [("normal", 0.5), ("lognormal", 0.3), ("uniform", 0.2), ("uniform", 0.9)])
+def test_pick_factors_drawn_at_once_are_the_ones_drawn_one_by_one(noise, cv):
+    params = PTGEnv(load_layout(TINY), noise=noise, noise_cv=cv).params
+    at_once = pick_factors(params, np.random.default_rng(3), 500)
+    rng = np.random.default_rng(3)
+    one_by_one = np.array([pick_factor(params, rng) for _ in range(500)])
+    assert np.array_equal(at_once, one_by_one)   # bit for bit, not approximately
+    assert pick_noise_kind(params) == (1 if noise == "normal" else 2)
 
 
 def first_decision(env: PTGEnv):
