@@ -141,7 +141,7 @@ def test_native_engine_needs_the_extension(monkeypatch):
         RolloutCN(engine="gpu")
 
 
-@pytest.mark.parametrize("noise,cv", [("normal", 0.5), ("lognormal", 0.3), ("uniform", 0.2), ("uniform", 0.9)])
+@pytest.mark.parametrize("noise,cv", [("normal", 0.5), ("lognormal", 0.3), ("uniform", 0.2), ("uniform", 0.57)])
 def test_pick_factors_drawn_at_once_are_the_ones_drawn_one_by_one(noise, cv):
     params = PTGEnv(load_layout(TINY), noise=noise, noise_cv=cv).params
     at_once = pick_factors(params, np.random.default_rng(3), 500)

@@ -237,6 +237,11 @@ def _workers(spec: T.LayoutSpec, where: Where) -> list[Problem]:
         if w["picker"].count == 0:
             out.append(where.at("/workers/picker/count", "no pickers: in a ptg layout only pickers take items "
                                                          "from item locations", "no-pickers"))
+        for kind in ("agv", "picker"):
+            noise = w[kind].pick_time_noise
+            problem = T.noise_problem(noise.distribution, noise.cv)
+            if problem:
+                out.append(where.at(f"/workers/{kind}/pick_time_noise/cv", problem, "noise-cv"))
         for kind, needed in (("agv", ("speed_m_s",)), ("picker", ("speed_m_s", "pick_time_s"))):
             for name in needed:
                 if w[kind].count and getattr(w[kind], name) is None:

@@ -185,6 +185,18 @@ class Partitions:
     zones: tuple[ExplicitZone, ...] = ()
 
 
+# A uniform time with its base as mean and this cv spans [0, 2 x base]; a larger cv would draw negative times.
+UNIFORM_MAX_CV = 3.0 ** -0.5
+
+
+def noise_problem(distribution: str, cv: float) -> str | None:
+    """What is wrong with a time's noise (distribution, cv) that the schema cannot say, or None."""
+    if distribution == "uniform" and cv > UNIFORM_MAX_CV:
+        return (f"uniform pick-time noise with cv {cv:g} would draw negative pick times: a uniform with its time as "
+                f"mean has cv at most 1/sqrt(3) = {UNIFORM_MAX_CV:.3f}; use lognormal for more spread")
+    return None
+
+
 @dataclass(**KW)
 class Noise:
     distribution: str = "none"
