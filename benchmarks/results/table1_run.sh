@@ -39,10 +39,10 @@ echo "table1: CTA sweep exit $?"
 timeout -k 60 "$HEUR_LIMIT" $WAREHOUSE sweep --algos "rollout:horizon_s=300,future_orders=resampled,future_samples=8,depart_z=2" \
     --layouts ptg/small ptg/medium --seeds "$HEUR_SEEDS" --episodes "$HEUR_EPISODES" --workers "$WORKERS" --out "$OUT"
 echo "table1: planner sweep exit $?"
-# The same planner with more search (5 candidates, a 150 s horizon, 16 draws; ptg_rollout_search.txt), on PTG Medium:
-# 20-35 s per episode, about 70 minutes on 2 cores.
-timeout -k 60 "${PLANNER_LIMIT:-100m}" $WAREHOUSE sweep --algos "rollout:candidates=5,horizon_s=150,future_orders=resampled,future_samples=16,depart_z=2" \
-    --layouts ptg/medium --seeds "$HEUR_SEEDS" --episodes "$HEUR_EPISODES" --workers "$WORKERS" --out "$OUT"
+# The same planner with more search (5 candidates, a 150 s horizon, 16 draws; ptg_rollout_search.txt), on PTG Small and
+# Medium: 10-35 s per episode, about 45 (Small) and 70 (Medium) minutes on 2 cores.
+timeout -k 60 "${PLANNER_LIMIT:-150m}" $WAREHOUSE sweep --algos "rollout:candidates=5,horizon_s=150,future_orders=resampled,future_samples=16,depart_z=2" \
+    --layouts ptg/small ptg/medium --seeds "$HEUR_SEEDS" --episodes "$HEUR_EPISODES" --workers "$WORKERS" --out "$OUT"
 echo "table1: stronger planner sweep exit $?"
 fi
 # 2. learners
