@@ -28,7 +28,6 @@ import numpy as np
 import torch
 
 from warehouse.errors import WarehouseError
-from warehouse.learn import is_checkpoint_path  # noqa: F401  (re-exported)
 from warehouse.learn.checkpoint import load_checkpoint
 from warehouse.learn.config import TrainConfig
 from warehouse.learn.model import EnvSpec, Learner
