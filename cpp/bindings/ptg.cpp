@@ -4,6 +4,7 @@
 #include <pybind11/stl.h>
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -145,18 +146,20 @@ void bind_ptg(py::module_& m) {
                     locs = parts[1].cast<std::vector<int>>();
                     units = parts[2].cast<std::vector<int>>();
                 }
-                warehouse::PtgTryResult r{};
+                // Draws that call Python keep the GIL; without them the try runs with it released. (Declared in
+                // this order, the GIL is taken back before the draws' Python objects are dropped.)
+                std::optional<PyDraws> source;
+                std::optional<py::gil_scoped_release> release;
+                if (draws.is_none())
+                    release.emplace();
+                else
+                    source.emplace(draws);
                 // std::invalid_argument reaches Python as ValueError
-                if (!draws.is_none()) {   // the draws call Python: the GIL stays held
-                    PyDraws source(draws);
-                    r = warehouse::ptg_rollout_try(model, state, agv_action, picker_action, replace ? &offsets : nullptr,
-                                                   replace ? &locs : nullptr, replace ? &units : nullptr, horizon_s,
-                                                   &source);
-                } else {
-                    py::gil_scoped_release release;
-                    r = warehouse::ptg_rollout_try(model, state, agv_action, picker_action, replace ? &offsets : nullptr,
-                                                   replace ? &locs : nullptr, replace ? &units : nullptr, horizon_s);
-                }
+                const auto r = warehouse::ptg_rollout_try(model, state, agv_action, picker_action,
+                                                          replace ? &offsets : nullptr, replace ? &locs : nullptr,
+                                                          replace ? &units : nullptr, horizon_s,
+                                                          source ? &*source : nullptr);
+                release.reset();
                 return py::make_tuple(r.lines_done, r.t, r.steps);
             },
             py::arg("state"), py::arg("agv_action"), py::arg("picker_action"), py::arg("future"), py::arg("horizon_s"),

@@ -16,7 +16,7 @@ import copy
 
 import numpy as np
 
-from warehouse.envs.ptg.events import pick_factor
+from warehouse.envs.ptg.events import pick_factor, pick_time_is_random
 from warehouse.envs.ptg.params import IDLE_TICK_S
 from warehouse.heuristics.nearest import location_metres
 
@@ -35,7 +35,7 @@ def unsupported_reason(env) -> str | None:
 
 def pick_noise_kind(params) -> int:
     """PtgRolloutModel's ``pick_noise``: how events.py's ``pick_duration`` meets its draw (0: no draw)."""
-    if params.noise == "none" or params.noise_cv <= 0:
+    if not pick_time_is_random(params):
         return 0
     return 1 if params.noise == "normal" else 2
 

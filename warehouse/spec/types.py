@@ -190,7 +190,10 @@ UNIFORM_MAX_CV = 3.0 ** -0.5
 
 
 def noise_problem(distribution: str, cv: float) -> str | None:
-    """What is wrong with a time's noise (distribution, cv) that the schema cannot say, or None."""
+    """What is wrong with a time's noise (distribution, cv), or None. The schema also bounds a layout's cv at 0;
+    this says it again for values that do not come through the schema (env overrides)."""
+    if not cv >= 0:
+        return f"pick-time noise cv must be >= 0, got {cv}"
     if distribution == "uniform" and cv > UNIFORM_MAX_CV:
         return (f"uniform pick-time noise with cv {cv:g} would draw negative pick times: a uniform with its time as "
                 f"mean has cv at most 1/sqrt(3) = {UNIFORM_MAX_CV:.3f}; use lognormal for more spread")

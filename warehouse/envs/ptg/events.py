@@ -44,6 +44,10 @@ REWARD_RECEIVE = 0.1   # AGV, per item received
 REWARD_DELIVER = 0.1   # AGV, per order delivered
 
 
+def pick_time_is_random(p: PTGParams) -> bool:
+    """Does a pick's time carry noise (a draw from the generator per pick with a base time > 0)?"""
+    return p.noise != "none" and p.noise_cv > 0
+
 
 def pick_factor(p: PTGParams, rng: np.random.Generator) -> float:
     """One draw of a noisy pick's time over its base (``p.noise`` not none): normal 1 + cv z (the pick
@@ -57,6 +61,7 @@ def pick_factor(p: PTGParams, rng: np.random.Generator) -> float:
         return float(np.exp(np.sqrt(s2) * rng.standard_normal() - 0.5 * s2))
     half = cv * np.sqrt(3.0)  # uniform with the given cv
     return float(rng.uniform(1.0 - half, 1.0 + half))
+
 
 class PTGSim:
     """Mutable simulation state of one episode plus the event queue."""
@@ -243,7 +248,7 @@ class PTGSim:
     def pick_duration(self, units: int) -> float:
         p = self.p
         base = p.pick_s + p.pick_unit_s * max(units - 1, 0)
-        if p.noise == "none" or p.noise_cv <= 0 or base <= 0:
+        if not pick_time_is_random(p) or base <= 0:
             return base
         factor = pick_factor(p, self.rng)
         return max(0.0, base * factor) if p.noise == "normal" else base * factor

@@ -86,8 +86,6 @@ def params_from_layout(layout: CompiledLayout, **overrides) -> PTGParams:
                          f"{values['n_agvs']} AGVs and {values['n_pickers']} pickers")
     if values["noise"] not in ("none", "normal", "lognormal", "uniform"):
         raise ValueError(f"unknown pick-time noise {values['noise']!r}")
-    if not values["noise_cv"] >= 0:
-        raise ValueError(f"pick-time noise cv must be >= 0, got {values['noise_cv']}")
     problem = noise_problem(values["noise"], values["noise_cv"])
     if problem:   # the layout's own noise passed the spec's check; this is an override's
         raise ValueError(problem)
