@@ -10,13 +10,20 @@ observations) and the native try (``warehouse.heuristics.rollout_native``). The 
 timed twice: with the snapshot of the env's state that it starts from (taken once per decision
 by the planner, so this overstates its cost) and alone. Medians and their ratios to the Python
 try without observations are printed, and every kind must end with the same lines and clock.
+
+Then ``--draws`` tries of one move against as many draws of the future orders, as the honest planner
+makes them at each decision: in one C++ call (``play_many``) on one thread and on every core, against
+the same tries one call each; per try, all ending the same.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import time
+
+import numpy as np
 
 from warehouse.compile import load_layout
 from warehouse.envs.ptg.env import PTGEnv
@@ -34,6 +41,7 @@ def main() -> int:
     p.add_argument("--horizon-s", type=float, default=300.0)
     p.add_argument("--steps-in", type=int, default=100, help="env steps of CN before the tries start")
     p.add_argument("--repeats", type=int, default=40)
+    p.add_argument("--draws", type=int, default=16, help="draws of the future orders for the play_many part")
     p.add_argument("--out", default=None)
     args = p.parse_args()
     env, cn = PTGEnv(load_layout(args.layout)), CoordinatedNearest()
@@ -75,9 +83,37 @@ def main() -> int:
         *record.header(f"{args.layout}, a {args.horizon_s:g} s try after {args.steps_in} CN steps, "
                        f"{args.repeats} of each kind in rotation; medians; ratio = python / kind"),
         *(f"{k:<20} {med[k]:9.3f} ms   ratio {med[KINDS[1]] / med[k]:6.2f}" for k in KINDS),
-        f"every try picked {lines:g} lines and ended at {-neg_t:.6f} s", ""])
+        f"every try picked {lines:g} lines and ended at {-neg_t:.6f} s", "", *many_tries(env, native, move, args)])
     record.emit(text, args.out)
     return 0
+
+
+def many_tries(env: PTGEnv, native: NativeTries, move: dict, args) -> list[str]:
+    """One decision's tries of ``move`` against ``--draws`` draws of the future orders, three ways."""
+    rng = np.random.default_rng(3)
+    left = env.sim.n_orders - env.sim.next_order
+    futures = [env.sampler.sample_given_flat(env.item_weights, left, rng) for _ in range(args.draws)]
+    snapshot = native.snapshot(env, future_lines=max(len(f[1]) for f in futures))
+    cores = os.cpu_count() or 1
+    kinds = {"one call per try": lambda: np.array([native.play(snapshot, move, f, args.horizon_s) for f in futures]),
+             "play_many, 1 thread": lambda: native.play_many(snapshot, move, futures, args.horizon_s, 1),
+             f"play_many, {cores} threads": lambda: native.play_many(snapshot, move, futures, args.horizon_s, 0)}
+    names = list(kinds)
+    times: dict[str, list[float]] = {k: [] for k in names}
+    ends = set()
+    for r in range(args.repeats):
+        for i in range(len(names)):
+            name = names[(i + r) % len(names)]
+            start = time.perf_counter()
+            ends.add(kinds[name]().tobytes())
+            times[name].append(time.perf_counter() - start)
+    if len(ends) != 1:
+        raise SystemExit("play_many ended its tries differently from one call per try")
+    med = {k: 1000 * statistics.median(v) / args.draws for k, v in times.items()}
+    return [f"{args.draws} tries of one move against {args.draws} draws of the {left} future orders; per try, "
+            f"medians; ratio = one call per try / kind",
+            *(f"{k:<20} {med[k]:9.3f} ms   ratio {med[names[0]] / med[k]:6.2f}" for k in names),
+            "every way ended every try the same", ""]
 
 
 if __name__ == "__main__":

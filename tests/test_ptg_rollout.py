@@ -126,7 +126,8 @@ def test_the_trace_names_cn_move_the_moves_tried_and_the_move_kept():
 def test_resampled_copies_play_fresh_future_orders_and_keep_the_taken_ones():
     env = PTGEnv(load_layout(TINY))
     batch = env.reset(seed=2)
-    planner = RolloutCN(candidates=3, horizon_s=60.0, future_orders="resampled", future_samples=3)
+    # the Python copies' form of the futures: lists of orders (the C++ tries take the same draws as flat arrays)
+    planner = RolloutCN(candidates=3, horizon_s=60.0, future_orders="resampled", future_samples=3, engine="python")
     planner.reset(env, 2)
     cn = CoordinatedNearest()
     cn.reset(env, 2)
@@ -161,7 +162,7 @@ def test_resampled_futures_keep_the_episodes_storage_assignment():
     env.reset(seed=4)
     weights = env.item_weights
     assert weights is not None
-    planner = RolloutCN(future_orders="resampled", future_samples=2)
+    planner = RolloutCN(future_orders="resampled", future_samples=2, engine="python")
     planner.reset(env, 4)
     env.sim.next_order = 1   # as if one order were taken
     drawn = np.concatenate([o for locs, _ in planner._draw_futures() for o in locs]) - env.layout.n_delivery

@@ -102,26 +102,27 @@ def test_native_tries_end_as_the_python_copies_do(name):
         assert differed > 0   # the trial moves mattered: the tries are not all one copy
 
 
+def planner_episode(env: PTGEnv, planner: RolloutCN, seed: int) -> tuple[np.ndarray, dict, int]:
+    """One episode of ``planner``: its joint moves, the episode's summary and its try count."""
+    batch = env.reset(seed=seed)
+    planner.reset(env, seed)
+    assert (planner._native is None) == (planner.engine == "python")
+    moves = []
+    while not batch.done:
+        actions = planner.act(batch.obs, batch.mask)
+        moves.append(np.concatenate([actions["agv"], actions["picker"]]))
+        batch = env.step(actions)
+    return np.stack(moves), env.episode_summary(), planner.tries
+
+
 @pytest.mark.parametrize("options", [{}, {"horizon_s": 60.0, "candidates": 2},
                                      {"horizon_s": 60.0, "future_orders": "resampled", "future_samples": 3,
                                       "depart_z": 1.0},
                                      {"future_orders": "none"}])
 @pytest.mark.parametrize("name", ["tiny", "aisles", "lognormal", "tiny, replenished+noise"])
 def test_native_and_python_planners_make_the_same_moves(name, options):
-    runs = []
-    for engine in ("python", "auto"):
-        env = ENVS[name]()
-        planner = RolloutCN(engine=engine, **options)
-        batch = env.reset(seed=2)
-        planner.reset(env, 2)
-        assert (planner._native is None) == (engine == "python")
-        moves = []
-        while not batch.done:
-            actions = planner.act(batch.obs, batch.mask)
-            moves.append(np.concatenate([actions["agv"], actions["picker"]]))
-            batch = env.step(actions)
-        runs.append((np.stack(moves), env.episode_summary(), planner.tries))
-    (moves_py, summary_py, tries_py), (moves_native, summary_native, tries_native) = runs
+    (moves_py, summary_py, tries_py), (moves_native, summary_native, tries_native) = (
+        planner_episode(ENVS[name](), RolloutCN(engine=engine, **options), 2) for engine in ("python", "auto"))
     assert np.array_equal(moves_py, moves_native)
     assert summary_py == summary_native
     assert tries_py == tries_native > 0
@@ -226,3 +227,47 @@ def test_bad_tries_are_refused_with_what_is_wrong():
     other.reset(seed=0)
     with pytest.raises(ValueError, match="the same layout"):
         native.snapshot(other)
+
+
+@pytest.mark.parametrize("name", ["small", "normal", "aisles", "replenished"])
+def test_tries_against_many_futures_are_the_single_tries(name):
+    """play_many (one C++ call, its tries shared among threads) ends every try as play does, for any thread
+    count; with replenishment it plays them one by one, each from its own copy of the generator."""
+    env = ENVS[name]()
+    cn = RolloutCN(candidates=1)
+    batch = env.reset(seed=4)
+    cn.reset(env, 4)
+    native = NativeTries(env, cn.weight)
+    rng = np.random.default_rng(8)
+    checked = mattered = 0
+    while not batch.done and checked < 6:
+        actions = cn.act(batch.obs, batch.mask)
+        left = env.sim.n_orders - env.sim.next_order
+        if env.steps % 5 == 0 and left > 0:
+            draws = [env.sampler.sample_given_flat(env.item_weights, left, rng) for _ in range(5)]
+            futures = [None, *draws, future_orders([], [])]
+            lines = max([sum(map(len, env.sim.orders_locs[env.sim.next_order:]))] + [len(f[1]) for f in draws])
+            snap = native.snapshot(env, future_lines=lines)
+            one_by_one = np.array([native.play(snap, actions, f, 400.0) for f in futures])
+            for threads in (1, 2, 0):
+                assert np.array_equal(native.play_many(snap, actions, futures, 400.0, threads), one_by_one)
+            mattered += len({tuple(r) for r in one_by_one}) > 1
+            checked += 1
+        batch = env.step(actions)
+    assert checked == 6 and mattered > 0   # the futures changed some tries: they are not all one copy
+
+
+def test_planner_threads_do_not_change_its_moves():
+    runs = [planner_episode(ENVS["aisles"](), RolloutCN(horizon_s=60.0, candidates=2, future_orders="resampled",
+                                                        future_samples=6, depart_z=1.0, threads=threads), 5)
+            for threads in (1, 2)]
+    assert np.array_equal(runs[0][0], runs[1][0]) and runs[0][1:] == runs[1][1:] and runs[0][2] > 0
+    with pytest.raises(ValueError, match="threads .* must be >= 0, got -1"):
+        RolloutCN(threads=-1)
+
+
+def test_many_tries_refuse_a_malformed_future():
+    env, native, actions = first_decision(PTGEnv(load_layout(TINY)))
+    snap = native.snapshot(env)
+    with pytest.raises(ValueError, match="each future must be \\(offsets, locations, units\\) or None"):
+        native.play_many(snap, actions, [None, (np.zeros(1, np.int64), np.zeros(0, np.int32))], 60.0)

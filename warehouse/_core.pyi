@@ -5,6 +5,8 @@ dtype, shape or an out-of-range id raises ``ValueError`` naming the argument. Th
 release the GIL.
 """
 
+from typing import Any
+
 import numpy as np
 import numpy.typing as npt
 
@@ -78,3 +80,17 @@ class PtgRolloutModel:
         """Copy ``state``, replace its untaken orders with ``future`` (offsets, locations, units) unless None,
         step the joint action, play CN for ``horizon_s`` seconds (< 0: to the end); (lines, clock s, steps).
         Releases the GIL."""
+    def play_many(self, state: PtgRolloutState, agv_action: list[int], picker_action: list[int],
+                  futures: list[tuple | None], horizon_s: float, threads: int = 1) -> npt.NDArray[np.float64]:
+        """``play`` of one joint action against each future, shared among up to ``threads`` threads (0: all);
+        [len(futures), 2] of (lines, clock s), the same for any thread count. Not with replenishment."""
+
+def choose_without_replacement(bit_generator: Any, population: int, size: int,
+                               p: npt.NDArray[np.float64] | None = None) -> npt.NDArray[np.int64]:
+    """numpy's ``Generator.choice(population, size, replace=False, p=p)`` made on ``bit_generator``
+    (a numpy BitGenerator): the same numbers, the generator left in the same state."""
+
+def draw_order_locations(bit_generator: Any, counts: npt.NDArray[np.int64], weights: npt.NDArray[np.float64] | None,
+                         n_items: int, offset: int) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int32]]:
+    """For each order in turn ``counts[i]`` distinct items as numpy's choice(replace=False) draws them, sorted,
+    plus ``offset``: (offsets, locations), order i holding ``locations[offsets[i]:offsets[i + 1]]``."""

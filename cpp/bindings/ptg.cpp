@@ -94,7 +94,7 @@ private:
 }  // namespace
 
 void bind_ptg(py::module_& m) {
-    py::class_<PtgModel>(m, "PtgRolloutModel",
+    auto rollout_model = py::class_<PtgModel>(m, "PtgRolloutModel",
                          "A PTG layout's distances and the workers' times, for native rollout tries")
         .def(py::init([](int V, int P, int n_delivery, py::array_t<double, py::array::c_style | py::array::forcecast> from,
                          double agv_speed, double picker_speed, double pick_s, double pick_unit_s, double depot_s,
@@ -168,6 +168,39 @@ void bind_ptg(py::module_& m) {
             "joint action, play CN for horizon_s seconds (< 0: to the end). draws: None (the snapshot's pick_factors "
             "serve) or an object with pick_factor() and random(), asked for each draw in turn (needed with "
             "replenishment). Returns (lines picked, clock s, steps).");
+    rollout_model.def(
+        "play_many",
+        [](const PtgModel& model, const PtgState& state, const std::vector<std::int64_t>& agv_action,
+           const std::vector<std::int64_t>& picker_action, const py::list& futures, double horizon_s, int threads) {
+            std::vector<warehouse::PtgFuture> parts(futures.size());
+            for (std::size_t i = 0; i < parts.size(); ++i) {
+                py::object f = futures[i];
+                if (f.is_none()) continue;
+                auto t = f.cast<py::tuple>();
+                if (t.size() != 3) throw py::value_error("play_many: each future must be (offsets, locations, units) or None");
+                parts[i].real = false;
+                parts[i].offsets = t[0].cast<std::vector<std::int64_t>>();
+                parts[i].locs = t[1].cast<std::vector<int>>();
+                parts[i].units = t[2].cast<std::vector<int>>();
+            }
+            std::vector<warehouse::PtgTryResult> r;
+            {
+                py::gil_scoped_release release;
+                r = warehouse::ptg_rollout_tries(model, state, agv_action, picker_action, parts, horizon_s, threads);
+            }
+            py::array_t<double> out({static_cast<py::ssize_t>(r.size()), static_cast<py::ssize_t>(2)});
+            auto o = out.mutable_unchecked<2>();
+            for (std::size_t i = 0; i < r.size(); ++i) {
+                o(static_cast<py::ssize_t>(i), 0) = static_cast<double>(r[i].lines_done);
+                o(static_cast<py::ssize_t>(i), 1) = r[i].t;
+            }
+            return out;
+        },
+        py::arg("state"), py::arg("agv_action"), py::arg("picker_action"), py::arg("futures"), py::arg("horizon_s"),
+        py::arg("threads") = 1,
+        "play() of one joint action against each of futures (each None or (offsets, locations, units)), shared "
+        "among up to threads threads (0: all); the same results for any thread count. Not with replenishment "
+        "(its draws come from Python one at a time). Returns [len(futures), 2]: lines picked, clock s.");
     py::class_<PtgState>(m, "PtgRolloutState", "A running PTG episode's state, as native rollout tries start from it")
         .def_readonly("t", &PtgState::t)
         .def_readonly("lines_done", &PtgState::lines_done)

@@ -25,7 +25,10 @@ copies are played there (``warehouse.heuristics.rollout_native``; random pick ti
 replenishment included, drawn from copies of the env's own generator), with the same lines and
 clock as the Python copies to the bit, about 10-30x faster per try
 (``benchmarks/results/ptg_rollout_try.txt``); ``engine="python"`` plays them in Python,
-``engine="native"`` refuses to fall back to Python when the extension is missing.
+``engine="native"`` refuses to fall back to Python when the extension is missing. ``threads``
+shares the C++ tries of each tried move (one per draw of the future orders) among that many
+threads (0: all the hardware's); the planner makes the same moves for any count. It stays 1 by
+default, as a sweep already runs one episode per core.
 """
 
 from __future__ import annotations
@@ -42,7 +45,7 @@ class RolloutCN:
 
     def __init__(self, candidates: int = 3, weight: float = 2.0, horizon_s: float | None = None,
                  future_orders: str = "known", future_samples: int = 1, depart_z: float = 0.0,
-                 engine: str = "auto") -> None:
+                 engine: str = "auto", threads: int = 1) -> None:
         if engine not in self.ENGINES:
             raise ValueError(f"engine must be one of {', '.join(self.ENGINES)}, got {engine!r}")
         if int(future_samples) < 1:
@@ -57,6 +60,8 @@ class RolloutCN:
         if depart_z and (future_orders != "resampled" or int(future_samples) < 2):
             raise ValueError("depart_z weighs a move's gain against the spread of the draws: it needs "
                              "future_orders=resampled and future_samples >= 2")
+        if int(threads) < 0:
+            raise ValueError(f"threads (C++ threads that share one decision's tries; 0 = all) must be >= 0, got {threads}")
         if int(candidates) < 1:
             raise ValueError(f"candidates (locations tried per deciding agent) must be >= 1, got {candidates}")
         if horizon_s is not None and not horizon_s > 0:
@@ -65,9 +70,9 @@ class RolloutCN:
         self.future_orders, self.future_samples = future_orders, int(future_samples)
         self.depart_z = float(depart_z)
         self.engine, self.weight = engine, float(weight)
+        self.threads = int(threads)   # the tries of one move against every draw share them; same moves for any count
         self._native: NativeTries | None = None   # set at reset when the copies are played in C++
         self._snapshot = None                      # this decision's state, for its native tries
-        self._native_futures: list = [None]
         self._rng: np.random.Generator | None = None   # draws the resampled future orders
         self._futures: list = [None]   # per decision: the future orders each try plays (None = the real ones)
         self.base = CoordinatedNearest(weight)      # chooses on the real env
@@ -142,12 +147,10 @@ class RolloutCN:
         if self._native is None:
             return np.array([self._play_copy(actions, future) for future in self._futures])
         if self._snapshot is None:
-            self._native_futures = [None if f is None else native_future(*f) for f in self._futures]
-            lines = None if None in self._native_futures else max(len(f[1]) for f in self._native_futures)
+            lines = None if None in self._futures else max(len(f[1]) for f in self._futures)
             self._snapshot = self._native.snapshot(self.env, future_lines=lines)
-        self.tries += len(self._native_futures)
-        return np.array([self._native.play(self._snapshot, actions, future, self.horizon_s)
-                         for future in self._native_futures])
+        self.tries += len(self._futures)
+        return self._native.play_many(self._snapshot, actions, self._futures, self.horizon_s, self.threads)
 
     def _better(self, trial: np.ndarray, best: np.ndarray) -> bool:
         """Is the tried move's outcome better than the kept one's? By the mean over draws: more lines, then
@@ -173,18 +176,21 @@ class RolloutCN:
 
     def _draw_futures(self) -> list:
         """This decision's future orders, one entry per copy of each try: [None] (the real ones) when known or
-        when every order is taken, [([], [])] (none) for an empty queue, else ``future_samples`` fresh draws.
+        when every order is taken, an empty queue for "none", else ``future_samples`` fresh draws. In the form
+        the tries take: (locations, units) lists for the Python copies, flat arrays for the C++ tries.
 
         Each draw uses the episode's own pick probability per item location (``PTGEnv.item_weights``):
         with ranked popularity the planner knows where the popular items are stored, as the warehouse
         does, and redraws only which orders come."""
+        native = self._native is not None
         if self.future_orders == "none":
-            return [([], [])]
+            return [native_future([], [])] if native else [([], [])]
         env = self.env
         left = env.sim.n_orders - env.sim.next_order
         if self.future_orders == "known" or left <= 0:
             return [None]
-        return [env.sampler.sample_given(env.item_weights, left, self._rng) for _ in range(self.future_samples)]
+        draw = env.sampler.sample_given_flat if native else env.sampler.sample_given
+        return [draw(env.item_weights, left, self._rng) for _ in range(self.future_samples)]
 
     @staticmethod
     def _replace_future(sim, locs: list, units: list) -> None:

@@ -159,3 +159,16 @@ class NativeTries:
                                       np.asarray(actions["picker"], np.int64), future,
                                       -1.0 if horizon_s is None else float(horizon_s), draws)
         return float(lines), -float(t)
+
+    def play_many(self, snapshot: Snapshot, actions: dict[str, np.ndarray], futures: list,
+                  horizon_s: float | None, threads: int = 1) -> np.ndarray:
+        """[len(futures), 2]: ``play`` of one joint action against each future, as (lines picked, -seconds).
+        Without replenishment the tries run in one C++ call, shared among up to ``threads`` threads (0: all
+        the hardware's; the results do not depend on it); with it each try draws from Python, one by one."""
+        if snapshot.rng is not None:
+            return np.array([self.play(snapshot, actions, future, horizon_s) for future in futures])
+        out = self.model.play_many(snapshot.core, np.asarray(actions["agv"], np.int64),
+                                   np.asarray(actions["picker"], np.int64), list(futures),
+                                   -1.0 if horizon_s is None else float(horizon_s), int(threads))
+        out[:, 1] *= -1.0
+        return out

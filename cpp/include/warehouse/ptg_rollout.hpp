@@ -112,4 +112,20 @@ PtgTryResult ptg_rollout_try(const PtgModel& model, const PtgState& start, const
                              const std::vector<int>* future_locs, const std::vector<int>* future_units,
                              double horizon_s, PtgDraws* draws = nullptr);
 
+// One decision's draws of the future orders, as ptg_rollout_try takes them; `real` plays the episode's own.
+struct PtgFuture {
+    bool real = true;
+    std::vector<std::int64_t> offsets;
+    std::vector<int> locs, units;
+};
+
+// ptg_rollout_try of one joint action against each future, the tries shared among up to `threads` threads
+// (0: all hardware threads; one when the work is too small to split). Each try is independent and reads
+// only `model` and `start`, so the results are the same for any thread count. Only for tries whose draws
+// come from the snapshot (no replenishment).
+std::vector<PtgTryResult> ptg_rollout_tries(const PtgModel& model, const PtgState& start,
+                                            const std::vector<std::int64_t>& agv_action,
+                                            const std::vector<std::int64_t>& picker_action,
+                                            const std::vector<PtgFuture>& futures, double horizon_s, int threads);
+
 }  // namespace warehouse
