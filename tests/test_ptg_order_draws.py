@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import warehouse._core as core   # built with the package: a missing extension fails here, not skips
 import warehouse.envs.ptg.order_draws as order_draws
 import warehouse.envs.ptg.orders as orders
 from warehouse.compile import load_layout
@@ -12,7 +13,6 @@ from warehouse.envs.ptg.env import PTGEnv
 from warehouse.envs.ptg.orders import OrderSampler, draw_counts
 from warehouse.envs.ptg.testing import aisle_ascii, ptg_from_ascii
 
-core = pytest.importorskip("warehouse._core")
 LAY = ptg_from_ascii(aisle_ascii(4, 10), n_agvs=2, n_pickers=1, levels=2)
 
 # (population, size): Floyd's set with and without collisions, a whole population, numpy's other branch
