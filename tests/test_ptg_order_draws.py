@@ -51,6 +51,10 @@ def test_cpp_choice_refuses_what_numpy_refuses():
         core.choose_without_replacement(bits, 4, 3, np.array([0.5, 0.5, 0.0, 0.0]))
     with pytest.raises(ValueError, match="one probability per item: 4 of them, got 3"):
         core.choose_without_replacement(bits, 4, 2, np.full(3, 1 / 3))
+    with pytest.raises(ValueError, match="probabilities must be finite and >= 0"):
+        core.choose_without_replacement(bits, 3, 1, np.array([0.5, np.nan, 0.5]))
+    with pytest.raises(ValueError, match="probabilities must be finite and >= 0"):
+        core.choose_without_replacement(bits, 3, 1, np.array([1.5, -0.5, 0.0]))
     with pytest.raises(TypeError, match="expected a numpy BitGenerator"):
         core.choose_without_replacement(np.random.default_rng(0), 4, 2)
 

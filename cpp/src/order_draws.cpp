@@ -2,6 +2,7 @@
 #include "warehouse/order_draws.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 #include <unordered_set>
@@ -74,6 +75,8 @@ void choose_weighted(BitGen& bits, const double* p, std::int64_t population, std
     check_sizes("choose_weighted", population, size);
     const auto n = static_cast<std::size_t>(population);
     std::vector<double> left(p, p + n), cdf(n), x;
+    if (!std::all_of(p, p + n, [](double w) { return std::isfinite(w) && w >= 0.0; }))
+        throw std::invalid_argument("choose_weighted: probabilities must be finite and >= 0");
     if (std::count_if(p, p + n, [](double w) { return w > 0.0; }) < size)
         throw std::invalid_argument("choose_weighted: fewer items with probability > 0 than asked for");
     std::vector<char> taken(n, 0);

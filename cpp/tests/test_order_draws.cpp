@@ -86,6 +86,8 @@ int main() {
         }
         std::vector<std::int64_t> five(5);
         CHECK(check::rejects([&] { warehouse::choose_weighted(b, p.data(), 7, 5, five.data()); }));
+        const std::vector<double> negative = {0.6, -0.1, 0.5};
+        CHECK(check::rejects([&] { warehouse::choose_weighted(b, negative.data(), 3, 1, five.data()); }));
     }
     {   // orders: their own sizes, sorted, distinct, shifted past the delivery locations
         Scripted s;
