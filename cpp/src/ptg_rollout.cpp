@@ -109,14 +109,13 @@ public:
         bool walk_ready = false;
         for (int v = 0; v < V; ++v) {
             const std::uint8_t* row = &s_.agv_mask[static_cast<std::size_t>(v) * (L + 1) + 1];
-            bool any = false, items = false;
-            for (int l = 0; l < L; ++l) {
-                if (row[l]) {
-                    any = true;
-                    if (l >= nd) items = true;
-                }
-            }
-            if (!any) continue;
+            // Does the AGV choose, and among items? Two OR-reductions vectorise; a byte-by-byte scan setting two flags
+            // took two thirds of a try (every AGV's row is scanned at every step, busy ones' all zero).
+            std::uint8_t delivery_bits = 0, item_bits = 0;
+            for (int l = 0; l < nd; ++l) delivery_bits |= row[l];
+            for (int l = nd; l < L; ++l) item_bits |= row[l];
+            const bool items = item_bits != 0;
+            if (!items && delivery_bits == 0) continue;
             const double* d = &m_.from[static_cast<std::size_t>(s_.cur[v]) * L];
             if (items && !walk_ready) {
                 picker_walk();
@@ -125,7 +124,7 @@ public:
             int best = -1;
             double best_score = kInf;
             for (int l = 0; l < L; ++l) {   // np.argmin of np.where(valid, score, inf): the first minimum
-                const double score = !row[l] ? kInf : items ? d[l] + m_.cn_weight * walk_[l] : d[l];
+                const double score = !row[l] ? kInf : items ? d[l] + m_.cn_weight * walk(l) : d[l];
                 if (best < 0 || score < best_score) {
                     best = l;
                     best_score = score;
@@ -363,24 +362,40 @@ private:
         }
     }
 
-    // CoordinatedNearest.picker_walk: metres from each location to the nearest picker (target, else where it stands)
+    // CoordinatedNearest.picker_walk: metres from each location to the nearest picker (target, else where it
+    // stands). Only the locations an AGV may choose are scored, a handful of the L, so the pickers' locations are
+    // noted here and walk(l) takes the minimum at l alone (the whole row every step took a quarter of a try).
     void picker_walk() {
-        const int V = m_.V, L = m_.L;
-        walk_.assign(L, kInf);
-        for (int p = 0; p < m_.P; ++p) {
-            const int at = s_.tgt[V + p] >= 0 ? s_.tgt[V + p] : s_.cur[V + p];
-            const double* d = &m_.from[static_cast<std::size_t>(at) * L];
-            for (int l = 0; l < L; ++l) walk_[l] = std::min(walk_[l], d[l]);
-        }
+        const int V = m_.V;
+        walk_at_.resize(m_.P);
+        for (int p = 0; p < m_.P; ++p) walk_at_[p] = s_.tgt[V + p] >= 0 ? s_.tgt[V + p] : s_.cur[V + p];
+    }
+
+    double walk(int l) const {
+        double w = kInf;   // numpy's minimum over the pickers, in their order (a minimum is exact in any order)
+        for (int at : walk_at_) w = std::min(w, m_.from[static_cast<std::size_t>(at) * m_.L + l]);
+        return w;
     }
 
     // CoordinatedNearest.agv_there: when an AGV headed to each location is there (now, where none is headed)
     void agv_there() {
-        const int L = m_.L;
-        there_.assign(L, kInf);
-        for (int v = 0; v < m_.V; ++v)
-            if (s_.tgt[v] >= 0) there_[s_.tgt[v]] = std::min(there_[s_.tgt[v]], std::max(s_.agv_arrive_t[v], s_.t));
-        for (int l = 0; l < L; ++l)
+        // Python: inf everywhere, the earliest arrival where AGVs are headed, then now wherever it is not finite.
+        // Only the headed-to locations can hold anything but now, so only they are touched after the fill (a
+        // pass over every location testing isfinite took an eighth of a try).
+        there_.assign(m_.L, s_.t);
+        headed_.clear();
+        for (int v = 0; v < m_.V; ++v) {
+            const int l = s_.tgt[v];
+            if (l < 0) continue;
+            const double at = std::max(s_.agv_arrive_t[v], s_.t);
+            if (std::find(headed_.begin(), headed_.end(), l) == headed_.end()) {
+                headed_.push_back(l);
+                there_[l] = at;
+            } else {
+                there_[l] = std::min(there_[l], at);
+            }
+        }
+        for (int l : headed_)
             if (!std::isfinite(there_[l])) there_[l] = s_.t;
     }
 
@@ -388,7 +403,9 @@ private:
     PtgState s_;
     PtgDraws* draws_;
     bool fresh_ = false;
-    std::vector<double> walk_, there_;
+    std::vector<double> there_;
+    std::vector<int> headed_;   // agv_there's locations that some AGV is headed to
+    std::vector<int> walk_at_;  // where each picker stands or heads, for walk()
     std::vector<std::uint8_t> taken_;
 };
 
