@@ -179,34 +179,30 @@ class OrderSampler:
         """``n_orders`` orders drawn with the item probabilities ``weights`` (from ``item_weights``).
         A planner that redraws an episode's future orders keeps the episode's own weights: where the
         popular items are stored is a fact of the warehouse, not of the future."""
-        counts = draw_counts(self.lines, n_orders, rng, self.max_lines)
-        if self._units_fixed and native_draws_agree():
-            offsets, locs = draw_locations(rng, counts, weights, self.layout.n_items, self.layout.n_delivery)
+        if self._drawn_in_cpp():
+            offsets, locs, units = self.sample_given_flat(weights, n_orders, rng)
             cut = offsets[1:-1]
-            return np.split(locs, cut), np.split(self._fixed_units(locs.size), cut)
-        return self._draw_orders(counts, weights, rng)
+            return np.split(locs, cut), np.split(units, cut)
+        return self._draw_orders(draw_counts(self.lines, n_orders, rng, self.max_lines), weights, rng)
 
     def sample_given_flat(self, weights: np.ndarray | None, n_orders: int,
                           rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``sample_given``'s draw, the same numbers, as flat arrays (offsets, locations, units): order i
         holds ``locations[offsets[i]:offsets[i + 1]]``. The rollout planner's C++ tries take this form."""
         counts = draw_counts(self.lines, n_orders, rng, self.max_lines)
-        if self._units_fixed and native_draws_agree():
+        if self._drawn_in_cpp():
             offsets, locs = draw_locations(rng, counts, weights, self.layout.n_items, self.layout.n_delivery)
-            return offsets, locs, self._fixed_units(locs.size)
+            return offsets, locs, draw_counts(self.units, locs.size, None, self.max_units).astype(np.int32)
         locs, units = self._draw_orders(counts, weights, rng)
         offsets = np.zeros(len(locs) + 1, np.int64)
         np.cumsum(counts, out=offsets[1:])
         flat = (np.concatenate(locs), np.concatenate(units)) if locs else (np.zeros(0, np.int32),) * 2
         return offsets, *flat
 
-    @property
-    def _units_fixed(self) -> bool:
-        """Do units per line need no draw? Then an order's draws are its locations alone, which C++ can make."""
-        return self.units["distribution"] == "fixed"
-
-    def _fixed_units(self, n_lines: int) -> np.ndarray:
-        return draw_counts(self.units, n_lines, None, self.max_units).astype(np.int32)
+    def _drawn_in_cpp(self) -> bool:
+        """Are the orders' locations drawn in C++? When units per line need no draw (an order's draws are then its
+        locations alone) and the C++ draws agree with this numpy's."""
+        return self.units["distribution"] == "fixed" and native_draws_agree()
 
     def _draw_orders(self, counts: np.ndarray, weights: np.ndarray | None,
                      rng: np.random.Generator) -> tuple[list[np.ndarray], list[np.ndarray]]:
