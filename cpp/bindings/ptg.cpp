@@ -25,6 +25,15 @@ std::vector<T> field(const py::dict& d, const char* name) {
     return std::vector<T>(a.data(), a.data() + a.size());
 }
 
+// Any numeric array or sequence as a vector of T, through one buffer copy: pybind11's list caster would make a
+// Python object of every element (a third of a try's time went there for a future's orders).
+template <class T>
+std::vector<T> vector_of(const py::handle& obj, const char* what) {
+    auto a = py::array_t<T, py::array::c_style | py::array::forcecast>::ensure(obj);
+    if (!a) throw py::value_error(std::string("ptg rollout: ") + what + " is not a numeric array");
+    return std::vector<T>(a.data(), a.data() + a.size());
+}
+
 template <class T>
 T scalar(const py::dict& d, const char* name) {
     if (!d.contains(name)) throw py::value_error(std::string("ptg rollout state: missing field ") + name);
@@ -142,9 +151,9 @@ void bind_ptg(py::module_& m) {
                     auto parts = future.cast<py::tuple>();
                     if (parts.size() != 3)
                         throw py::value_error("play: future must be (offsets, locations, units) or None");
-                    offsets = parts[0].cast<std::vector<std::int64_t>>();
-                    locs = parts[1].cast<std::vector<int>>();
-                    units = parts[2].cast<std::vector<int>>();
+                    offsets = vector_of<std::int64_t>(parts[0], "future offsets");
+                    locs = vector_of<int>(parts[1], "future locations");
+                    units = vector_of<int>(parts[2], "future units");
                 }
                 // Draws that call Python keep the GIL; without them the try runs with it released. (Declared in
                 // this order, the GIL is taken back before the draws' Python objects are dropped.)
@@ -179,9 +188,9 @@ void bind_ptg(py::module_& m) {
                 auto t = f.cast<py::tuple>();
                 if (t.size() != 3) throw py::value_error("play_many: each future must be (offsets, locations, units) or None");
                 parts[i].real = false;
-                parts[i].offsets = t[0].cast<std::vector<std::int64_t>>();
-                parts[i].locs = t[1].cast<std::vector<int>>();
-                parts[i].units = t[2].cast<std::vector<int>>();
+                parts[i].offsets = vector_of<std::int64_t>(t[0], "future offsets");
+                parts[i].locs = vector_of<int>(t[1], "future locations");
+                parts[i].units = vector_of<int>(t[2], "future units");
             }
             std::vector<warehouse::PtgTryResult> r;
             {
