@@ -328,7 +328,8 @@ private:
     void pick_done(int p) {
         const int v = s_.pk_serving[p];
         const int loc = s_.tgt[m_.V + p];
-        s_.queues[loc].pop_front();
+        auto& q = s_.queues[loc];
+        q.erase(q.begin());   // the head leaves
         s_.lines_done += 1;
         if (m_.replenish_p > 0 && draws_->uniform() < m_.replenish_p) s_.loc_blocked_until[loc] = s_.t + m_.replenish_s;
         s_.agv_need[static_cast<std::size_t>(v) * m_.L + loc] = 0;

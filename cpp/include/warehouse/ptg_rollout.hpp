@@ -15,7 +15,6 @@
 #pragma once
 
 #include <cstdint>
-#include <deque>
 #include <memory>
 #include <vector>
 
@@ -74,7 +73,9 @@ struct PtgState {
     std::vector<double> agv_arrive_t;      // [V]
     std::vector<int> pk_state, pk_serving; // [P]
     std::vector<int> loc_agv_count, loc_picker;   // [L]
-    std::vector<std::deque<int>> queues;   // [L] AGVs at each item location, head first
+    // [L] AGVs at each item location, head first. Vectors, not deques: a try copies the state, and an empty
+    // deque allocates its first block, so L deques made L allocations per try; queues hold a few AGVs.
+    std::vector<std::vector<int>> queues;
     std::vector<double> loc_blocked_until; // [L] seconds at which each location's replenishment ends
     std::vector<std::uint8_t> agv_mask;    // [V * (L + 1)]
     std::vector<std::uint8_t> pk_row;      // [L + 1] the locations a free picker may choose
