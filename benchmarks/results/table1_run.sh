@@ -44,10 +44,10 @@ echo "table1: planner sweep exit $?"
 timeout -k 60 "${PLANNER_LIMIT:-150m}" $WAREHOUSE sweep --algos "rollout:candidates=5,horizon_s=150,future_orders=resampled,future_samples=16,depart_z=2" \
     --layouts ptg/small ptg/medium --seeds "$HEUR_SEEDS" --episodes "$HEUR_EPISODES" --workers "$WORKERS" --out "$OUT"
 echo "table1: stronger planner sweep exit $?"
-# Where its search saturates (32 draws; ptg_rollout_search.txt), on PTG Medium only: 40-55 s per episode with the C++
-# order draws, about 2 hours on 2 cores.
-timeout -k 60 "${PLANNER32_LIMIT:-170m}" $WAREHOUSE sweep --algos "rollout:candidates=5,horizon_s=150,future_orders=resampled,future_samples=32,depart_z=2" \
-    --layouts ptg/medium --seeds "$HEUR_SEEDS" --episodes "$HEUR_EPISODES" --workers "$WORKERS" --out "$OUT"
+# Where its search saturates (32 draws; ptg_rollout_search.txt), on PTG Small and Medium: with session 17's faster tries
+# 6-10 s (Small) and 15-20 s (Medium) per episode, about 20 and 45 minutes on 2 cores.
+timeout -k 60 "${PLANNER32_LIMIT:-120m}" $WAREHOUSE sweep --algos "rollout:candidates=5,horizon_s=150,future_orders=resampled,future_samples=32,depart_z=2" \
+    --layouts ptg/small ptg/medium --seeds "$HEUR_SEEDS" --episodes "$HEUR_EPISODES" --workers "$WORKERS" --out "$OUT"
 echo "table1: 32-draw planner sweep exit $?"
 fi
 # 2. learners
