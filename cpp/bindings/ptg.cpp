@@ -16,22 +16,33 @@ using warehouse::PtgState;
 
 namespace {
 
-// dict[name] as a vector of T (any numeric array or sequence, cast); a missing key names itself
+// Any numeric array or sequence as a vector of T, through one buffer copy (pybind11's list caster would make a
+// Python object of every element: a third of a try's time went there for a future's orders). `label` names it.
 template <class T>
-std::vector<T> field(const py::dict& d, const char* name) {
-    if (!d.contains(name)) throw py::value_error(std::string("ptg rollout state: missing field ") + name);
-    auto a = py::array_t<T, py::array::c_style | py::array::forcecast>::ensure(d[name]);
-    if (!a) throw py::value_error(std::string("ptg rollout state: field ") + name + " is not a numeric array");
+std::vector<T> vector_of(const py::handle& obj, const std::string& label) {
+    auto a = py::array_t<T, py::array::c_style | py::array::forcecast>::ensure(obj);
+    if (!a) throw py::value_error(label + " is not a numeric array");
     return std::vector<T>(a.data(), a.data() + a.size());
 }
 
-// Any numeric array or sequence as a vector of T, through one buffer copy: pybind11's list caster would make a
-// Python object of every element (a third of a try's time went there for a future's orders).
+// dict[name] as a vector of T; a missing key names itself
 template <class T>
-std::vector<T> vector_of(const py::handle& obj, const char* what) {
-    auto a = py::array_t<T, py::array::c_style | py::array::forcecast>::ensure(obj);
-    if (!a) throw py::value_error(std::string("ptg rollout: ") + what + " is not a numeric array");
-    return std::vector<T>(a.data(), a.data() + a.size());
+std::vector<T> field(const py::dict& d, const char* name) {
+    if (!d.contains(name)) throw py::value_error(std::string("ptg rollout state: missing field ") + name);
+    return vector_of<T>(d[name], std::string("ptg rollout state: field ") + name);
+}
+
+// A try's future orders: None (the episode's own) or (offsets, locations, units); `what` names it in the error.
+warehouse::PtgFuture future_of(const py::handle& future, const char* what) {
+    warehouse::PtgFuture f;
+    if (future.is_none()) return f;
+    auto parts = future.cast<py::tuple>();
+    if (parts.size() != 3) throw py::value_error(std::string(what) + " must be (offsets, locations, units) or None");
+    f.real = false;
+    f.offsets = vector_of<std::int64_t>(parts[0], "ptg rollout: future offsets");
+    f.locs = vector_of<int>(parts[1], "ptg rollout: future locations");
+    f.units = vector_of<int>(parts[2], "ptg rollout: future units");
+    return f;
 }
 
 template <class T>
@@ -144,17 +155,7 @@ void bind_ptg(py::module_& m) {
             "play",
             [](const PtgModel& model, const PtgState& state, const std::vector<std::int64_t>& agv_action,
                const std::vector<std::int64_t>& picker_action, py::object future, double horizon_s, py::object draws) {
-                std::vector<std::int64_t> offsets;
-                std::vector<int> locs, units;
-                const bool replace = !future.is_none();
-                if (replace) {
-                    auto parts = future.cast<py::tuple>();
-                    if (parts.size() != 3)
-                        throw py::value_error("play: future must be (offsets, locations, units) or None");
-                    offsets = vector_of<std::int64_t>(parts[0], "future offsets");
-                    locs = vector_of<int>(parts[1], "future locations");
-                    units = vector_of<int>(parts[2], "future units");
-                }
+                const warehouse::PtgFuture f = future_of(future, "play: future");
                 // Draws that call Python keep the GIL; without them the try runs with it released. (Declared in
                 // this order, the GIL is taken back before the draws' Python objects are dropped.)
                 std::optional<PyDraws> source;
@@ -165,8 +166,8 @@ void bind_ptg(py::module_& m) {
                     source.emplace(draws);
                 // std::invalid_argument reaches Python as ValueError
                 const auto r = warehouse::ptg_rollout_try(model, state, agv_action, picker_action,
-                                                          replace ? &offsets : nullptr, replace ? &locs : nullptr,
-                                                          replace ? &units : nullptr, horizon_s,
+                                                          f.real ? nullptr : &f.offsets, f.real ? nullptr : &f.locs,
+                                                          f.real ? nullptr : &f.units, horizon_s,
                                                           source ? &*source : nullptr);
                 release.reset();
                 return py::make_tuple(r.lines_done, r.t, r.steps);
@@ -181,17 +182,9 @@ void bind_ptg(py::module_& m) {
         "play_many",
         [](const PtgModel& model, const PtgState& state, const std::vector<std::int64_t>& agv_action,
            const std::vector<std::int64_t>& picker_action, const py::list& futures, double horizon_s, int threads) {
-            std::vector<warehouse::PtgFuture> parts(futures.size());
-            for (std::size_t i = 0; i < parts.size(); ++i) {
-                py::object f = futures[i];
-                if (f.is_none()) continue;
-                auto t = f.cast<py::tuple>();
-                if (t.size() != 3) throw py::value_error("play_many: each future must be (offsets, locations, units) or None");
-                parts[i].real = false;
-                parts[i].offsets = vector_of<std::int64_t>(t[0], "future offsets");
-                parts[i].locs = vector_of<int>(t[1], "future locations");
-                parts[i].units = vector_of<int>(t[2], "future units");
-            }
+            std::vector<warehouse::PtgFuture> parts;
+            parts.reserve(futures.size());
+            for (const py::handle f : futures) parts.push_back(future_of(f, "play_many: each future"));
             std::vector<warehouse::PtgTryResult> r;
             {
                 py::gil_scoped_release release;

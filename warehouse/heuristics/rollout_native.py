@@ -17,6 +17,7 @@ import copy
 import numpy as np
 
 from warehouse.envs.ptg.events import pick_factor, pick_time_is_random
+from warehouse.envs.ptg.orders import flatten_orders
 from warehouse.envs.ptg.params import IDLE_TICK_S
 from warehouse.heuristics.nearest import location_metres
 
@@ -54,17 +55,8 @@ def pick_factors(params, rng: np.random.Generator, n: int) -> np.ndarray:
     return rng.uniform(1.0 - half, 1.0 + half, n)
 
 
-def _csr(parts: list) -> tuple[np.ndarray, np.ndarray]:
-    offsets = np.zeros(len(parts) + 1, np.int64)
-    np.cumsum([len(x) for x in parts], out=offsets[1:])
-    flat = np.concatenate(parts).astype(np.int32) if parts else np.zeros(0, np.int32)
-    return offsets, flat
-
-
-def future_orders(locs: list, units: list) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A draw of future orders (``OrderSampler.sample_given``'s lists) as (offsets, locations, units)."""
-    offsets, flat_locs = _csr(list(locs))
-    return offsets, flat_locs, _csr(list(units))[1]
+# A draw of future orders (``OrderSampler.sample_given``'s lists) in the form the tries take: (offsets, locations, units).
+future_orders = flatten_orders
 
 
 class TryDraws:
@@ -122,7 +114,7 @@ class NativeTries:
             raise ValueError("snapshot() takes the env these tries were built for (the same layout)")
         sim = env.sim
         heap = sim.heap
-        order_offsets, order_locs = _csr(list(sim.orders_locs))
+        order_offsets, order_locs, order_units = flatten_orders(sim.orders_locs, sim.orders_units)
         queue_offsets = np.zeros(sim.L + 1, np.int64)
         agents = []
         for loc in sorted(sim.queues):
@@ -134,7 +126,7 @@ class NativeTries:
             "t": float(sim.t), "seq": int(sim.seq), "steps": int(env.steps),
             "heap_t": np.array([e[0] for e in heap], np.float64), "heap_seq": np.array([e[1] for e in heap], np.int64),
             "heap_kind": np.array([e[2] for e in heap], np.int32), "heap_agent": np.array([e[3] for e in heap], np.int32),
-            "order_offsets": order_offsets, "order_locs": order_locs, "order_units": _csr(list(sim.orders_units))[1],
+            "order_offsets": order_offsets, "order_locs": order_locs, "order_units": order_units,
             "release_t": sim.release_t, "next_order": int(sim.next_order), "orders_done": int(sim.orders_done),
             "lines_done": int(sim.lines_done), "cur": sim.cur, "tgt": sim.tgt, "agv_state": sim.agv_state,
             "agv_order": sim.agv_order, "agv_remaining": sim.agv_remaining, "agv_need": sim.agv_need,

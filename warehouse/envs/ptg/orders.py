@@ -137,6 +137,16 @@ def popularity_weights(layout: CompiledLayout, popularity: dict[str, Any],
     return w / total
 
 
+def flatten_orders(locs: list, units: list) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Orders as lists (``OrderSampler.sample_given``'s, or an episode's) as flat arrays: (offsets int64,
+    locations int32, units int32), order i holding ``locations[offsets[i]:offsets[i + 1]]``."""
+    offsets = np.zeros(len(locs) + 1, np.int64)
+    np.cumsum([len(o) for o in locs], out=offsets[1:])
+    def flat(parts: list) -> np.ndarray:
+        return np.concatenate(parts).astype(np.int32) if len(parts) else np.zeros(0, np.int32)
+    return offsets, flat(locs), flat(units)
+
+
 def _clean(block: dict[str, Any]) -> dict[str, Any]:
     """Drop unset (None) fields: the compiled profile spells every optional field out."""
     return {k: v for k, v in dict(block).items() if v is not None}
@@ -193,11 +203,7 @@ class OrderSampler:
         if self._drawn_in_cpp():
             offsets, locs = draw_locations(rng, counts, weights, self.layout.n_items, self.layout.n_delivery)
             return offsets, locs, draw_counts(self.units, locs.size, None, self.max_units).astype(np.int32)
-        locs, units = self._draw_orders(counts, weights, rng)
-        offsets = np.zeros(len(locs) + 1, np.int64)
-        np.cumsum(counts, out=offsets[1:])
-        flat = (np.concatenate(locs), np.concatenate(units)) if locs else (np.zeros(0, np.int32),) * 2
-        return offsets, *flat
+        return flatten_orders(*self._draw_orders(counts, weights, rng))
 
     def _drawn_in_cpp(self) -> bool:
         """Are the orders' locations drawn in C++? When units per line need no draw (an order's draws are then its
