@@ -101,10 +101,65 @@ class RolloutCN:
     def act(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         if self.env is None:
             raise RuntimeError("call reset(env, seed) before act()")
-        base, K = self.base, self.candidates
-        actions = base.act(obs, mask)
+        actions = self.base.act(obs, mask)
+        choices = self._choices(mask)
+        if not choices or self.candidates == 1:
+            return actions
+        best = None
+        self._start_decision()
+        for kind, i, score in choices:
+            tried = self._tried(kind, i, score, actions)
+            if not tried:
+                continue
+            if best is None:
+                best = self._value(actions)
+            cn_move = int(actions[kind][i])
+            for a in tried:
+                trial = {k: v.copy() for k, v in actions.items()}
+                trial[kind][i] = a
+                value = self._value(trial)
+                if self._better(value, best):
+                    best, actions = value, trial
+            if self.trace is not None:
+                scores = [float(score[m - 1]) if m > 0 else float("nan") for m in (cn_move, *tried)]
+                self.trace.append((kind, i, cn_move, tuple(tried), tuple(scores), int(actions[kind][i])))
+        return actions
+
+    def candidate_gains(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """What the tries say of each deciding agent's best few moves, for a learner to read (lookahead
+        features): per kind float32 [n_agents, n_actions], at each tried location the paired gain in lines
+        of that agent's move over CN's, every other agent keeping CN's move, in standard errors over the
+        draws of the future orders (``depart_z``'s measure); 0 at CN's own move and where nothing was tried.
+        Unlike ``act`` the agents are tried side by side, not one after another: the learner's other
+        agents need not make the moves the planner kept. A single draw (or known orders) gives the gain
+        in lines itself: there is no spread to divide by."""
+        if self.env is None:
+            raise RuntimeError("call reset(env, seed) before candidate_gains()")
+        gains = {k: np.zeros(np.shape(mask[k]), np.float32) for k in mask}
+        actions = self.base.act(obs, mask)
+        choices = self._choices(mask)
+        if not choices or self.candidates == 1:
+            return gains
+        best = None
+        self._start_decision()
+        for kind, i, score in choices:
+            tried = self._tried(kind, i, score, actions)
+            if not tried:
+                continue
+            if best is None:
+                best = self._value(actions)
+            for a in tried:
+                trial = {k: v.copy() for k, v in actions.items()}
+                trial[kind][i] = a
+                gains[kind][i, a] = paired_gain(self._value(trial), best)
+        return gains
+
+    def _choices(self, mask: dict[str, np.ndarray]) -> list[tuple[str, int, np.ndarray]]:
+        """(kind, agent, CN's score of each location: lower is tried first) for every agent with a location
+        to choose; read after ``base.act`` on this step."""
+        base = self.base
         m_agv, m_pk = np.asarray(mask["agv"]) != 0, np.asarray(mask["picker"]) != 0
-        choices = []   # (kind, agent, CN's score of each location: lower is tried first)
+        choices = []
         walk = base.picker_walk()
         for v in range(m_agv.shape[0]):
             score = base.agv_scores(v, m_agv[v, 1:], walk)
@@ -113,33 +168,21 @@ class RolloutCN:
         there = base.agv_there()
         for p in np.flatnonzero(m_pk[:, 1:].any(1)):
             choices.append(("picker", int(p), base.pick_starts(int(p), m_pk[p, 1:], there)))
-        if not choices or (K == 1):
-            return actions
-        best = None
+        return choices
+
+    def _tried(self, kind: str, i: int, score: np.ndarray, actions: dict[str, np.ndarray]) -> list[int]:
+        """The moves tried besides agent i's current one: its best ``candidates - 1`` others by CN's score."""
+        if kind == "picker":   # a location another picker holds this step would turn this move into a no-op
+            others = np.delete(actions["picker"], i)
+            score = score.copy()
+            score[others[others > 0] - 1] = np.inf
+        order = np.argsort(score, kind="stable")[:self.candidates]
+        tried = [int(loc) + 1 for loc in order if np.isfinite(score[loc]) and int(loc) + 1 != actions[kind][i]]
+        return tried[:self.candidates - 1]
+
+    def _start_decision(self) -> None:
         self._futures = self._draw_futures()
         self._snapshot = None   # taken at this decision's first native try
-        for kind, i, score in choices:
-            if kind == "picker":   # a location another picker holds this step would turn this move into a no-op
-                others = np.delete(actions["picker"], i)
-                score = score.copy()
-                score[others[others > 0] - 1] = np.inf
-            order = np.argsort(score, kind="stable")[:K]
-            tried = [int(loc) + 1 for loc in order if np.isfinite(score[loc]) and int(loc) + 1 != actions[kind][i]]
-            if not tried:
-                continue
-            if best is None:
-                best = self._value(actions)
-            cn_move = int(actions[kind][i])
-            for a in tried[:K - 1]:
-                trial = {k: v.copy() for k, v in actions.items()}
-                trial[kind][i] = a
-                value = self._value(trial)
-                if self._better(value, best):
-                    best, actions = value, trial
-            if self.trace is not None:
-                scores = [float(score[m - 1]) if m > 0 else float("nan") for m in (cn_move, *tried[:K - 1])]
-                self.trace.append((kind, i, cn_move, tuple(tried[:K - 1]), tuple(scores), int(actions[kind][i])))
-        return actions
 
     def _value(self, actions: dict[str, np.ndarray]) -> np.ndarray:
         """[draws, 2]: (lines picked, -seconds) at the end of copies that step ``actions``, then play CN,
@@ -160,6 +203,7 @@ class RolloutCN:
             gain = trial[:, 0] - best[:, 0]
             return bool(gain.mean() > self.depart_z * gain.std(ddof=1) / np.sqrt(len(gain)))   # so also > 0
         return tuple(trial.mean(0)) > tuple(best.mean(0))
+
 
     def _play_copy(self, actions: dict[str, np.ndarray], future: tuple[list, list] | None) -> tuple[float, float]:
         self.tries += 1
@@ -199,3 +243,17 @@ class RolloutCN:
         sim.orders_units = list(sim.orders_units[:k]) + list(units)
         sim.n_orders = len(sim.orders_locs)   # "none": the copy ends when the orders already taken are done
         sim.lines_total = int(sum(len(o) for o in sim.orders_locs))
+
+
+def paired_gain(trial: np.ndarray, best: np.ndarray) -> float:
+    """The mean gain in lines of ``trial`` over ``best`` ([draws, 2] outcomes of ``RolloutCN._value``), in
+    standard errors of the paired gains with several draws (0 when every draw gains the same, as a move
+    that changes nothing does; +-8 standard errors beyond that, where one more draw moves nothing), the
+    gain in lines with one."""
+    gain = trial[:, 0] - best[:, 0]
+    if len(gain) == 1:
+        return float(gain[0])
+    se = gain.std(ddof=1) / np.sqrt(len(gain))
+    if se == 0:
+        return 0.0 if gain.mean() == 0 else float(np.sign(gain.mean()) * 8.0)
+    return float(np.clip(gain.mean() / se, -8.0, 8.0))

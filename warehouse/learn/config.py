@@ -79,6 +79,16 @@ class TrainConfig:
     zone_coordination_features: bool = _f(False, "h*, with zone distance and coordination features: each zone head also "
                                                  "reads, per zone, the best (own distance + coordination quantity) / 2 over "
                                                  "the zone's valid locations, as input and as gated terms (beyond the paper)")
+    lookahead: str = _f("", "PTG, with distance features: a rollout planner (e.g. rollout:candidates=5,horizon_s=150,"
+                            "future_orders=resampled,future_samples=16) whose tries score each deciding worker's best "
+                            "few locations (RolloutCN.candidate_gains: the paired gain in lines over CN's move, in "
+                            "standard errors over the draws of the future orders; its positive part / 8); the actors read it as one more "
+                            "gated per-location term and, with zone distance features, the zone heads its best per "
+                            "zone. Every decision then costs the planner's tries, in training and in play. Zero in an "
+                            "--expert's blocks, which do not read it (beyond the paper, see docs/learners.md)")
+    lookahead_prior: float = _f(0.0, "with lookahead: the gates of the lookahead term start at +this (logits per unit "
+                                     "of the term: a gain of 8 standard errors) instead of 0, so the first policy already "
+                                     "takes the moves the tries favour; 0 = the plain start")
     expert: str = _f("", "a heuristic (e.g. coordinated, rollout, or with options rollout:candidates=2,horizon_s=300; "
                          "`warehouse run --help` lists them) that plays the first "
                          "--expert-episodes episodes: the actors and zone heads learn to imitate its moves (cross-entropy "
@@ -146,6 +156,18 @@ class TrainConfig:
         if self.zone_coordination_features and not (self.coordination_features and self.zone_distance_features):
             raise WarehouseError("zone_coordination_features extends the zone distance features with the coordination "
                                  "ones: turn on coordination_features and zone_distance_features too")
+        if self.lookahead:
+            if not self.distance_features:
+                raise WarehouseError("lookahead adds a gated term to the distance features' scoring: turn on "
+                                     "distance_features (--distance-features) too")
+            if self.env_workers:
+                raise WarehouseError("lookahead's planner reads the envs' state, so they must step in this process: "
+                                     "use --env-workers 0 with --lookahead")
+            if not self.lookahead.split(":")[0] == "rollout":
+                raise WarehouseError(f"lookahead must be a rollout planner (rollout:KEY=VALUE,...), got {self.lookahead!r}")
+        if self.lookahead_prior and not self.lookahead:
+            raise WarehouseError("lookahead_prior sets the start of the lookahead term's gate: "
+                                 "give a planner with --lookahead or leave it at 0")
         if not self.worker_noop and self.hierarchical:
             raise WarehouseError("worker_noop is for the flat learners; an h* worker's no-op is goal_noop "
                                  "(--no-goal-noop)")

@@ -70,6 +70,13 @@ def zone_distances(dist: np.ndarray, mask: np.ndarray, zones: ZoneIndex) -> np.n
     return zones.min(dist, mask, 1.0)
 
 
+def zone_best(gain: np.ndarray, mask: np.ndarray, zones: ZoneIndex) -> np.ndarray:
+    """The largest gain over each zone's locations that the mask allows, and at least 0 (the gain of a move
+    not tried, as most of a zone's are): gain [N, A], mask bool [N, A] -> float32 [N, Z]; a zone with no
+    valid location gets 0 (the zone mask keeps the manager from it)."""
+    return -zones.min(-np.asarray(gain, np.float32), mask, 0.0)
+
+
 def restrict_to_zone(mask: np.ndarray, action_zone: np.ndarray, zone: np.ndarray,
                      keep_noop: bool = False) -> np.ndarray:
     """Worker mask inside its goal: env mask AND (action in zone); the no-op (zone -1) only if kept."""

@@ -20,7 +20,7 @@ from warehouse.envs.distances import ActionDistances
 from warehouse.envs.ptg.coordination import Coordination
 from warehouse.errors import WarehouseError
 from warehouse.learn.config import TrainConfig
-from warehouse.learn.manager import ZoneIndex, one_hot, restrict_to_zone, zone_distances, zone_mask
+from warehouse.learn.manager import ZoneIndex, one_hot, restrict_to_zone, zone_best, zone_distances, zone_mask
 from warehouse.learn.networks import ManagerNet, RowGroups, RunningNorm, WorkerNets, sample_masked
 
 
@@ -116,10 +116,14 @@ class Learner(nn.Module):
             raise WarehouseError("coordination_features needs an env with coordination() (the PTG env has it; "
                                  "GTP has none): leave it off")
         self.zone_coordination = self.zone_distances and cfg.zone_coordination_features
+        # Lookahead features: per-location gains of a planner's tries (warehouse.learn.lookahead), given to act().
+        self.lookahead = bool(cfg.lookahead)
+        self.zone_lookahead = self.zone_distances and self.lookahead
+        channels = int(cfg.coordination_features) + int(self.lookahead)   # per-action blocks in a worker row
         self.workers = nn.ModuleDict({
             k: WorkerNets(1 if cfg.sharing == "shared" else spec.n_agents[k], spec.obs_dim[k] + extra,
                           spec.n_actions[k], cfg.worker_hidden, distance_table_shape=table_shape,
-                          coordination=cfg.coordination_features)
+                          channels=channels)
             for k in spec.kinds})
         if self.worker_distances:
             for k in spec.kinds:
@@ -130,12 +134,15 @@ class Learner(nn.Module):
         self.manager = (ManagerNet(spec.manager_obs_dim, sum(spec.n_agents.values()), self.n_choices,
                                    cfg.manager_hidden, per_worker_values=cfg.manager_credit == "worker",
                                    worker_obs=worker_obs, zone_distances=self.zone_distances,
-                                   zone_channels=2 if self.zone_coordination else 1)
+                                   zone_channels=1 + int(self.zone_coordination) + int(self.zone_lookahead))
                         if self.hierarchical else None)
         if cfg.distance_prior:
-            self._start_linear_gates(0, -float(cfg.distance_prior), zone_heads=self.zone_distances)
+            self._start_linear_gates(0, 0, -float(cfg.distance_prior), zone_heads=self.zone_distances)
         if cfg.coordination_prior:
-            self._start_linear_gates(1, -float(cfg.coordination_prior), zone_heads=self.zone_coordination)
+            self._start_linear_gates(1, 1, -float(cfg.coordination_prior), zone_heads=self.zone_coordination)
+        if cfg.lookahead_prior:   # after the coordination gates where those are on: a gain is good, so +prior
+            self._start_linear_gates(1 + int(cfg.coordination_features), 1 + int(self.zone_coordination),
+                                     float(cfg.lookahead_prior), zone_heads=self.zone_lookahead)
         if self.zone_distances:   # the zone heads' own copy of the table, so a checkpoint carries it
             self.register_buffer("zone_distance_table", torch.from_numpy(np.array(self.distances.table, np.float32)))
         self.obs_norm = nn.ModuleDict({k: RunningNorm(spec.obs_dim[k], cfg.obs_norm) for k in spec.kinds})
@@ -144,14 +151,15 @@ class Learner(nn.Module):
         self.zones = {k: ZoneIndex(self.action_zone[k], self.n_choices) for k in spec.kinds}
 
     @torch.no_grad()
-    def _start_linear_gates(self, channel: int, value: float, zone_heads: bool) -> None:
-        """Bias of the linear gate (d, not sqrt(d) or d^2) of gate set ``channel`` (0: the distance, 1: the
-        coordination quantity) = value, in every actor and, with ``zone_heads``, every zone head."""
+    def _start_linear_gates(self, channel: int, zone_channel: int, value: float, zone_heads: bool) -> None:
+        """Bias of the linear gate (d, not sqrt(d) or d^2) of the actors' gate set ``channel`` (0: the distance,
+        then the per-action channels: coordination, lookahead, those that are on) = value, in every actor
+        and, with ``zone_heads``, of gate set ``zone_channel`` (the same order) in every zone head."""
         for k in self.spec.kinds:
             actor = self.workers[k].actor
             actor.head.biases[-1][..., self.spec.n_actions[k] + channel * actor.BASIS] = value
             if zone_heads:
-                self.manager.kind_heads[k].biases[-1][..., self.n_choices + channel * self.manager.BASIS] = value
+                self.manager.kind_heads[k].biases[-1][..., self.n_choices + zone_channel * self.manager.BASIS] = value
 
     @staticmethod
     def _distances(spec: EnvSpec) -> ActionDistances:
@@ -174,9 +182,10 @@ class Learner(nn.Module):
 
     def worker_row_dim(self, kind: str) -> int:
         """Width of a stored worker row: observation, goal one-hot (h*), coordination quantities per action
-        (coordination features), position id (distance features)."""
+        (coordination features), lookahead gains per action (lookahead), position id (distance features)."""
         return (self.spec.obs_dim[kind] + (self.n_choices if self.hierarchical else 0)
                 + (self.spec.n_actions[kind] if self.coordination is not None else 0)
+                + (self.spec.n_actions[kind] if self.lookahead else 0)
                 + (1 if self.worker_distances else 0))
 
     # ---- observation normalisation (raw observations are stored; networks see normalised ones) ----
@@ -219,8 +228,12 @@ class Learner(nn.Module):
     @torch.inference_mode()
     def act(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray], deciding: dict[str, np.ndarray],
             manager_obs: Callable[[int], np.ndarray], rng: np.random.Generator, greedy: bool = False,
-            forced: dict[str, np.ndarray] | None = None) -> ActStep:
+            forced: dict[str, np.ndarray] | None = None, lookahead: dict[str, np.ndarray] | None = None) -> ActStep:
         """obs [K, n, d], mask bool [K, n, A], deciding bool [K, n]; manager_obs(env) -> [m_dim].
+
+        ``lookahead`` (with lookahead features): per kind [K, n, A] float32, the planner's gains per location
+        as the actors read them (``warehouse.learn.lookahead``); they ride in the stored rows, so updates
+        replay them.
 
         ``forced`` (an expert's actions per kind, [K, n] env action ids): where one is a location the
         choosing worker may take, it replaces the sampled action, and its zone the manager's sampled
@@ -234,7 +247,9 @@ class Learner(nn.Module):
         kinds = self.spec.kinds
         choosers = {k: deciding[k] & mask[k][:, :, 1:].any(-1) for k in kinds}
         step = ActStep(actions={}, choosers=choosers, rows={}, obs_rows={}, mask_rows={})
-        normed, groups, coord = {}, {}, {}
+        if self.lookahead and lookahead is None:
+            raise ValueError("this model reads lookahead features: pass act(..., lookahead=...)")
+        normed, groups, coord, gains = {}, {}, {}, {}
         aware = self.hierarchical and self.manager.worker_aware
         for k in kinds:
             e, i = np.nonzero(choosers[k])
@@ -242,10 +257,12 @@ class Learner(nn.Module):
             normed[k] = self.normalise_worker(k, obs[k][e, i])
             if self.coordination is not None:   # per-action facts about the other kind: actors and zone heads
                 coord[k] = self.coordination.channel(k, obs[k][e, i])
+            if self.lookahead:
+                gains[k] = np.asarray(lookahead[k], np.float32)[e, i]
             if aware or self.workers[k].actor.members > 1:   # only per-agent networks need rows grouped by agent
                 groups[k] = RowGroups(i, self.spec.n_agents[k])
         if self.hierarchical:
-            self._assign_zones(step, obs, mask, normed, groups, coord, manager_obs, rng, greedy, forced)
+            self._assign_zones(step, obs, mask, normed, groups, coord, gains, manager_obs, rng, greedy, forced)
         for k in kinds:
             e, i = step.rows[k]
             o, m, x = obs[k][e, i], mask[k][e, i], normed[k]
@@ -260,6 +277,8 @@ class Learner(nn.Module):
             if self.worker_distances:   # the position rides at the end of the row, raw
                 raw = o[:, :self.spec.obs_dim[k]]
                 tail = [self.distances.positions(k, raw).astype(np.float32)[:, None]]
+                if self.lookahead:
+                    tail.insert(0, gains[k])
                 if self.coordination is not None:
                     tail.insert(0, coord[k])
                 o, x = np.concatenate([o, *tail], -1), np.concatenate([x, *tail], -1)
@@ -280,19 +299,22 @@ class Learner(nn.Module):
         return step
 
     def zone_distance_rows(self, kind: str, obs: np.ndarray, mask: np.ndarray,
-                           coord: np.ndarray | None = None) -> np.ndarray:
+                           coord: np.ndarray | None = None, gains: np.ndarray | None = None) -> np.ndarray:
         """Raw worker observations [N, obs_dim] and env masks [N, A] -> distance to each zone's nearest
         valid location [N, Z] (the zone heads' extra input). With zone coordination (``coord`` = the rows'
         coordination channel [N, A]) also, per zone, the best (own distance + coordination) / 2 over its
-        valid locations: [N, 2Z]."""
+        valid locations; with lookahead (``gains`` = the rows' lookahead channel [N, A]) also the best
+        gain over its valid locations (0 where none was tried): [N, (1 + channels) Z]."""
         table = self.zone_distance_table.numpy()
         d = table[self.distances.positions(kind, obs)]
-        near = zone_distances(d, mask, self.zones[kind])
-        if not self.zone_coordination:
-            return near
-        return np.concatenate([near, zone_distances(0.5 * (d + coord), mask, self.zones[kind])], -1)
+        parts = [zone_distances(d, mask, self.zones[kind])]
+        if self.zone_coordination:
+            parts.append(zone_distances(0.5 * (d + coord), mask, self.zones[kind]))
+        if self.zone_lookahead:
+            parts.append(zone_best(gains, mask, self.zones[kind]))
+        return parts[0] if len(parts) == 1 else np.concatenate(parts, -1)
 
-    def _assign_zones(self, step: ActStep, obs, mask, normed, groups, coord, manager_obs, rng, greedy,
+    def _assign_zones(self, step: ActStep, obs, mask, normed, groups, coord, gains, manager_obs, rng, greedy,
                       forced: dict[str, np.ndarray] | None = None) -> None:
         kinds = self.spec.kinds
         chooser_all = np.concatenate([step.choosers[k] for k in kinds], 1)          # [K, W]
@@ -321,7 +343,7 @@ class Learner(nn.Module):
                     x = np.concatenate([feats[j], normed[k]], -1)
                     zd = None
                     if self.zone_distances:
-                        zd = self.zone_distance_rows(k, obs[k][e, i], mask[k][e, i], coord.get(k))
+                        zd = self.zone_distance_rows(k, obs[k][e, i], mask[k][e, i], coord.get(k), gains.get(k))
                         step.zone_dist[k] = zd
                         x = np.concatenate([x, zd], -1)
                     logits = self.manager.zone_logits(groups[k].run(self.manager.kind_heads[k], x), zd)

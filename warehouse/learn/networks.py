@@ -123,21 +123,22 @@ class DistanceActor(nn.Module):
     loaded) is a few weights that every action shares, not one learnt per output unit.
     Starts like the plain actor: the gates begin near 0.
 
-    ``coordination``: rows are ``[observation..., c_1..c_A, position id]`` with a second
-    per-action quantity c in [0, 1] (warehouse.envs.ptg.coordination), scored by three
-    more gates the same way; the trunk does not read it.
+    ``channels``: rows are ``[observation..., c^1_1..c^1_A, ..., c^n_1..c^n_A, position id]`` with that many
+    more per-action quantities (the coordination quantity of warehouse.envs.ptg.coordination, in
+    [0, 1]; the lookahead gains of ``RolloutCN.candidate_gains``, scaled), each scored by three gates
+    of its own the same way; the trunk does not read them. ``coordination=True`` is one channel.
     """
 
     BASIS = 3
 
     def __init__(self, members: int, obs_dim: int, n_actions: int, hidden: tuple[int, ...], table_shape,
-                 coordination: bool = False):
+                 coordination: bool = False, channels: int | None = None):
         super().__init__()
         self.members, self.n_actions = members, n_actions
-        self.coordination = coordination
-        self.tail = 1 + (n_actions if coordination else 0)   # columns after the observation
+        self.channels = int(coordination) if channels is None else int(channels)
+        self.tail = 1 + self.channels * n_actions   # columns after the observation
         self.trunk = StackedMLP(members, [obs_dim, *hidden], out_gain=math.sqrt(2.0))
-        n_gates = self.BASIS * (2 if coordination else 1)
+        n_gates = self.BASIS * (1 + self.channels)
         self.head = StackedMLP(members, [hidden[-1], n_actions + n_gates], out_gain=0.01)
         self.register_buffer("basis", torch.zeros(*table_shape, self.BASIS))   # filled by set_table / a state dict
 
@@ -151,8 +152,9 @@ class DistanceActor(nn.Module):
         A, K = self.n_actions, self.BASIS
         logits, gates = out[..., :A], out[..., A:]
         logits = logits + (self.basis[position] * gates[..., :K].unsqueeze(-2)).sum(-1)
-        if self.coordination:
-            logits = add_gated_terms(logits, gates[..., K:], x[..., -self.tail:-1])
+        for c in range(self.channels):   # channel c: the c-th block of A columns after the observation
+            start = x.shape[-1] - self.tail + c * A
+            logits = add_gated_terms(logits, gates[..., K * (1 + c):K * (2 + c)], x[..., start:start + A])
         return logits
 
 
@@ -171,18 +173,18 @@ class WorkerNets(nn.Module):
     """Actor and critic of every agent of one kind (separate networks, as in the paper).
 
     ``distance_table_shape``: the actor is a ``DistanceActor`` and rows end with a position id
-    (after the coordination quantities, with ``coordination``).
+    (after ``channels`` blocks of per-action quantities: coordination, lookahead gains).
     """
 
     def __init__(self, members: int, obs_dim: int, n_actions: int, hidden: tuple[int, ...],
-                 distance_table_shape: tuple[int, int] | None = None, coordination: bool = False):
+                 distance_table_shape: tuple[int, int] | None = None, channels: int = 0):
         super().__init__()
         self.members = members
         if distance_table_shape is None:   # actor first, then critic: the order of the random init
             self.actor = StackedMLP(members, [obs_dim, *hidden, n_actions], out_gain=0.01)
             self.critic = StackedMLP(members, [obs_dim, *hidden, 1], out_gain=1.0)
         else:
-            self.actor = DistanceActor(members, obs_dim, n_actions, hidden, distance_table_shape, coordination)
+            self.actor = DistanceActor(members, obs_dim, n_actions, hidden, distance_table_shape, channels=channels)
             self.critic = DropPosition(StackedMLP(members, [obs_dim, *hidden, 1], out_gain=1.0), self.actor.tail)
 
     def value(self, x: torch.Tensor) -> torch.Tensor:

@@ -30,6 +30,7 @@ import torch
 from warehouse.errors import WarehouseError
 from warehouse.learn.checkpoint import load_checkpoint
 from warehouse.learn.config import TrainConfig
+from warehouse.learn.lookahead import LookaheadFeatures
 from warehouse.learn.model import EnvSpec, Learner
 
 
@@ -42,6 +43,7 @@ class TrainedPolicy:
         self.rng = np.random.default_rng(0)
         self.env: Any = None
         self._waited_on: dict[str, np.ndarray] | None = None   # observations of the last all-wait greedy step
+        self._lookahead: LookaheadFeatures | None = None       # the planner of a model with lookahead features
 
     @property
     def name(self) -> str:
@@ -58,6 +60,9 @@ class TrainedPolicy:
         self.env = env
         self.rng = np.random.default_rng(0 if seed is None else int(seed))
         self._waited_on = None
+        if self.config.lookahead:   # the planner whose gains the actors read, on this env, as in training
+            self._lookahead = LookaheadFeatures(self.config.lookahead, 1)
+            self._lookahead.reset(0, env, seed)
 
     def act(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray],
             deciding: dict[str, np.ndarray] | None = None) -> dict[str, np.ndarray]:
@@ -70,16 +75,17 @@ class TrainedPolicy:
             deciding = {k: np.ones(m[k].shape[:2], bool) for k in kinds}
         else:
             deciding = {k: np.asarray(deciding[k], bool)[None] for k in kinds}
+        gains = None if self._lookahead is None else self._lookahead.batch([0], o, m)
         with torch.no_grad():
             step = self.model.act(o, m, deciding, lambda e: self.env.manager_obs(), self.rng,
-                                  greedy=self.greedy)
+                                  greedy=self.greedy, lookahead=gains)
             if self.greedy and everyone_waits(step.actions, step.choosers):
                 if self._waited_on is not None and all(np.array_equal(o[k], self._waited_on[k]) for k in kinds):
                     moving = {k: m[k].copy() for k in kinds}
                     for k in kinds:
                         moving[k][..., 0] &= ~step.choosers[k]
                     step = self.model.act(o, moving, deciding, lambda e: self.env.manager_obs(), self.rng,
-                                          greedy=True)
+                                          greedy=True, lookahead=gains)
                     self._waited_on = None
                 else:
                     self._waited_on = {k: o[k].copy() for k in kinds}

@@ -52,6 +52,7 @@ from warehouse.learn.gae import gae, link_chains
 from warehouse.learn.losses import manager_head_loss, manager_loss, worker_loss
 from warehouse.learn.manager import ManagerBuffer
 from warehouse.learn.model import EnvSpec, Learner
+from warehouse.learn.lookahead import LookaheadFeatures
 from warehouse.learn.networks import RowGroups, clip_per_member
 
 # Config fields that may change when a run resumes (they do not change what is learnt).
@@ -60,7 +61,7 @@ RESUMABLE_CHANGES = ("episodes", "progress", "tensorboard", "checkpoint_every", 
 WARM_START_FREE = RESUMABLE_CHANGES + (
     "layout", "seed", "envs", "update_every", "gamma", "gae_lambda", "lr", "adam_eps", "entropy_coef",
     "manager_entropy_coef", "value_coef", "max_grad_norm", "seac_lambda", "entropy_schedule", "lr_schedule", "expert",
-    "expert_episodes", "expert_passes", "init_from", "distance_prior", "coordination_prior")
+    "expert_episodes", "expert_passes", "init_from", "distance_prior", "coordination_prior", "lookahead_prior")
 
 CSV_FIELDS = ("episode", "env_steps", "pick_rate", "episode_steps", "updates", "sps", "wall_s",
               "loss_policy", "loss_value", "entropy", "loss_seac_policy", "loss_seac_value",
@@ -158,6 +159,7 @@ class Trainer:
         self.head_offset = dict(zip(self.spec.kinds, np.cumsum([0] + [self.spec.n_agents[k] for k in self.spec.kinds])))
         self.experts = self._make_experts(paradigm) if cfg.expert else None
         self.imitating = False   # this lockstep block is the expert's: updates imitate its moves
+        self.lookahead = LookaheadFeatures(cfg.lookahead, cfg.envs) if cfg.lookahead else None
         self.rollout_steps = 0
         self.stop_signal: int | None = None
         self._stats: dict[str, list[float]] = {}
@@ -233,6 +235,11 @@ class Trainer:
             envs = self.pool.local_envs()
             for e, seed in seeds.items():
                 self.experts[e].reset(envs[e], seed)
+        looking = self.lookahead is not None and not self.imitating   # an expert's blocks do not read it
+        if looking:
+            envs = self.pool.local_envs()
+            for e, seed in seeds.items():
+                self.lookahead.reset(e, envs[e], seed)
         active = np.arange(K) < n_run
         rates, lengths = np.zeros(K), np.zeros(K, np.int64)
         obs = {k: a[f"obs/{k}"] for k in kinds}      # views of the pool's arrays, refreshed by every step
@@ -241,7 +248,14 @@ class Trainer:
         while active.any():
             deciding = {k: a[f"deciding/{k}"] & active[:, None] for k in kinds}
             forced = self._expert_moves(active, obs, mask) if self.imitating else None
-            step = self.model.act(obs, mask, deciding, lambda e: a["manager_obs"][e], self.sampler, forced=forced)
+            gains = None
+            if self.lookahead is not None:
+                choosing = np.zeros(K, bool)
+                for k in kinds:
+                    choosing |= (deciding[k] & mask[k][:, :, 1:].any(-1)).any(1)
+                gains = self.lookahead.batch(np.flatnonzero(active & choosing) if looking else [], obs, mask)
+            step = self.model.act(obs, mask, deciding, lambda e: a["manager_obs"][e], self.sampler, forced=forced,
+                                  lookahead=gains)
             goal_of = self._manager_decisions(step, t)
             for k in kinds:
                 e, i = step.rows[k]

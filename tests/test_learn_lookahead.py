@@ -1,0 +1,195 @@
+"""Lookahead features: a rollout planner's per-location gains over CN's move, read by the learners' actors."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+torch.set_num_threads(1)
+
+from resume_check import assert_resume_is_exact  # noqa: E402
+from warehouse.compile import load_layout  # noqa: E402
+from warehouse.envs.ptg.env import PTGEnv  # noqa: E402
+from warehouse.errors import WarehouseError  # noqa: E402
+from warehouse.heuristics.coordinated_nearest import CoordinatedNearest  # noqa: E402
+from warehouse.heuristics.rollout import RolloutCN, paired_gain  # noqa: E402
+from warehouse.learn.config import TrainConfig  # noqa: E402
+from warehouse.learn.lookahead import LookaheadFeatures  # noqa: E402
+from warehouse.learn.model import EnvSpec, Learner  # noqa: E402
+from warehouse.learn.networks import DistanceActor  # noqa: E402
+from warehouse.learn.policy import load_policy  # noqa: E402
+from warehouse.learn.trainer import Trainer  # noqa: E402
+
+PTG_TINY = Path(__file__).resolve().parent / "data" / "layouts" / "valid" / "ptg_tiny.json"
+PLANNER = "rollout:candidates=3,horizon_s=60,future_orders=resampled,future_samples=3"
+
+
+def tiny_env():   # 20 orders: enough work for the tries to find a few gains over CN
+    return PTGEnv(load_layout(str(PTG_TINY)), n_orders=20)
+
+
+def test_paired_gain_is_the_mean_gain_in_standard_errors_of_the_paired_draws():
+    best = np.array([[10.0, -300.0]] * 4)
+    gains = np.array([3.0, -1.0, 2.0, 0.0])                    # mean 1, sd sqrt(10/3), se sqrt(10/3) / 2
+    trial = best + np.c_[gains, np.zeros(4)]
+    assert paired_gain(trial, best) == pytest.approx(1.0 / (np.sqrt(10 / 3) / 2))
+    assert paired_gain(best - np.c_[gains, np.zeros(4)], best) == pytest.approx(-1.0 / (np.sqrt(10 / 3) / 2))
+    assert paired_gain(best + [[2.0, 0.0]], best) == 8.0       # the same gain in every draw: as sure as it gets
+    assert paired_gain(best, best) == 0.0                      # a move that changes nothing
+    assert paired_gain(best[:1] + [[3.0, 0.0]], best[:1]) == 3.0   # one draw: the gain in lines
+    huge = best + np.c_[[100.0, 101.0, 100.0, 101.0], np.zeros(4)]
+    assert paired_gain(huge, best) == 8.0                      # clipped where one more draw moves nothing
+
+
+def test_candidate_gains_score_each_tried_move_against_cns_joint_move_and_leave_the_env_alone():
+    env = tiny_env()
+    planner = RolloutCN(candidates=3, horizon_s=60.0, future_orders="resampled", future_samples=3)
+    cn = CoordinatedNearest()
+    replayed = departures = 0
+    for seed in range(3):
+        b = env.reset(seed=seed)
+        planner.reset(env, seed)
+        cn.reset(env, seed)
+        while not b.done:
+            before = (env.sim.t, env.sim.lines_done, env.sim.cur.tolist(), env._rng.bit_generator.state["state"]["state"])
+            gains = planner.candidate_gains(b.obs, b.mask)
+            assert (env.sim.t, env.sim.lines_done, env.sim.cur.tolist(),
+                    env._rng.bit_generator.state["state"]["state"]) == before
+            actions = planner.base.act(b.obs, b.mask)
+            for kind, i, score in planner._choices(b.mask):
+                tried = planner._tried(kind, i, score, actions)
+                row = gains[kind][i]
+                assert row[actions[kind][i]] == 0.0                                 # CN's own move
+                assert set(np.flatnonzero(row)) <= set(tried)                       # only the tried moves score
+                for a in tried:   # replayed on this decision's own draws, every other agent on CN's move
+                    trial = {k: v.copy() for k, v in actions.items()}
+                    trial[kind][i] = a
+                    assert row[a] == pytest.approx(paired_gain(planner._value(trial), planner._value(actions)))
+                    replayed += 1
+                departures += int((row > 0).any())
+            b = env.step(cn.act(b.obs, b.mask))
+    assert replayed > 20 and departures > 0
+
+
+def test_lookahead_features_repeat_for_a_seed_and_lie_in_zero_one():
+    def episode(seed):
+        env, feats, cn = tiny_env(), LookaheadFeatures(PLANNER, 1), CoordinatedNearest()
+        b = env.reset(seed=seed)
+        feats.reset(0, env, seed)
+        cn.reset(env, seed)
+        seen = []
+        while not b.done:
+            f = feats.batch([0], {k: o[None] for k, o in b.obs.items()}, {k: m[None] for k, m in b.mask.items()})
+            seen.append({k: v.copy() for k, v in f.items()})
+            b = env.step(cn.act(b.obs, b.mask))
+        return seen
+
+    one, again = episode(0), episode(0)
+    assert len(one) == len(again) and all(np.array_equal(a[k], b[k]) for a, b in zip(one, again) for k in a)
+    values = np.concatenate([f[k].ravel() for f in one for k in f])
+    assert values.min() >= 0.0 and values.max() <= 1.0 and (values > 0).any()
+
+
+def test_distance_actor_scores_each_channel_with_its_own_gates():
+    table = np.array([[0.0, 0.2, 0.9], [0.0, 0.7, 0.1]], np.float32)
+    actor = DistanceActor(members=1, obs_dim=4, n_actions=3, hidden=(8,), table_shape=table.shape, channels=2)
+    actor.set_table(table)
+    with torch.no_grad():
+        w, b = actor.head._layers[-1]
+        w.zero_()
+        b.zero_()
+        b[:, :, 3] = -2.0          # the own-distance gate on d
+        b[:, :, 6] = -5.0          # channel 1 (coordination) on c
+        b[:, :, 11] = 3.0          # channel 2 (lookahead) on g^2
+        b[:, :, 10] = 0.5          # ... and on sqrt(g)
+    c, g = torch.rand(1, 4, 3), torch.rand(1, 4, 3)
+    position = torch.tensor([[0, 1, 1, 0]], dtype=torch.float32)
+    x = torch.cat([torch.randn(1, 4, 4), c, g, position.unsqueeze(-1)], -1)
+    expected = -2.0 * torch.from_numpy(table)[position.long()] - 5.0 * c + 0.5 * g.sqrt() + 3.0 * g * g
+    torch.testing.assert_close(actor(x), expected)
+
+
+@pytest.mark.parametrize("coordination", [False, True])
+def test_lookahead_prior_starts_its_gates_after_the_other_channels(coordination):
+    env = tiny_env()
+    model = Learner(TrainConfig(algo="hseac", distance_features=True, coordination_features=coordination,
+                                zone_distance_features=True, zone_coordination_features=coordination,
+                                lookahead=PLANNER, lookahead_prior=30.0), EnvSpec.of(env))
+    at = 3 * (1 + int(coordination))
+    for k in env.kinds:
+        for bias in (model.workers[k].actor.head.biases[-1][..., env.n_actions[k]:],
+                     model.manager.kind_heads[k].biases[-1][..., model.n_choices:]):   # actor, zone head
+            assert torch.all(bias[..., at] == 30.0)
+            assert torch.all(bias[..., [j for j in range(bias.shape[-1]) if j != at]] == 0.0)
+
+
+def test_a_model_with_a_strong_lookahead_prior_takes_the_move_the_tries_favour():
+    env = tiny_env()
+    b = env.reset(seed=0)
+    model = Learner(TrainConfig(algo="hseac", distance_features=True, zone_distance_features=True, goal_noop=False,
+                                lookahead=PLANNER, lookahead_prior=500.0), EnvSpec.of(env))
+    obs = {k: np.asarray(b.obs[k], np.float32)[None] for k in env.kinds}
+    mask = {k: (np.asarray(b.mask[k]) != 0)[None] for k in env.kinds}
+    deciding = {k: np.ones(mask[k].shape[:2], bool) for k in env.kinds}
+    rng = np.random.default_rng(0)
+    favoured, gains = {}, {}
+    for k in env.kinds:   # one valid location per agent, the last of its mask, scored as a sure gain
+        gains[k] = np.zeros(mask[k].shape, np.float32)
+        for i in range(mask[k].shape[1]):
+            valid = np.flatnonzero(mask[k][0, i, 1:]) + 1
+            if valid.size:
+                favoured[(k, i)] = int(valid[-1])
+                gains[k][0, i, valid[-1]] = 1.0
+    assert favoured
+    step = model.act(obs, mask, deciding, lambda e: env.manager_obs(), rng, greedy=True, lookahead=gains)
+    for (k, i), a in favoured.items():
+        assert step.actions[k][0, i] == a   # the zone heads chose its zone, the actor the location
+    with pytest.raises(ValueError, match="lookahead"):
+        model.act(obs, mask, deciding, lambda e: env.manager_obs(), rng, greedy=True)
+
+
+def _config(**kw):
+    base = dict(layout=str(PTG_TINY), algo="hseac", seed=0, envs=2, lr=1e-3, progress=False, tensorboard=False,
+                threads=1, final_window=2, checkpoint_every=1, distance_features=True, zone_distance_features=True,
+                goal_noop=False, lookahead=PLANNER, lookahead_prior=20.0)
+    return {**base, **kw}
+
+
+def test_training_with_lookahead_resumes_exactly_and_the_policy_plays_with_its_planner(tmp_path):
+    assert_resume_is_exact(tmp_path, _config(), env_factory=tiny_env)
+    policy = load_policy(tmp_path / "full" / "checkpoints" / "latest.pt")
+    env = tiny_env()
+    b = env.reset(seed=1)
+    policy.reset(env, seed=1)
+    while not b.done:
+        b = env.step(policy.act(b.obs, b.mask))
+    summary = env.episode_summary()
+    assert not summary["truncated"] and summary["lines"] == env.sim.lines_total
+    assert policy._lookahead.planners[0].tries > 0   # it played the planner's tries, as in training
+
+
+def test_an_experts_blocks_leave_the_lookahead_unplayed(tmp_path):
+    expert = Trainer(TrainConfig(episodes=2, expert="coordinated", expert_episodes=2, **_config()), tmp_path / "expert",
+                     env_factory=tiny_env)
+    expert.run()
+    assert all(p.tries == 0 for p in expert.lookahead.planners)
+    learner = Trainer(TrainConfig(episodes=2, **_config()), tmp_path / "learner", env_factory=tiny_env)
+    learner.run()
+    assert all(p.tries > 0 for p in learner.lookahead.planners)
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"distance_features": False, "zone_distance_features": False}, "distance_features"),
+    ({"env_workers": 2}, "env-workers 0"),
+    ({"lookahead": "coordinated"}, "rollout planner"),
+    ({"lookahead": "", "lookahead_prior": 5.0}, "lookahead_prior"),
+])
+def test_lookahead_options_that_cannot_work_are_refused(change, message):
+    with pytest.raises(WarehouseError, match=message):
+        TrainConfig(**_config(**change))
+
+
+def test_a_lookahead_planner_with_bad_options_is_refused_before_training(tmp_path):
+    with pytest.raises(WarehouseError, match="no option"):
+        Trainer(TrainConfig(episodes=2, **_config(lookahead="rollout:candidatez=3")), tmp_path, env_factory=tiny_env)

@@ -1,0 +1,60 @@
+"""Lookahead features: what a rollout planner's tries say of each deciding worker's best few locations.
+
+A learner with ``lookahead="rollout:..."`` reads, per location, the positive part of
+``RolloutCN.candidate_gains``: the paired gain in lines of that worker's move over CN's (every other
+agent keeping CN's move), in standard errors over the planner's draws of the future orders, 0 at CN's
+move, at the locations not tried and where the tries found the move worse (the gated terms take square
+roots, and the planner too departs only on a gain). Divided by 8, where the gains are clipped, it lies in
+[0, 1]. The actors score it as one more gated term (``DistanceActor``), the zone heads its best per zone. This is planning as an input (as in imagination-augmented agents, Weber et al. 2017), not
+learnt: every decision costs the planner's tries, in training and in play, and a policy trained with it
+needs it wherever it plays. The planner never sees the order queue when its ``future_orders`` is
+``resampled``.
+
+No torch here: the features are numpy, computed on the envs in this process.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from warehouse.errors import WarehouseError
+
+SCALE = 8.0   # gains are clipped at 8 standard errors (rollout.paired_gain): the feature lies in [0, 1]
+
+
+class LookaheadFeatures:
+    """One planner per env slot; ``features`` gives the gains of the slots' current decisions."""
+
+    def __init__(self, spec: str, n_envs: int):
+        from warehouse.heuristics import make_policy
+        try:
+            self.planners = [make_policy(spec, paradigm="ptg") for _ in range(n_envs)]
+        except ValueError as err:
+            raise WarehouseError(f"--lookahead {spec}: {err}") from None
+        if not all(hasattr(p, "candidate_gains") for p in self.planners):
+            raise WarehouseError(f"--lookahead {spec}: not a planner with candidate_gains (use rollout:...)")
+        self.envs: list[Any] = [None] * n_envs
+
+    def reset(self, slot: int, env: Any, seed: int | None) -> None:
+        self.planners[slot].reset(env, seed)
+        self.envs[slot] = env
+
+    def features(self, slot: int, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """The gains of slot's env at this step, their positive part scaled to [0, 1]: per kind float32
+        [n_agents, n_actions]."""
+        gains = self.planners[slot].candidate_gains(obs, mask)
+        return {k: np.clip(g / SCALE, 0.0, 1.0).astype(np.float32) for k, g in gains.items()}
+
+    def batch(self, slots, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray],
+              choosing: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Per kind [K, n, A] for envs obs[k][e] / mask[k][e]: the gains of the envs in ``slots`` where some
+        agent chooses (``choosing`` [K] bool; all when None), zeros elsewhere."""
+        out = {k: np.zeros(np.shape(m), np.float32) for k, m in mask.items()}
+        for e in slots:
+            if choosing is not None and not choosing[e]:
+                continue
+            for k, g in self.features(e, {k: o[e] for k, o in obs.items()}, {k: m[e] for k, m in mask.items()}).items():
+                out[k][e] = g
+        return out
