@@ -8,6 +8,7 @@ import pytest
 torch = pytest.importorskip("torch")
 torch.set_num_threads(1)
 
+from ptg_play import play  # noqa: E402
 from resume_check import assert_resume_is_exact  # noqa: E402
 from warehouse.compile import load_layout  # noqa: E402
 from warehouse.envs.ptg.env import PTGEnv  # noqa: E402
@@ -193,3 +194,41 @@ def test_lookahead_options_that_cannot_work_are_refused(change, message):
 def test_a_lookahead_planner_with_bad_options_is_refused_before_training(tmp_path):
     with pytest.raises(WarehouseError, match="no option"):
         Trainer(TrainConfig(episodes=2, **_config(lookahead="rollout:candidatez=3")), tmp_path, env_factory=tiny_env)
+
+
+def test_the_side_by_side_planner_departs_where_the_gains_clear_its_bar_and_repeats():
+    env = tiny_env()
+
+    def episode(planner, seed, check=None):
+        return play(env, planner, seed, check)
+
+    options = dict(candidates=3, horizon_s=60.0, future_orders="resampled", future_samples=3)
+    departures, seen = [], []
+    for seed in range(3):
+        planner = RolloutCN(side_by_side=True, **options)
+        gains_of = planner._gains
+
+        def recorded(obs, mask, gains_of=gains_of):   # keeps what act saw: CN's moves (a copy) and the gains
+            actions, gains = gains_of(obs, mask)
+            seen.append(({k: v.copy() for k, v in actions.items()}, gains))
+            return actions, gains
+
+        planner._gains = recorded
+
+        def check(env, b, actions):   # a departure is the agent's best tried gain, and above the bar
+            cn, gains = seen[-1]
+            for k in actions:
+                for i in np.flatnonzero(actions[k] != cn[k]):
+                    assert gains[k][i, actions[k][i]] == gains[k][i].max() > 0.0
+                    departures.append((k, i))
+                assert np.asarray(b.mask[k])[np.arange(len(actions[k])), actions[k]].all()   # legal
+
+        summary, moves = episode(planner, seed, check)
+        again, again_moves = episode(RolloutCN(side_by_side=True, **options), seed)      # the same again
+        assert again == summary and len(again_moves) == len(moves)
+        assert all(np.array_equal(x[k], y[k]) for x, y in zip(moves, again_moves) for k in x)
+    assert departures
+    cn_summary, _ = episode(CoordinatedNearest(), 0)
+    assert episode(RolloutCN(side_by_side=True, candidates=1), 0)[0] == cn_summary   # one candidate: CN
+    for seed in range(3):   # a bar no gain clears (they are clipped at 8 standard errors): CN's episode
+        assert episode(RolloutCN(side_by_side=True, depart_z=8.0, **options), seed)[0] == episode(CoordinatedNearest(), seed)[0]

@@ -11,20 +11,9 @@ from warehouse.heuristics import make_policy
 from warehouse.heuristics.coordinated_nearest import CoordinatedNearest
 from warehouse.heuristics.rollout import RolloutCN
 
+from ptg_play import play
+
 TINY = "tests/data/layouts/valid/ptg_tiny.json"   # no pick-time noise, no replenishment: copies play exactly
-
-
-def play(env, policy, seed, check=None):
-    batch = env.reset(seed=seed)
-    policy.reset(env, seed)
-    moves = []
-    while not batch.done:
-        actions = policy.act(batch.obs, batch.mask)
-        if check:
-            check(env, batch, actions)
-        moves.append({k: v.copy() for k, v in actions.items()})
-        batch = env.step(actions)
-    return env.episode_summary(), moves
 
 
 def sim_state(env):

@@ -63,7 +63,9 @@ def _make_policy(name: str, paradigm: str):
 
     if is_checkpoint_path(name):
         from warehouse.learn.policy import load_policy  # imports torch, only when asked for
-        return load_policy(name)
+        # One torch thread, as `warehouse eval` and training use: the networks are tiny, and with more threads
+        # two such runs side by side on 2 cores played the planner-fed policy's episodes about 7x slower.
+        return load_policy(name, threads=1)
     from warehouse.heuristics import make_policy
     return make_policy(name, paradigm=paradigm)
 

@@ -29,6 +29,12 @@ clock as the Python copies to the bit, about 10-30x faster per try
 shares the C++ tries of each tried move (one per draw of the future orders) among that many
 threads (0: all the hardware's); the planner makes the same moves for any count. It stays 1 by
 default, as a sweep already runs one episode per core.
+
+``side_by_side=True`` tries every deciding agent's moves against CN's joint move at once instead of
+one agent after another (``candidate_gains``, the lookahead features of ``warehouse.learn.lookahead``),
+and each agent takes its best tried move where the gain clears ``depart_z``: the planner a learner
+with those features starts from, with the same tries. On PTG Medium with 16 draws it made about what
+the sequential planner makes (4 episodes, ``benchmarks/results/train_ptg_lookahead.txt``).
 """
 
 from __future__ import annotations
@@ -45,7 +51,7 @@ class RolloutCN:
 
     def __init__(self, candidates: int = 3, weight: float = 2.0, horizon_s: float | None = None,
                  future_orders: str = "known", future_samples: int = 1, depart_z: float = 0.0,
-                 engine: str = "auto", threads: int = 1) -> None:
+                 engine: str = "auto", threads: int = 1, side_by_side: bool = False) -> None:
         if engine not in self.ENGINES:
             raise ValueError(f"engine must be one of {', '.join(self.ENGINES)}, got {engine!r}")
         if int(future_samples) < 1:
@@ -71,6 +77,7 @@ class RolloutCN:
         self.depart_z = float(depart_z)
         self.engine, self.weight = engine, float(weight)
         self.threads = int(threads)   # the tries of one move against every draw share them; same moves for any count
+        self.side_by_side = bool(side_by_side)
         self._native: NativeTries | None = None   # set at reset when the copies are played in C++
         self._snapshot = None                      # this decision's state, for its native tries
         self._rng: np.random.Generator | None = None   # draws the resampled future orders
@@ -101,6 +108,8 @@ class RolloutCN:
     def act(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         if self.env is None:
             raise RuntimeError("call reset(env, seed) before act()")
+        if self.side_by_side:
+            return self._act_side_by_side(obs, mask)
         actions = self.base.act(obs, mask)
         choices = self._choices(mask)
         if not choices or self.candidates == 1:
@@ -135,11 +144,32 @@ class RolloutCN:
         in lines itself: there is no spread to divide by."""
         if self.env is None:
             raise RuntimeError("call reset(env, seed) before candidate_gains()")
+        return self._gains(obs, mask)[1]
+
+    def _act_side_by_side(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """Every deciding agent takes its tried move of the largest gain (``candidate_gains``) where that gain
+        clears ``depart_z`` standard errors (is above 0 without it), CN's move elsewhere; a picker keeps
+        CN's move where another picker already goes to that location."""
+        actions, gains = self._gains(obs, mask)
+        bar = self.depart_z if len(self._futures) > 1 else 0.0
+        for kind in ("agv", "picker"):
+            for i in range(len(actions[kind])):
+                a = int(np.argmax(gains[kind][i]))
+                if gains[kind][i, a] <= bar or gains[kind][i, a] <= 0:
+                    continue
+                if kind == "picker" and a in np.delete(actions["picker"], i):
+                    continue
+                actions[kind][i] = a
+        return actions
+
+    def _gains(self, obs, mask) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+        """CN's joint move and ``candidate_gains``'s gains."""
         gains = {k: np.zeros(np.shape(mask[k]), np.float32) for k in mask}
         actions = self.base.act(obs, mask)
         choices = self._choices(mask)
+        self._futures = [None]
         if not choices or self.candidates == 1:
-            return gains
+            return actions, gains
         best = None
         self._start_decision()
         for kind, i, score in choices:
@@ -152,7 +182,7 @@ class RolloutCN:
                 trial = {k: v.copy() for k, v in actions.items()}
                 trial[kind][i] = a
                 gains[kind][i, a] = paired_gain(self._value(trial), best)
-        return gains
+        return actions, gains
 
     def _choices(self, mask: dict[str, np.ndarray]) -> list[tuple[str, int, np.ndarray]]:
         """(kind, agent, CN's score of each location: lower is tried first) for every agent with a location
