@@ -97,6 +97,8 @@ VARIANT_FLAGS: tuple[tuple[str, Callable[[Any], bool], str | Callable[[Any], str
     ("worker_noop", lambda v: v is False, "nowait", "flat"),       # deciding workers must move
     ("expert", lambda v: bool(v), _expert_suffix, "all"),            # imitated a heuristic first
     ("init_from", lambda v: bool(v), "warm", "all"),                  # started from another run's networks
+    ("lookahead", lambda v: bool(v), lambda v: "lookahead" + _policy_label(v).removeprefix("Rollout"), "all"),
+    ("lookahead_prior", lambda v: bool(v), "lprior", "all"),          # the lookahead gates start at +prior
 )
 
 
