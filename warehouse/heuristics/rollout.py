@@ -32,9 +32,11 @@ default, as a sweep already runs one episode per core.
 
 ``side_by_side=True`` tries every deciding agent's moves against CN's joint move at once instead of
 one agent after another (``candidate_gains``, the lookahead features of ``warehouse.learn.lookahead``),
-and each agent takes its best tried move where the gain clears ``depart_z``: the planner a learner
-with those features starts from, with the same tries. On PTG Medium with 16 draws it made about what
-the sequential planner makes (4 episodes, ``benchmarks/results/train_ptg_lookahead.txt``).
+and each agent takes its best tried move where the gain clears ``depart_z``: the moves those features
+point to, with the same tries a learner reading them is given. On PTG Medium with 5 candidates, 150 s
+tries and 16 draws it makes about 1.5% less than the sequential planner (1,343 against 1,364 lines/h,
++9.9% and +11.6% over FM on the same 100 episodes; ``benchmarks/results/train_ptg_lookahead.txt``):
+an agent's best move given the moves the agents before it keep is better than its best against CN's.
 """
 
 from __future__ import annotations
