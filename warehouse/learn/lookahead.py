@@ -47,14 +47,11 @@ class LookaheadFeatures:
         gains = self.planners[slot].candidate_gains(obs, mask)
         return {k: np.clip(g / SCALE, 0.0, 1.0).astype(np.float32) for k, g in gains.items()}
 
-    def batch(self, slots, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray],
-              choosing: np.ndarray | None = None) -> dict[str, np.ndarray]:
-        """Per kind [K, n, A] for envs obs[k][e] / mask[k][e]: the gains of the envs in ``slots`` where some
-        agent chooses (``choosing`` [K] bool; all when None), zeros elsewhere."""
+    def batch(self, slots, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """Per kind [K, n, A] for envs obs[k][e] / mask[k][e]: the gains of the envs in ``slots``, zeros elsewhere
+        (the trainer passes the envs where some agent chooses)."""
         out = {k: np.zeros(np.shape(m), np.float32) for k, m in mask.items()}
         for e in slots:
-            if choosing is not None and not choosing[e]:
-                continue
             for k, g in self.features(e, {k: o[e] for k, o in obs.items()}, {k: m[e] for k, m in mask.items()}).items():
                 out[k][e] = g
         return out
