@@ -191,9 +191,13 @@ def test_lookahead_options_that_cannot_work_are_refused(change, message):
         TrainConfig(**_config(**change))
 
 
-def test_a_lookahead_planner_with_bad_options_is_refused_before_training(tmp_path):
+def test_a_lookahead_planner_with_bad_options_or_a_gtp_layout_is_refused_before_training(tmp_path):
     with pytest.raises(WarehouseError, match="no option"):
         Trainer(TrainConfig(episodes=2, **_config(lookahead="rollout:candidatez=3")), tmp_path, env_factory=tiny_env)
+    gtp = _config(layout="gtp/small", algo="iac", zone_distance_features=False, goal_noop=True)
+    with pytest.raises(WarehouseError, match="gtp layout"):
+        Trainer(TrainConfig(episodes=2, **gtp), tmp_path / "gtp")
+    assert not (tmp_path / "gtp").exists()
 
 
 def test_the_side_by_side_planner_departs_where_the_gains_clear_its_bar_and_repeats():

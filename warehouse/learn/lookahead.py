@@ -5,10 +5,10 @@ A learner with ``lookahead="rollout:..."`` reads, per location, the positive par
 agent keeping CN's move), in standard errors over the planner's draws of the future orders, 0 at CN's
 move, at the locations not tried and where the tries found the move worse (the gated terms take square
 roots, and the planner too departs only on a gain). Divided by 8, where the gains are clipped, it lies in
-[0, 1]. The actors score it as one more gated term (``DistanceActor``), the zone heads its best per zone. This is planning as an input (as in imagination-augmented agents, Weber et al. 2017), not
-learnt: every decision costs the planner's tries, in training and in play, and a policy trained with it
-needs it wherever it plays. The planner never sees the order queue when its ``future_orders`` is
-``resampled``.
+[0, 1]. The actors score it as one more gated term (``DistanceActor``), the zone heads its best per zone.
+This is planning as an input (as in imagination-augmented agents, Weber et al. 2017), not learnt: every
+decision costs the planner's tries, in training and in play, and a policy trained with it needs it
+wherever it plays. The planner never sees the order queue when its ``future_orders`` is ``resampled``.
 
 No torch here: the features are numpy, computed on the envs in this process.
 """
@@ -35,11 +35,9 @@ class LookaheadFeatures:
             raise WarehouseError(f"--lookahead {spec}: {err}") from None
         if not all(hasattr(p, "candidate_gains") for p in self.planners):
             raise WarehouseError(f"--lookahead {spec}: not a planner with candidate_gains (use rollout:...)")
-        self.envs: list[Any] = [None] * n_envs
 
     def reset(self, slot: int, env: Any, seed: int | None) -> None:
         self.planners[slot].reset(env, seed)
-        self.envs[slot] = env
 
     def features(self, slot: int, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         """The gains of slot's env at this step, their positive part scaled to [0, 1]: per kind float32

@@ -159,6 +159,8 @@ class Trainer:
         self.head_offset = dict(zip(self.spec.kinds, np.cumsum([0] + [self.spec.n_agents[k] for k in self.spec.kinds])))
         self.experts = self._make_experts(paradigm) if cfg.expert else None
         self.imitating = False   # this lockstep block is the expert's: updates imitate its moves
+        if cfg.lookahead and paradigm != "ptg":
+            raise WarehouseError(f"--lookahead plays the PTG rollout planner; {cfg.layout} is a {paradigm} layout")
         self.lookahead = LookaheadFeatures(cfg.lookahead, cfg.envs) if cfg.lookahead else None
         self.rollout_steps = 0
         self.stop_signal: int | None = None
