@@ -126,8 +126,7 @@ class RolloutCN:
                 best = self._value(actions)
             cn_move = int(actions[kind][i])
             for a in tried:
-                trial = {k: v.copy() for k, v in actions.items()}
-                trial[kind][i] = a
+                trial = with_move(actions, kind, i, a)
                 value = self._value(trial)
                 if self._better(value, best):
                     best, actions = value, trial
@@ -157,7 +156,7 @@ class RolloutCN:
         for kind in ("agv", "picker"):
             for i in range(len(actions[kind])):
                 a = int(np.argmax(gains[kind][i]))
-                if gains[kind][i, a] <= bar or gains[kind][i, a] <= 0:
+                if gains[kind][i, a] <= bar:   # bar >= 0: only a gain departs
                     continue
                 if kind == "picker" and a in np.delete(actions["picker"], i):
                     continue
@@ -181,9 +180,7 @@ class RolloutCN:
             if best is None:
                 best = self._value(actions)
             for a in tried:
-                trial = {k: v.copy() for k, v in actions.items()}
-                trial[kind][i] = a
-                gains[kind][i, a] = paired_gain(self._value(trial), best)
+                gains[kind][i, a] = paired_gain(self._value(with_move(actions, kind, i, a)), best)
         return actions, gains
 
     def _choices(self, mask: dict[str, np.ndarray]) -> list[tuple[str, int, np.ndarray]]:
@@ -275,6 +272,13 @@ class RolloutCN:
         sim.orders_units = list(sim.orders_units[:k]) + list(units)
         sim.n_orders = len(sim.orders_locs)   # "none": the copy ends when the orders already taken are done
         sim.lines_total = int(sum(len(o) for o in sim.orders_locs))
+
+
+def with_move(actions: dict[str, np.ndarray], kind: str, i: int, move: int) -> dict[str, np.ndarray]:
+    """A copy of the joint move ``actions`` with agent i of ``kind`` making ``move``."""
+    trial = {k: v.copy() for k, v in actions.items()}
+    trial[kind][i] = move
+    return trial
 
 
 def paired_gain(trial: np.ndarray, best: np.ndarray) -> float:

@@ -163,7 +163,7 @@ class TrainConfig:
             if self.env_workers:
                 raise WarehouseError("lookahead's planner reads the envs' state, so they must step in this process: "
                                      "use --env-workers 0 with --lookahead")
-            if not self.lookahead.split(":")[0] == "rollout":
+            if self.lookahead.split(":")[0] != "rollout":
                 raise WarehouseError(f"lookahead must be a rollout planner (rollout:KEY=VALUE,...), got {self.lookahead!r}")
         if self.lookahead_prior and not self.lookahead:
             raise WarehouseError("lookahead_prior sets the start of the lookahead term's gate: "

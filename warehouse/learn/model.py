@@ -76,6 +76,11 @@ class EnvSpec:
                    coordination=d.get("coordination"))
 
 
+def choosing_agents(deciding: dict[str, np.ndarray], mask: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The agents that choose this step, per kind [K, n]: deciding, with a valid action besides the no-op."""
+    return {k: deciding[k] & mask[k][:, :, 1:].any(-1) for k in deciding}
+
+
 @dataclass
 class ActStep:
     """One lockstep step's choices: what the trainer stores.
@@ -245,7 +250,7 @@ class Learner(nn.Module):
         heads and the workers' actors alike.
         """
         kinds = self.spec.kinds
-        choosers = {k: deciding[k] & mask[k][:, :, 1:].any(-1) for k in kinds}
+        choosers = choosing_agents(deciding, mask)
         step = ActStep(actions={}, choosers=choosers, rows={}, obs_rows={}, mask_rows={})
         if self.lookahead and lookahead is None:
             raise ValueError("this model reads lookahead features: pass act(..., lookahead=...)")

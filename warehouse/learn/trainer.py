@@ -51,7 +51,7 @@ from warehouse.learn.envpool import EnvPool
 from warehouse.learn.gae import gae, link_chains
 from warehouse.learn.losses import manager_head_loss, manager_loss, worker_loss
 from warehouse.learn.manager import ManagerBuffer
-from warehouse.learn.model import EnvSpec, Learner
+from warehouse.learn.model import EnvSpec, Learner, choosing_agents
 from warehouse.learn.lookahead import LookaheadFeatures
 from warehouse.learn.networks import RowGroups, clip_per_member
 
@@ -252,9 +252,7 @@ class Trainer:
             forced = self._expert_moves(active, obs, mask) if self.imitating else None
             gains = None
             if self.lookahead is not None:
-                choosing = np.zeros(K, bool)
-                for k in kinds:
-                    choosing |= (deciding[k] & mask[k][:, :, 1:].any(-1)).any(1)
+                choosing = np.any([c.any(1) for c in choosing_agents(deciding, mask).values()], 0)   # [K]
                 gains = self.lookahead.batch(np.flatnonzero(active & choosing) if looking else [], obs, mask)
             step = self.model.act(obs, mask, deciding, lambda e: a["manager_obs"][e], self.sampler, forced=forced,
                                   lookahead=gains)
