@@ -236,3 +236,99 @@ def test_the_side_by_side_planner_departs_where_the_gains_clear_its_bar_and_repe
     assert episode(RolloutCN(side_by_side=True, candidates=1), 0)[0] == cn_summary   # one candidate: CN
     for seed in range(3):   # a bar no gain clears (they are clipped at 8 standard errors): CN's episode
         assert episode(RolloutCN(side_by_side=True, depart_z=8.0, **options), seed)[0] == episode(CoordinatedNearest(), seed)[0]
+
+
+def test_sequential_gains_are_the_sequential_planners_tries_and_leave_its_moves_alone():
+    env = tiny_env()
+    options = dict(candidates=3, horizon_s=60.0, future_orders="resampled", future_samples=3, depart_z=1.0)
+    replayed = departures = 0
+    for seed in range(3):
+        reader, planner = RolloutCN(gains="sequential", **options), RolloutCN(**options)
+        b = env.reset(seed=seed)
+        reader.reset(env, seed)
+        planner.reset(env, seed)
+        while not b.done:
+            reader.trace = []
+            cn, gains = reader.lookahead(b.obs, b.mask)
+            moves = planner.act(b.obs, b.mask)          # the same draws: both streams start alike
+            kept = {k: v.copy() for k, v in cn.items()}
+            for kind, i, cn_move, tried, _, move in reader.trace:   # in the order the planner tried them
+                assert gains[kind][i, cn_move] == 0.0 and set(np.flatnonzero(gains[kind][i])) <= set(tried)
+                reference = reader._value(kept)            # the agents before on their kept moves
+                for a in tried:
+                    trial = {k: v.copy() for k, v in kept.items()}
+                    trial[kind][i] = a
+                    assert gains[kind][i, a] == pytest.approx(paired_gain(reader._value(trial), reference))
+                    replayed += 1
+                kept[kind][i] = move
+                departures += int(move != cn_move)
+            assert all(np.array_equal(kept[k], moves[k]) for k in moves)   # the planner's own moves
+            b = env.step(moves)
+    assert replayed > 20 and departures > 0
+
+
+@pytest.mark.parametrize("options, message", [
+    ({"gains": "joint"}, "gains"),
+    ({"gains": "sequential", "side_by_side": True}, "side_by_side"),
+])
+def test_a_planner_with_gains_that_cannot_work_is_refused(options, message):
+    with pytest.raises(ValueError, match=message):
+        RolloutCN(**options)
+
+
+def test_the_base_bar_marks_each_deciding_workers_cn_move_and_keeps_the_gains():
+    env = tiny_env()
+    plain, barred = LookaheadFeatures(PLANNER, 1), LookaheadFeatures(PLANNER, 1, base_z=2.0)
+    b = env.reset(seed=0)
+    plain.reset(0, env, 0)
+    barred.reset(0, env, 0)
+    cn = CoordinatedNearest()
+    cn.reset(env, 0)
+    marked = 0
+    while not b.done:
+        o, m = {k: v[None] for k, v in b.obs.items()}, {k: v[None] for k, v in b.mask.items()}
+        f, g = plain.batch([0], o, m), barred.batch([0], o, m)
+        moves = cn.act(b.obs, b.mask)
+        for k in f:
+            for i in range(len(moves[k])):
+                choosing = (np.asarray(b.mask[k])[i, 1:] != 0).any()
+                expected = f[k][0, i].copy()
+                if choosing and moves[k][i] > 0:
+                    expected[moves[k][i]] = 2.0 / 8.0
+                    marked += 1
+                np.testing.assert_array_equal(g[k][0, i], expected)
+        b = env.step(moves)
+    assert marked > 0
+
+
+def test_with_a_base_bar_a_strong_prior_keeps_cns_move_unless_a_gain_clears_the_bar():
+    env = tiny_env()
+    b = env.reset(seed=0)
+    model = Learner(TrainConfig(algo="hseac", distance_features=True, zone_distance_features=True, goal_noop=False,
+                                lookahead=PLANNER, lookahead_prior=500.0, lookahead_base_z=3.0), EnvSpec.of(env))
+    obs = {k: np.asarray(b.obs[k], np.float32)[None] for k in env.kinds}
+    mask = {k: (np.asarray(b.mask[k]) != 0)[None] for k in env.kinds}
+    deciding = {k: np.ones(mask[k].shape[:2], bool) for k in env.kinds}
+    expected, term = {}, {}
+    for k in env.kinds:   # first valid location: the "CN move" at the bar; last: a gain above it for even agents
+        term[k] = np.zeros(mask[k].shape, np.float32)
+        for i in range(mask[k].shape[1]):
+            valid = np.flatnonzero(mask[k][0, i, 1:]) + 1
+            if valid.size < 2:
+                continue
+            term[k][0, i, valid[0]] = 3.0 / 8.0
+            term[k][0, i, valid[-1]] = (4.0 if i % 2 == 0 else 2.0) / 8.0
+            expected[(k, i)] = int(valid[-1] if i % 2 == 0 else valid[0])
+    assert len(set(expected.values())) > 1
+    step = model.act(obs, mask, deciding, lambda e: env.manager_obs(), np.random.default_rng(0), lookahead=term)
+    for (k, i), a in expected.items():
+        assert step.actions[k][0, i] == a
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"lookahead": "", "lookahead_prior": 0.0, "lookahead_base_z": 2.0}, "lookahead_base_z"),
+    ({"lookahead_base_z": 9.0}, r"\[0, 8\]"),
+])
+def test_base_bars_that_cannot_work_are_refused(change, message):
+    with pytest.raises(WarehouseError, match=message):
+        TrainConfig(**_config(**change))

@@ -99,6 +99,7 @@ VARIANT_FLAGS: tuple[tuple[str, Callable[[Any], bool], str | Callable[[Any], str
     ("init_from", lambda v: bool(v), "warm", "all"),                  # started from another run's networks
     ("lookahead", lambda v: bool(v), lambda v: "lookahead" + _policy_label(v).removeprefix("Rollout"), "all"),
     ("lookahead_prior", lambda v: bool(v), "lprior", "all"),          # the lookahead gates start at +prior
+    ("lookahead_base_z", lambda v: bool(v), lambda v: f"lbase{v:g}", "all"),   # CN's move scores a bar of v SEs
 )
 
 

@@ -33,7 +33,9 @@ default, as a sweep already runs one episode per core.
 ``side_by_side=True`` tries every deciding agent's moves against CN's joint move at once instead of
 one agent after another (``candidate_gains``, the lookahead features of ``warehouse.learn.lookahead``),
 and each agent takes its best tried move where the gain clears ``depart_z``: the moves those features
-point to, with the same tries a learner reading them is given. On PTG Medium with 5 candidates, 150 s
+point to, with the same tries a learner reading them is given. ``gains="sequential"`` gives a learner
+the sequential planner's own tries instead (each agent's gains with the agents before it on their kept
+moves), the planner's moves unchanged. On PTG Medium with 5 candidates, 150 s
 tries and 16 draws it makes about 1.5% less than the sequential planner (1,343 against 1,364 lines/h,
 +9.9% and +11.6% over FM on the same 100 episodes; ``benchmarks/results/train_ptg_lookahead.txt``):
 an agent's best move given the moves the agents before it keep is better than its best against CN's.
@@ -50,11 +52,20 @@ from warehouse.heuristics.rollout_native import NativeTries, future_orders as na
 class RolloutCN:
     FUTURE_ORDERS = ("known", "resampled", "none")
     ENGINES = ("auto", "native", "python")
+    GAINS = ("side_by_side", "sequential")   # how candidate_gains tries the deciding agents
 
     def __init__(self, candidates: int = 3, weight: float = 2.0, horizon_s: float | None = None,
                  future_orders: str = "known", future_samples: int = 1, depart_z: float = 0.0,
-                 engine: str = "auto", threads: int = 1, side_by_side: bool = False) -> None:
+                 engine: str = "auto", threads: int = 1, side_by_side: bool = False,
+                 gains: str = "side_by_side") -> None:
         if engine not in self.ENGINES:
+            raise ValueError(f"engine must be one of {', '.join(self.ENGINES)}, got {engine!r}")
+        if gains not in self.GAINS:
+            raise ValueError(f"gains (how candidate_gains tries the agents) must be one of {', '.join(self.GAINS)}, "
+                             f"got {gains!r}")
+        if gains == "sequential" and side_by_side:
+            raise ValueError("gains=sequential tries the agents one after another, as the sequential planner "
+                             "does: it cannot go with side_by_side=true")
             raise ValueError(f"engine must be one of {', '.join(self.ENGINES)}, got {engine!r}")
         if int(future_samples) < 1:
             raise ValueError(f"future_samples (draws of the future orders per decision) must be >= 1, got {future_samples}")
@@ -80,6 +91,7 @@ class RolloutCN:
         self.engine, self.weight = engine, float(weight)
         self.threads = int(threads)   # the tries of one move against every draw share them; same moves for any count
         self.side_by_side = bool(side_by_side)
+        self.gains = gains
         self._native: NativeTries | None = None   # set at reset when the copies are played in C++
         self._snapshot = None                      # this decision's state, for its native tries
         self._rng: np.random.Generator | None = None   # draws the resampled future orders
@@ -112,10 +124,18 @@ class RolloutCN:
             raise RuntimeError("call reset(env, seed) before act()")
         if self.side_by_side:
             return self._act_side_by_side(obs, mask)
+        return self._sequential(obs, mask)[1]
+
+    def _sequential(self, obs, mask, gains: dict[str, np.ndarray] | None = None):
+        """(CN's joint move, the joint move kept): each deciding agent in turn tries its moves, the agents
+        before it on the moves they kept. With ``gains``, each tried move's paired gain over the agent's
+        CN move (the earlier agents on their kept moves) is written there, as ``candidate_gains`` gives it."""
         actions = self.base.act(obs, mask)
+        cn = {k: v.copy() for k, v in actions.items()}
         choices = self._choices(mask)
+        self._futures = [None]
         if not choices or self.candidates == 1:
-            return actions
+            return cn, actions
         best = None
         self._start_decision()
         for kind, i, score in choices:
@@ -124,28 +144,42 @@ class RolloutCN:
                 continue
             if best is None:
                 best = self._value(actions)
-            cn_move = int(actions[kind][i])
+            cn_move, reference = int(actions[kind][i]), best
             for a in tried:
                 trial = with_move(actions, kind, i, a)
                 value = self._value(trial)
+                if gains is not None:
+                    gains[kind][i, a] = paired_gain(value, reference)
                 if self._better(value, best):
                     best, actions = value, trial
             if self.trace is not None:
                 scores = [float(score[m - 1]) if m > 0 else float("nan") for m in (cn_move, *tried)]
                 self.trace.append((kind, i, cn_move, tuple(tried), tuple(scores), int(actions[kind][i])))
-        return actions
+        return cn, actions
 
     def candidate_gains(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         """What the tries say of each deciding agent's best few moves, for a learner to read (lookahead
         features): per kind float32 [n_agents, n_actions], at each tried location the paired gain in lines
         of that agent's move over CN's, every other agent keeping CN's move, in standard errors over the
         draws of the future orders (``depart_z``'s measure); 0 at CN's own move and where nothing was tried.
-        Unlike ``act`` the agents are tried side by side, not one after another: the learner's other
-        agents need not make the moves the planner kept. A single draw (or known orders) gives the gain
+        By default (``gains="side_by_side"``), unlike ``act``, the agents are tried side by side, not one
+        after another: the learner's other agents need not make the moves the planner kept
+        (``gains="sequential"``: see ``lookahead``). A single draw (or known orders) gives the gain
         in lines itself: there is no spread to divide by."""
+        return self.lookahead(obs, mask)[1]
+
+    def lookahead(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray]) -> tuple[dict, dict]:
+        """(CN's joint move, ``candidate_gains``): the move each gain is measured against, with the gains.
+
+        With ``gains="sequential"`` the agents are tried one after another, as ``act`` tries them: each
+        agent's gains are over its CN move with the agents tried before it on the moves the planner kept
+        (so a learner that makes those moves reads what the sequential planner reads)."""
         if self.env is None:
             raise RuntimeError("call reset(env, seed) before candidate_gains()")
-        return self._gains(obs, mask)[1]
+        if self.gains == "sequential":
+            gains = {k: np.zeros(np.shape(mask[k]), np.float32) for k in mask}
+            return self._sequential(obs, mask, gains)[0], gains
+        return self._gains(obs, mask)
 
     def _act_side_by_side(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         """Every deciding agent takes its tried move of the largest gain (``candidate_gains``) where that gain

@@ -89,6 +89,11 @@ class TrainConfig:
     lookahead_prior: float = _f(0.0, "with lookahead: the gates of the lookahead term start at +this (logits per unit "
                                      "of the term: a gain of 8 standard errors) instead of 0, so the first policy already "
                                      "takes the moves the tries favour; 0 = the plain start")
+    lookahead_base_z: float = _f(0.0, "with lookahead: the lookahead term at each deciding worker's CN move, in "
+                                      "standard errors (the term there is this / 8; the tried moves' is their gain): "
+                                      "the gates then weigh each gain against this bar, as the planner's depart_z "
+                                      "does, and the learner starts from CN's own moves, not from an imitation of "
+                                      "them; 0 = CN's move scores 0, as any untried move")
     expert: str = _f("", "a heuristic (e.g. coordinated, rollout, or with options rollout:candidates=2,horizon_s=300; "
                          "`warehouse run --help` lists them) that plays the first "
                          "--expert-episodes episodes: the actors and zone heads learn to imitate its moves (cross-entropy "
@@ -165,6 +170,12 @@ class TrainConfig:
                                      "use --env-workers 0 with --lookahead")
             if self.lookahead.split(":")[0] != "rollout":
                 raise WarehouseError(f"lookahead must be a rollout planner (rollout:KEY=VALUE,...), got {self.lookahead!r}")
+        if self.lookahead_base_z and not self.lookahead:
+            raise WarehouseError("lookahead_base_z sets the lookahead term at CN's move: "
+                                 "give a planner with --lookahead or leave it at 0")
+        if not 0.0 <= self.lookahead_base_z <= 8.0:
+            raise WarehouseError(f"lookahead_base_z is in standard errors, where the gains are clipped at 8: "
+                                 f"give a value in [0, 8], got {self.lookahead_base_z}")
         if self.lookahead_prior and not self.lookahead:
             raise WarehouseError("lookahead_prior sets the start of the lookahead term's gate: "
                                  "give a planner with --lookahead or leave it at 0")

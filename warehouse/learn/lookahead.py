@@ -6,6 +6,9 @@ agent keeping CN's move), in standard errors over the planner's draws of the fut
 move, at the locations not tried and where the tries found the move worse (the gated terms take square
 roots, and the planner too departs only on a gain). Divided by 8, where the gains are clipped, it lies in
 [0, 1]. The actors score it as one more gated term (``DistanceActor``), the zone heads its best per zone.
+With ``base_z`` the term at each deciding worker's CN move is ``base_z`` / 8: a linear gate then weighs
+every gain against that bar, as the planner's ``depart_z`` does, and the policy starts from CN's own moves.
+A planner with ``gains=sequential`` gives the sequential planner's tries (``RolloutCN.lookahead``).
 This is planning as an input (as in imagination-augmented agents, Weber et al. 2017), not learnt: every
 decision costs the planner's tries, in training and in play, and a policy trained with it needs it
 wherever it plays. The planner never sees the order queue when its ``future_orders`` is ``resampled``.
@@ -27,7 +30,8 @@ SCALE = 8.0   # gains are clipped at 8 standard errors (rollout.paired_gain): th
 class LookaheadFeatures:
     """One planner per env slot; ``features`` gives the gains of the slots' current decisions."""
 
-    def __init__(self, spec: str, n_envs: int):
+    def __init__(self, spec: str, n_envs: int, base_z: float = 0.0):
+        self.base_z = float(base_z)   # the term at each deciding worker's CN move, in standard errors
         from warehouse.heuristics import make_policy
         try:
             self.planners = [make_policy(spec, paradigm="ptg") for _ in range(n_envs)]
@@ -42,8 +46,14 @@ class LookaheadFeatures:
     def features(self, slot: int, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         """The gains of slot's env at this step, their positive part scaled to [0, 1]: per kind float32
         [n_agents, n_actions]."""
-        gains = self.planners[slot].candidate_gains(obs, mask)
-        return {k: np.clip(g / SCALE, 0.0, 1.0).astype(np.float32) for k, g in gains.items()}
+        cn, gains = self.planners[slot].lookahead(obs, mask)
+        out = {k: np.clip(g / SCALE, 0.0, 1.0).astype(np.float32) for k, g in gains.items()}
+        if self.base_z:   # CN's move of each worker with a location to choose scores the bar
+            for k, term in out.items():
+                choosing = np.flatnonzero((np.asarray(mask[k])[:, 1:] != 0).any(1))
+                moves = np.asarray(cn[k])[choosing]
+                term[choosing[moves > 0], moves[moves > 0]] = self.base_z / SCALE
+        return out
 
     def batch(self, slots, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         """Per kind [K, n, A] for envs obs[k][e] / mask[k][e]: the gains of the envs in ``slots``, zeros elsewhere

@@ -61,7 +61,7 @@ class TrainedPolicy:
         self.rng = np.random.default_rng(0 if seed is None else int(seed))
         self._waited_on = None
         if self.config.lookahead:   # the planner whose gains the actors read, on this env, as in training
-            self._lookahead = LookaheadFeatures(self.config.lookahead, 1)
+            self._lookahead = LookaheadFeatures(self.config.lookahead, 1, self.config.lookahead_base_z)
             self._lookahead.reset(0, env, seed)
 
     def act(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray],

@@ -61,7 +61,8 @@ RESUMABLE_CHANGES = ("episodes", "progress", "tensorboard", "checkpoint_every", 
 WARM_START_FREE = RESUMABLE_CHANGES + (
     "layout", "seed", "envs", "update_every", "gamma", "gae_lambda", "lr", "adam_eps", "entropy_coef",
     "manager_entropy_coef", "value_coef", "max_grad_norm", "seac_lambda", "entropy_schedule", "lr_schedule", "expert",
-    "expert_episodes", "expert_passes", "init_from", "distance_prior", "coordination_prior", "lookahead_prior")
+    "expert_episodes", "expert_passes", "init_from", "distance_prior", "coordination_prior", "lookahead_prior",
+    "lookahead_base_z")
 
 CSV_FIELDS = ("episode", "env_steps", "pick_rate", "episode_steps", "updates", "sps", "wall_s",
               "loss_policy", "loss_value", "entropy", "loss_seac_policy", "loss_seac_value",
@@ -161,7 +162,7 @@ class Trainer:
         self.imitating = False   # this lockstep block is the expert's: updates imitate its moves
         if cfg.lookahead and paradigm != "ptg":
             raise WarehouseError(f"--lookahead plays the PTG rollout planner; {cfg.layout} is a {paradigm} layout")
-        self.lookahead = LookaheadFeatures(cfg.lookahead, cfg.envs) if cfg.lookahead else None
+        self.lookahead = LookaheadFeatures(cfg.lookahead, cfg.envs, cfg.lookahead_base_z) if cfg.lookahead else None
         self.rollout_steps = 0
         self.stop_signal: int | None = None
         self._stats: dict[str, list[float]] = {}
