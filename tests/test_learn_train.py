@@ -251,6 +251,16 @@ def test_progress_rows_after_the_checkpoint_are_replayed_not_duplicated(tmp_path
     assert len(pick_rates(tmp_path)) == 2
 
 
+def test_a_resumed_run_killed_before_its_first_flush_keeps_its_progress_rows(tmp_path):
+    run_toy(toy_config("iac", episodes=4, checkpoint_every=1000), tmp_path)
+    before = (tmp_path / "progress.csv").read_text()
+    t = Trainer(toy_config("iac", episodes=6), tmp_path, env_factory=ToyEnv)
+    fh, _ = t._open_progress()
+    # read from disk while the file is open and nothing has been flushed, as a SIGKILL would leave it
+    assert (tmp_path / "progress.csv").read_text() == before and len(pick_rates(tmp_path)) == 4
+    fh.close()
+
+
 def test_determinism_same_seed_same_run(tmp_path):
     run_toy(toy_config("hsnac", episodes=4), tmp_path / "a")
     run_toy(toy_config("hsnac", episodes=4), tmp_path / "b")

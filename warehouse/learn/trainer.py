@@ -30,6 +30,7 @@ a resumed run repeats the uninterrupted one bit for bit.
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 import signal
@@ -42,7 +43,7 @@ from typing import Any, Callable
 import numpy as np
 import torch
 
-from warehouse.atomic import atomic_write_json
+from warehouse.atomic import atomic_write_json, atomic_write_text
 from warehouse.errors import WarehouseError
 from warehouse.learn.buffers import KindBuffer
 from warehouse.learn.checkpoint import load_checkpoint, save_checkpoint
@@ -567,11 +568,15 @@ class Trainer:
         if path.exists() and self.episodes > 0:
             with open(path, newline="") as fh:
                 rows = [r for r in csv.DictReader(fh) if int(r["episode"]) <= self.episodes]
-        fh = open(path, "w", newline="")
-        writer = csv.DictWriter(fh, fieldnames=CSV_FIELDS, extrasaction="ignore")
+        # The rows up to the checkpoint are rewritten atomically (the rows after it, if any, are replayed by
+        # the resumed run): a run killed before its next flush keeps every row it had.
+        kept = io.StringIO(newline="")
+        writer = csv.DictWriter(kept, fieldnames=CSV_FIELDS, extrasaction="ignore")
         writer.writeheader()
-        writer.writerows(rows)  # the rows after the checkpoint (if any) are replayed by the resumed run
-        return fh, writer
+        writer.writerows(rows)
+        atomic_write_text(path, kept.getvalue())
+        fh = open(path, "a", newline="")
+        return fh, csv.DictWriter(fh, fieldnames=CSV_FIELDS, extrasaction="ignore")
 
     def _open_tensorboard(self):
         if not self.cfg.tensorboard:
