@@ -66,7 +66,6 @@ class RolloutCN:
         if gains == "sequential" and side_by_side:
             raise ValueError("gains=sequential tries the agents one after another, as the sequential planner "
                              "does: it cannot go with side_by_side=true")
-            raise ValueError(f"engine must be one of {', '.join(self.ENGINES)}, got {engine!r}")
         if int(future_samples) < 1:
             raise ValueError(f"future_samples (draws of the future orders per decision) must be >= 1, got {future_samples}")
         if not depart_z >= 0:

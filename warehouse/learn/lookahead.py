@@ -37,8 +37,8 @@ class LookaheadFeatures:
             self.planners = [make_policy(spec, paradigm="ptg") for _ in range(n_envs)]
         except ValueError as err:
             raise WarehouseError(f"--lookahead {spec}: {err}") from None
-        if not all(hasattr(p, "candidate_gains") for p in self.planners):
-            raise WarehouseError(f"--lookahead {spec}: not a planner with candidate_gains (use rollout:...)")
+        if not all(hasattr(p, "lookahead") for p in self.planners):
+            raise WarehouseError(f"--lookahead {spec}: not a planner with lookahead gains (use rollout:...)")
 
     def reset(self, slot: int, env: Any, seed: int | None) -> None:
         self.planners[slot].reset(env, seed)
