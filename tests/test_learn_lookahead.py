@@ -14,7 +14,7 @@ from warehouse.compile import load_layout  # noqa: E402
 from warehouse.envs.ptg.env import PTGEnv  # noqa: E402
 from warehouse.errors import WarehouseError  # noqa: E402
 from warehouse.heuristics.coordinated_nearest import CoordinatedNearest  # noqa: E402
-from warehouse.heuristics.rollout import RolloutCN, paired_gain  # noqa: E402
+from warehouse.heuristics.rollout import RolloutCN, paired_gain, with_move  # noqa: E402
 from warehouse.learn.config import TrainConfig  # noqa: E402
 from warehouse.learn.lookahead import LookaheadFeatures  # noqa: E402
 from warehouse.learn.model import EnvSpec, Learner  # noqa: E402
@@ -256,8 +256,7 @@ def test_sequential_gains_are_the_sequential_planners_tries_and_leave_its_moves_
                 assert gains[kind][i, cn_move] == 0.0 and set(np.flatnonzero(gains[kind][i])) <= set(tried)
                 reference = reader._value(kept)            # the agents before on their kept moves
                 for a in tried:
-                    trial = {k: v.copy() for k, v in kept.items()}
-                    trial[kind][i] = a
+                    trial = with_move(kept, kind, i, a)
                     assert gains[kind][i, a] == pytest.approx(paired_gain(reader._value(trial), reference))
                     replayed += 1
                 kept[kind][i] = move

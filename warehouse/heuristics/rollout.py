@@ -132,7 +132,6 @@ class RolloutCN:
         actions = self.base.act(obs, mask)
         cn = {k: v.copy() for k, v in actions.items()}
         choices = self._choices(mask)
-        self._futures = [None]
         if not choices or self.candidates == 1:
             return cn, actions
         best = None
