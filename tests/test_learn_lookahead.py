@@ -331,3 +331,23 @@ def test_with_a_base_bar_a_strong_prior_keeps_cns_move_unless_a_gain_clears_the_
 def test_base_bars_that_cannot_work_are_refused(change, message):
     with pytest.raises(WarehouseError, match=message):
         TrainConfig(**_config(**change))
+
+
+def test_cns_move_as_the_only_input_plays_no_tries_and_cns_whole_episode_under_a_strong_prior(tmp_path):
+    # rollout:candidates=1 tries nothing: with a bar the lookahead term is CN's move alone (a model-free
+    # policy, CN as an input); a strong prior then plays CN's episode, every move to a location, sampled
+    cfg = _config(lookahead="rollout:candidates=1", lookahead_prior=500.0, lookahead_base_z=8.0, episodes=2)
+    Trainer(TrainConfig(**cfg), tmp_path / "run", env_factory=tiny_env).run()
+    policy = load_policy(tmp_path / "run" / "checkpoints" / "latest.pt")
+    choosing = []   # per step, per kind: the agents with a location to choose (the others' moves are ignored)
+    summary, moves = play(tiny_env(), policy, 3, check=lambda env, b, a: choosing.append(
+        {k: (np.asarray(m)[:, 1:] != 0).any(1) for k, m in b.mask.items()}))
+    cn_summary, cn_moves = play(tiny_env(), CoordinatedNearest(), 3)
+    assert len(moves) == len(cn_moves) and summary == cn_summary
+    decided = 0
+    for mine, theirs, who in zip(moves, cn_moves, choosing):
+        for k in theirs:   # where CN waits (0) the bar marks nothing: only its moves to a location are CN's input
+            goes = who[k] & (theirs[k] > 0)
+            np.testing.assert_array_equal(mine[k][goes], theirs[k][goes])
+            decided += int(goes.sum())
+    assert decided > 10 and policy._lookahead.planners[0].tries == 0
