@@ -18,6 +18,7 @@ import argparse
 import csv
 import json
 import sys
+import textwrap
 from collections import defaultdict
 from pathlib import Path
 
@@ -111,8 +112,9 @@ def main() -> int:
         for algo in order:
             sm = curves[algo]
             x = np.arange(1, sm.shape[1] + 1)
-            line, = ax.plot(x, sm.mean(0), label=f"{algo_label(algo)} ({sm.shape[0]} seed{'s' if sm.shape[0] > 1 else ''})",
-                            ls="-" if algo.startswith("h") else "--")
+            label = f"{algo_label(algo)} ({sm.shape[0]} seed{'s' if sm.shape[0] > 1 else ''})"
+            # variant labels run to 100 characters: wrapped, they stay inside the axes
+            line, = ax.plot(x, sm.mean(0), label=textwrap.fill(label, 60), ls="-" if algo.startswith("h") else "--")
             if sm.shape[0] > 1:
                 ax.fill_between(x, sm.min(0), sm.max(0), color=line.get_color(), alpha=0.15)
         for name, value in baselines.items():

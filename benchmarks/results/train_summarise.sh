@@ -15,7 +15,8 @@ case $OUT in
     results/learn|results/learn_ablation) tag="";;
     *) tag="_$(basename "$OUT" | sed 's/^learn_//')";;
 esac
-# Baselines: the best heuristic over 100 seeded episodes (gtp_cta_fidelity.txt, ptg_calibration.txt).
+# Baselines: the best heuristic over 100 seeded episodes (gtp_cta_fidelity.txt, ptg_calibration.txt); on PTG also CN
+# (coordinated nearest, Table I), the expert the "+fromCN" learners start from.
 for name in $(ls -d "$OUT"/*_lr* "$COMPACT"/*_lr* 2>/dev/null | xargs -n1 basename | sort -u); do
     runs=""
     for rel in $( (cd "$OUT/$name" 2>/dev/null && ls -d -- */seed_*/); (cd "$COMPACT/$name" 2>/dev/null && ls -d -- */seed_*/) ); do
@@ -28,19 +29,21 @@ for name in $(ls -d "$OUT"/*_lr* "$COMPACT"/*_lr* 2>/dev/null | xargs -n1 basena
         gtp_small_plain*) base="CTA=53.52"; title="GTP Small, HxAC with worker credit, plain heads";;
         gtp_small*) base="CTA=53.52"; title="GTP Small";;
         gtp_large*) base="CTA=67.92"; title="GTP Large";;
-        ptg_small*) base="FM=974.6"; title="PTG Small";;
-        ptg_medium*) base="FM=1225.7"; title="PTG Medium";;
-        ptg_large*) base="FM=1168.4"; title="PTG Large";;
-        ptg_disjoint*) base="PDM=611.1"; title="PTG Disjoint";;
+        ptg_small*) base="FM=974.6 --baseline CN=934.6"; title="PTG Small";;
+        ptg_medium*) base="FM=1225.7 --baseline CN=1272.0"; title="PTG Medium";;
+        ptg_large*) base="FM=1168.4 --baseline CN=1224.2"; title="PTG Large";;
+        ptg_disjoint*) base="PDM=611.1 --baseline CN=598.7"; title="PTG Disjoint";;
         *) base="none=0"; title=$name;;
     esac
     [ -n "$tag" ] && title="$title ($(echo "$tag" | cut -c2- | tr _ ' '))"
     file="train_${name%_lr*}${tag}_lr${name##*_lr}"
     notes=$(mktemp)
     [ -f "benchmarks/results/$file.txt" ] && sed '1,/^# (\* = run not finished/d' "benchmarks/results/$file.txt" > "$notes"
+    first=$(echo $runs | cut -d' ' -f1)   # the envs of the set's first run (sets differ: 32 on GTP, 8 with lookahead)
+    envs=$(python -c 'import json, sys; c = json.load(open(sys.argv[1])); print(c.get("config", c)["envs"])' "$first/config.json")
     # shellcheck disable=SC2086
-    PYTHONPATH=. python benchmarks/plot_train_curves.py $runs --baseline "$base" --smooth 100 \
-        --title "$title: training pick rate (lr ${name##*_lr}, 32 envs)" \
+    PYTHONPATH=. python benchmarks/plot_train_curves.py $runs --baseline $base --smooth 100 \
+        --title "$title: training pick rate (lr ${name##*_lr}, $envs envs)" \
         --png "benchmarks/results/$file.png" --out "benchmarks/results/$file.txt" > /dev/null \
         && cat "$notes" >> "benchmarks/results/$file.txt"
     rm -f "$notes"
