@@ -66,7 +66,7 @@ def test_candidate_gains_score_each_tried_move_against_cns_joint_move_and_leave_
                 for a in tried:   # replayed on this decision's own draws, every other agent on CN's move
                     trial = {k: v.copy() for k, v in actions.items()}
                     trial[kind][i] = a
-                    assert row[a] == pytest.approx(paired_gain(planner._value(trial), planner._value(actions)))
+                    assert row[a] == pytest.approx(planner.move_gain(planner._value(trial), planner._value(actions)))
                     replayed += 1
                 departures += int((row > 0).any())
             b = env.step(cn.act(b.obs, b.mask))
@@ -234,16 +234,36 @@ def test_the_side_by_side_planner_departs_where_the_gains_clear_its_bar_and_repe
     assert departures
     cn_summary, _ = episode(CoordinatedNearest(), 0)
     assert episode(RolloutCN(side_by_side=True, candidates=1), 0)[0] == cn_summary   # one candidate: CN
-    for seed in range(3):   # a bar no gain clears (they are clipped at 8 standard errors): CN's episode
-        assert episode(RolloutCN(side_by_side=True, depart_z=8.0, **options), seed)[0] == episode(CoordinatedNearest(), seed)[0]
+    certain = 0
+    for seed in range(3):   # a bar no uncertain gain clears (they are clipped at 8 standard errors): it departs
+        planner = RolloutCN(side_by_side=True, depart_z=8.0, **options)   # only where the future is certain
+        gains_of = planner._gains
+
+        def cn_and_certainty(obs, mask, gains_of=gains_of, planner=planner):
+            actions, gains = gains_of(obs, mask)
+            seen.append(({k: v.copy() for k, v in actions.items()}, planner._futures == [None]))
+            return actions, gains
+
+        planner._gains = cn_and_certainty
+
+        def only_when_certain(env, b, actions):
+            cn, sure = seen[-1]
+            departs = any((actions[k] != cn[k]).any() for k in actions)
+            assert sure or not departs
+            nonlocal certain
+            certain += int(departs)
+
+        episode(planner, seed, only_when_certain)
+    assert certain > 0   # where every order is taken the one copy is the real future: a gain there is sure
 
 
-def test_sequential_gains_are_the_sequential_planners_tries_and_leave_its_moves_alone():
+@pytest.mark.parametrize("certain", ["sure", "lines"])
+def test_sequential_gains_are_the_sequential_planners_tries_and_leave_its_moves_alone(certain):
     env = tiny_env()
     options = dict(candidates=3, horizon_s=60.0, future_orders="resampled", future_samples=3, depart_z=1.0)
-    replayed = departures = 0
+    replayed = departures = certain_departures = 0
     for seed in range(3):
-        reader, planner = RolloutCN(gains="sequential", **options), RolloutCN(**options)
+        reader, planner = RolloutCN(gains="sequential", certain=certain, **options), RolloutCN(**options)
         b = env.reset(seed=seed)
         reader.reset(env, seed)
         planner.reset(env, seed)
@@ -255,18 +275,28 @@ def test_sequential_gains_are_the_sequential_planners_tries_and_leave_its_moves_
             for kind, i, cn_move, tried, _, move in reader.trace:   # in the order the planner tried them
                 assert gains[kind][i, cn_move] == 0.0 and set(np.flatnonzero(gains[kind][i])) <= set(tried)
                 reference = reader._value(kept)            # the agents before on their kept moves
+                sure = reader._futures == [None]   # every order taken: the one copy plays the real future
                 for a in tried:
                     trial = with_move(kept, kind, i, a)
-                    assert gains[kind][i, a] == pytest.approx(paired_gain(reader._value(trial), reference))
+                    value = reader._value(trial)
+                    expected = paired_gain(value, reference)   # certain="lines": in lines where the future is sure
+                    if sure and certain == "sure":   # a sure gain or loss, by lines then time, as the planner departs
+                        expected = 8.0 * np.sign(np.sign(value[0, 0] - reference[0, 0]) * 2
+                                                 + np.sign(value[0, 1] - reference[0, 1]))
+                    assert gains[kind][i, a] == pytest.approx(expected)
                     replayed += 1
                 kept[kind][i] = move
                 departures += int(move != cn_move)
+                if sure and move != cn_move:
+                    assert certain == "lines" or gains[kind][i, move] == 8.0   # above any bar: a learner follows it
+                    certain_departures += 1
             assert all(np.array_equal(kept[k], moves[k]) for k in moves)   # the planner's own moves
             b = env.step(moves)
-    assert replayed > 20 and departures > 0
+    assert replayed > 20 and departures > certain_departures > 0
 
 
 @pytest.mark.parametrize("options, message", [
+    ({"certain": "maybe"}, "certain"),
     ({"gains": "joint"}, "gains"),
     ({"gains": "sequential", "side_by_side": True}, "side_by_side"),
 ])

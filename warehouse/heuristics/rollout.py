@@ -39,6 +39,10 @@ moves), the planner's moves unchanged. On PTG Medium with 5 candidates, 150 s
 tries and 16 draws it makes about 1.5% less than the sequential planner (1,343 against 1,364 lines/h,
 +9.9% and +11.6% over FM on the same 100 episodes; ``benchmarks/results/train_ptg_lookahead.txt``):
 an agent's best move given the moves the agents before it keep is better than its best against CN's.
+Where the future is certain (every order taken, or known orders) ``certain="sure"`` (the default) gives
+a tried move +8 / -8 where the planner's order (more lines, then less time) ranks it better / worse, so
+the gains clear a learner's bar exactly where the sequential planner departs; ``certain="lines"`` keeps
+the gain in lines that sessions 18-19's learners read.
 """
 
 from __future__ import annotations
@@ -53,16 +57,20 @@ class RolloutCN:
     FUTURE_ORDERS = ("known", "resampled", "none")
     ENGINES = ("auto", "native", "python")
     GAINS = ("side_by_side", "sequential")   # how candidate_gains tries the deciding agents
+    CERTAIN = ("sure", "lines")   # a gain where the future is certain: +-8 as the planner departs, or in lines
 
     def __init__(self, candidates: int = 3, weight: float = 2.0, horizon_s: float | None = None,
                  future_orders: str = "known", future_samples: int = 1, depart_z: float = 0.0,
                  engine: str = "auto", threads: int = 1, side_by_side: bool = False,
-                 gains: str = "side_by_side") -> None:
+                 gains: str = "side_by_side", certain: str = "sure") -> None:
         if engine not in self.ENGINES:
             raise ValueError(f"engine must be one of {', '.join(self.ENGINES)}, got {engine!r}")
         if gains not in self.GAINS:
             raise ValueError(f"gains (how candidate_gains tries the agents) must be one of {', '.join(self.GAINS)}, "
                              f"got {gains!r}")
+        if certain not in self.CERTAIN:
+            raise ValueError(f"certain (the gains where the future is certain) must be one of "
+                             f"{', '.join(self.CERTAIN)}, got {certain!r}")
         if gains == "sequential" and side_by_side:
             raise ValueError("gains=sequential tries the agents one after another, as the sequential planner "
                              "does: it cannot go with side_by_side=true")
@@ -91,6 +99,7 @@ class RolloutCN:
         self.threads = int(threads)   # the tries of one move against every draw share them; same moves for any count
         self.side_by_side = bool(side_by_side)
         self.gains = gains
+        self.certain = certain   # "lines": sessions 18-19's gains, kept so their checkpoints replay their records
         self._native: NativeTries | None = None   # set at reset when the copies are played in C++
         self._snapshot = None                      # this decision's state, for its native tries
         self._rng: np.random.Generator | None = None   # draws the resampled future orders
@@ -147,7 +156,7 @@ class RolloutCN:
                 trial = with_move(actions, kind, i, a)
                 value = self._value(trial)
                 if gains is not None:
-                    gains[kind][i, a] = paired_gain(value, reference)
+                    gains[kind][i, a] = self.move_gain(value, reference)
                 if self._better(value, best):
                     best, actions = value, trial
             if self.trace is not None:
@@ -162,8 +171,9 @@ class RolloutCN:
         draws of the future orders (``depart_z``'s measure); 0 at CN's own move and where nothing was tried.
         By default (``gains="side_by_side"``), unlike ``act``, the agents are tried side by side, not one
         after another: the learner's other agents need not make the moves the planner kept
-        (``gains="sequential"``: see ``lookahead``). A single draw (or known orders) gives the gain
-        in lines itself: there is no spread to divide by."""
+        (``gains="sequential"``: see ``lookahead``). Where the future is certain (known orders, or every
+        order taken) a gain is +8 or -8, by more lines then less time, as the planner departs
+        (``move_gain``); a single random draw gives the gain in lines itself: there is no spread to divide by."""
         return self.lookahead(obs, mask)[1]
 
     def lookahead(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray]) -> tuple[dict, dict]:
@@ -212,7 +222,7 @@ class RolloutCN:
             if best is None:
                 best = self._value(actions)
             for a in tried:
-                gains[kind][i, a] = paired_gain(self._value(with_move(actions, kind, i, a)), best)
+                gains[kind][i, a] = self.move_gain(self._value(with_move(actions, kind, i, a)), best)
         return actions, gains
 
     def _choices(self, mask: dict[str, np.ndarray]) -> list[tuple[str, int, np.ndarray]]:
@@ -255,6 +265,18 @@ class RolloutCN:
             self._snapshot = self._native.snapshot(self.env, future_lines=lines)
         self.tries += len(self._futures)
         return self._native.play_many(self._snapshot, actions, self._futures, self.horizon_s, self.threads)
+
+    def move_gain(self, trial: np.ndarray, reference: np.ndarray) -> float:
+        """A tried move's gain over the reference move, as the lookahead gains give it: ``paired_gain`` over this
+        decision's draws; where the future is certain (known orders, or every order taken: the one copy plays
+        the real future), +8 / -8 where the move is better / worse by ``_better``'s order (more lines, then
+        less time) and 0 where it changes nothing, so that a certain gain clears any bar, as the planner
+        departs on it (``certain="lines"``: the gain in lines, as sessions 18-19 read it: a one-line gain
+        read 1 there, below a bar of 2, and a gain in time alone 0)."""
+        if self.certain == "sure" and len(self._futures) == 1 and self._futures[0] is None:
+            t, r = tuple(trial.mean(0)), tuple(reference.mean(0))
+            return 8.0 if t > r else (-8.0 if t < r else 0.0)
+        return paired_gain(trial, reference)
 
     def _better(self, trial: np.ndarray, best: np.ndarray) -> bool:
         """Is the tried move's outcome better than the kept one's? By the mean over draws: more lines, then
