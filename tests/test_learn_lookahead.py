@@ -381,3 +381,19 @@ def test_cns_move_as_the_only_input_plays_no_tries_and_cns_whole_episode_under_a
             np.testing.assert_array_equal(mine[k][goes], theirs[k][goes])
             decided += int(goes.sum())
     assert decided > 10 and policy._lookahead.planners[0].tries == 0
+
+
+def test_a_new_run_names_its_certain_gains_and_a_checkpoint_that_names_none_plays_the_gains_in_lines(tmp_path):
+    from warehouse.learn.checkpoint import load_checkpoint, save_checkpoint
+    Trainer(TrainConfig(**_config(episodes=2)), tmp_path / "run", env_factory=tiny_env).run()
+    ckpt = load_checkpoint(tmp_path / "run" / "checkpoints" / "latest.pt")
+    assert ckpt["config"]["lookahead"] == PLANNER + ",certain=sure"   # stored as it is read
+    old = dict(ckpt, config={**ckpt["config"], "lookahead": PLANNER})   # as runs before session 20 stored it
+    save_checkpoint(tmp_path / "old.pt", old)
+    for path, certain in ((tmp_path / "run" / "checkpoints" / "latest.pt", "sure"), (tmp_path / "old.pt", "lines")):
+        policy = load_policy(path)
+        policy.reset(tiny_env(), seed=0)
+        assert policy._lookahead.planners[0].certain == certain
+    # the unnamed planner given again resumes the run that named it
+    Trainer(TrainConfig(**_config(episodes=3)), tmp_path / "run", env_factory=tiny_env).run()
+    assert load_checkpoint(tmp_path / "run" / "checkpoints" / "latest.pt")["counters"]["episodes"] == 3

@@ -26,6 +26,21 @@ import numpy as np
 from warehouse.errors import WarehouseError
 
 SCALE = 8.0   # gains are clipped at 8 standard errors (rollout.paired_gain): the feature lies in [0, 1]
+# What a stored planner that does not name ``certain`` read where the future is certain: runs before session 20
+# stored none and read the gains in lines; new runs store ``certain=sure`` (``naming_certain``), so that every
+# checkpoint plays with the gains it was trained on.
+STORED_CERTAIN = "lines"
+
+
+def naming_certain(spec: str, certain: str) -> str:
+    """``spec`` with its ``certain`` option named: as given, else ``certain``."""
+    from warehouse.heuristics import split_policy_spec
+    try:
+        if "certain" in split_policy_spec(spec)[1]:
+            return spec
+    except ValueError as err:
+        raise WarehouseError(f"--lookahead {spec}: {err}") from None
+    return f"{spec}{',' if ':' in spec else ':'}certain={certain}"
 
 
 class LookaheadFeatures:
@@ -34,6 +49,7 @@ class LookaheadFeatures:
     def __init__(self, spec: str, n_envs: int, base_z: float = 0.0):
         self.base_z = float(base_z)   # the term at each deciding worker's CN move, in standard errors
         from warehouse.heuristics import make_policy
+        spec = naming_certain(spec, STORED_CERTAIN)
         try:
             self.planners = [make_policy(spec, paradigm="ptg") for _ in range(n_envs)]
         except ValueError as err:

@@ -30,6 +30,7 @@ a resumed run repeats the uninterrupted one bit for bit.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import json
 import math
@@ -53,7 +54,7 @@ from warehouse.learn.gae import gae, link_chains
 from warehouse.learn.losses import manager_head_loss, manager_loss, worker_loss
 from warehouse.learn.manager import ManagerBuffer
 from warehouse.learn.model import EnvSpec, Learner, choosing_agents
-from warehouse.learn.lookahead import LookaheadFeatures
+from warehouse.learn.lookahead import LookaheadFeatures, naming_certain
 from warehouse.learn.networks import RowGroups, clip_per_member
 
 # Config fields that may change when a run resumes (they do not change what is learnt).
@@ -115,6 +116,8 @@ class Trainer:
                                      "resume it or choose another output folder")
             ckpt = load_checkpoint(self.ckpt_path)
             cfg = self._merge_resumed_config(TrainConfig.from_dict(dict(ckpt["config"])), cfg)
+        elif cfg.lookahead:   # a new run stores which gains it reads where the future is certain (lookahead.py)
+            cfg = dataclasses.replace(cfg, lookahead=naming_certain(cfg.lookahead, "sure"))
         self.cfg = cfg
         self.on_episodes = on_episodes
         torch.set_num_threads(cfg.threads)
@@ -543,6 +546,8 @@ class Trainer:
         a, b = saved.to_dict(), given.to_dict()
         if b.get("layout") in ("", None):
             b["layout"] = a["layout"]
+        if b["lookahead"] and naming_certain(b["lookahead"], "sure") == a["lookahead"]:
+            b["lookahead"] = a["lookahead"]   # the run named the certain gains when it started (``__init__``)
         differ = [k for k in a if k not in RESUMABLE_CHANGES and a[k] != b[k]]
         if differ:
             raise WarehouseError("cannot resume with a different " + ", ".join(
