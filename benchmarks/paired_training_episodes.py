@@ -4,7 +4,8 @@
         --heuristic fm --heuristic coordinated --out benchmarks/results/some_record.txt
 
 Episode e of a run (1-based, as progress.csv counts) plays the env seed ``episode_seed(run seed, e - 1)``; each
-heuristic (a name, with options: ``rollout:candidates=5,...``) plays the same seeds here. The run's pick rate per
+heuristic (a name, with options: ``rollout:candidates=5,...``) plays the same seeds here; ``--against OTHER_RUN``
+reads another run's rates on those episodes (same layout and seed: the same warehouses, as its own training played them). The run's pick rate per
 episode comes from its progress.csv, as it played them while learning (sampled actions). Gains are paired: the
 mean per-episode difference in percent of the heuristic's mean, +- 1.96 standard errors. The default range is
 the run's last ``final_window`` episodes: the ``pick_rate_final`` of Table I and of the issue's targets.
@@ -37,9 +38,13 @@ def main() -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("run", type=Path, help="a run folder (config.json, progress.csv)")
     p.add_argument("--episodes", default="", help="FIRST-LAST (1-based, inclusive); default: the last final_window")
-    p.add_argument("--heuristic", action="append", required=True, help="a heuristic to play on the same seeds")
+    p.add_argument("--heuristic", action="append", default=[], help="a heuristic to play on the same seeds")
+    p.add_argument("--against", action="append", type=Path, default=[],
+                   help="another run of the same layout and seed: its own rates on those episodes (the same warehouses)")
     p.add_argument("--out", default=None, help="also append the table to this file (command line first)")
     args = p.parse_args()
+    if not args.heuristic and not args.against:
+        p.error("give a --heuristic or a run to compare --against")
 
     config = json.loads((args.run / "config.json").read_text())
     config = config.get("config", config)
@@ -59,11 +64,24 @@ def main() -> int:
     seeds = [episode_seed(int(config["seed"]), e - 1) for e in episodes]
     lines = [*record.header(), f"# {args.run} ({config['algo']}, seed {config['seed']}), episodes {episodes[0]}-{episodes[-1]}: "
              f"{run_rates.mean():.1f} lines/h as it played them in training",
-             "heuristic                                  mean     run vs it (paired, % ± 95% CI)  run above on"]
+             "heuristic or run                           mean     run vs it (paired, % ± 95% CI)  run above on"]
     for name in args.heuristic:
         rates = np.array([run_episode(env, make_policy(name, paradigm=env.paradigm), s)["pick_rate"] for s in seeds])
         gain, half = paired(run_rates, rates)
         lines.append(f"{name[:40]:40s} {rates.mean():8.1f}    {gain:+6.2f}% ± {half:4.2f}"
+                     f"                  {int((run_rates > rates).sum())} of {len(rates)}")
+    for other in args.against:   # its episode e played the same warehouse when its layout and seed are this run's
+        theirs = json.loads((other / "config.json").read_text())
+        theirs = theirs.get("config", theirs)
+        if (theirs["layout"], int(theirs["seed"])) != (config["layout"], int(config["seed"])):
+            raise SystemExit(f"{other}: layout {theirs['layout']} seed {theirs['seed']}, not this run's "
+                             f"{config['layout']} seed {config['seed']}: its episodes are other warehouses")
+        their_rows = {int(r["episode"]): float(r["pick_rate"]) for r in read_progress(other / "progress.csv")}
+        if any(e not in their_rows for e in episodes):
+            raise SystemExit(f"{other}: does not hold episodes {episodes[0]}-{episodes[-1]}")
+        rates = np.array([their_rows[e] for e in episodes])
+        gain, half = paired(run_rates, rates)
+        lines.append(f"{str(other)[-40:]:40s} {rates.mean():8.1f}    {gain:+6.2f}% ± {half:4.2f}"
                      f"                  {int((run_rates > rates).sum())} of {len(rates)}")
     record.emit(lines, args.out, append=True)
     return 0
