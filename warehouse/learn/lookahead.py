@@ -6,7 +6,8 @@ agent keeping CN's move), in standard errors over the planner's draws of the fut
 move, at the locations not tried and where the tries found the move worse (the gated terms take square
 roots, and the planner too departs only on a gain). Where the future is certain (every order taken) a
 gain is +8, as sure as it gets, where the planner's order ranks the move better (``RolloutCN.move_gain``).
-Divided by 8, where the gains are clipped, it lies in [0, 1]. The actors score it as one more gated term (``DistanceActor``), the zone heads its best per zone.
+Divided by 8, where the gains are clipped, it lies in [0, 1]. The actors score it as one more gated term
+(``DistanceActor``), the zone heads its best per zone.
 With ``base_z`` the term at each deciding worker's CN move is ``base_z`` / 8: a linear gate then weighs
 every gain against that bar, as the planner's ``depart_z`` does, and the policy starts from CN's own moves.
 A planner with ``gains=sequential`` gives the sequential planner's tries (``RolloutCN.lookahead``).
