@@ -74,12 +74,13 @@ def main() -> int:
     runs_dir = Path(args.runs)
     # keyed by the run set's whole path: two sets may share a folder name (results/learn/gtp_small_lr1e-3 and
     # results/learn_distance/gtp_small_lr1e-3), and their checkpoints must never share cached evaluations
-    cache = Path(args.cache) / runs_dir.as_posix().strip("/").replace("/", "__")
+    run_set = runs_dir.as_posix().strip("/")
+    cache = Path(args.cache) / run_set.replace("/", "__")
     if args.out and Path(args.out).exists():
         # the record is rewritten, not appended to: it must be this run set's (session 19 wrote another
         # set's evaluation over session 18's record this way)
         first = Path(args.out).read_text().partition("\n")[0]
-        if runs_dir.as_posix().strip("/") not in first.split():
+        if run_set not in first.split():
             raise SystemExit(f"{args.out} holds another run set's record ({first[:160]}); give another --out")
     folders = sorted(f for f in runs_dir.glob("*/seed_*") if (f / "final.json").exists())
     if not folders:

@@ -37,7 +37,7 @@ def episode_agreement(policy, env, seed: int) -> tuple[float, Counter]:
 
     def keeping(obs, mask, gains=None):   # what the planner keeps from the state the learner reads
         cn, kept = sequential(obs, mask, gains)
-        seen.update(cn=cn, kept={k: v.copy() for k, v in kept.items()}, certain=planner._futures == [None])
+        seen.update(cn=cn, kept={k: v.copy() for k, v in kept.items()}, certain=planner.future_is_certain)
         return cn, kept
 
     planner._sequential = keeping

@@ -5,9 +5,10 @@
 
 Episode e of a run (1-based, as progress.csv counts) plays the env seed ``episode_seed(run seed, e - 1)``; each
 heuristic (a name, with options: ``rollout:candidates=5,...``) plays the same seeds here; ``--against OTHER_RUN``
-reads another run's rates on those episodes (same layout and seed: the same warehouses, as its own training played them). The run's pick rate per
-episode comes from its progress.csv, as it played them while learning (sampled actions). Gains are paired: the
-mean per-episode difference in percent of the heuristic's mean, +- 1.96 standard errors. The default range is
+reads another run's rates on those episodes (same layout and seed: the same warehouses, as its own training
+played them). The run's pick rate per episode comes from its progress.csv, as it played them while learning
+(sampled actions). Gains are paired: the mean per-episode difference in percent of the heuristic's mean, +- 1.96
+standard errors. The default range is
 the run's last ``final_window`` episodes: the ``pick_rate_final`` of Table I and of the issue's targets.
 """
 
@@ -65,11 +66,15 @@ def main() -> int:
     lines = [*record.header(), f"# {args.run} ({config['algo']}, seed {config['seed']}), episodes {episodes[0]}-{episodes[-1]}: "
              f"{run_rates.mean():.1f} lines/h as it played them in training",
              "heuristic or run                           mean     run vs it (paired, % ± 95% CI)  run above on"]
+
+    def row(label: str, rates: np.ndarray) -> str:
+        gain, half = paired(run_rates, rates)
+        return (f"{label:40s} {rates.mean():8.1f}    {gain:+6.2f}% ± {half:4.2f}"
+                f"                  {int((run_rates > rates).sum())} of {len(rates)}")
+
     for name in args.heuristic:
         rates = np.array([run_episode(env, make_policy(name, paradigm=env.paradigm), s)["pick_rate"] for s in seeds])
-        gain, half = paired(run_rates, rates)
-        lines.append(f"{name[:40]:40s} {rates.mean():8.1f}    {gain:+6.2f}% ± {half:4.2f}"
-                     f"                  {int((run_rates > rates).sum())} of {len(rates)}")
+        lines.append(row(name[:40], rates))
     for other in args.against:   # its episode e played the same warehouse when its layout and seed are this run's
         theirs = json.loads((other / "config.json").read_text())
         theirs = theirs.get("config", theirs)
@@ -79,10 +84,7 @@ def main() -> int:
         their_rows = {int(r["episode"]): float(r["pick_rate"]) for r in read_progress(other / "progress.csv")}
         if any(e not in their_rows for e in episodes):
             raise SystemExit(f"{other}: does not hold episodes {episodes[0]}-{episodes[-1]}")
-        rates = np.array([their_rows[e] for e in episodes])
-        gain, half = paired(run_rates, rates)
-        lines.append(f"{str(other)[-40:]:40s} {rates.mean():8.1f}    {gain:+6.2f}% ± {half:4.2f}"
-                     f"                  {int((run_rates > rates).sum())} of {len(rates)}")
+        lines.append(row(str(other)[-40:], np.array([their_rows[e] for e in episodes])))
     record.emit(lines, args.out, append=True)
     return 0
 

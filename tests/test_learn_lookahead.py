@@ -241,7 +241,7 @@ def test_the_side_by_side_planner_departs_where_the_gains_clear_its_bar_and_repe
 
         def cn_and_certainty(obs, mask, gains_of=gains_of, planner=planner):
             actions, gains = gains_of(obs, mask)
-            seen.append(({k: v.copy() for k, v in actions.items()}, planner._futures == [None]))
+            seen.append(({k: v.copy() for k, v in actions.items()}, planner.future_is_certain))
             return actions, gains
 
         planner._gains = cn_and_certainty
@@ -275,7 +275,7 @@ def test_sequential_gains_are_the_sequential_planners_tries_and_leave_its_moves_
             for kind, i, cn_move, tried, _, move in reader.trace:   # in the order the planner tried them
                 assert gains[kind][i, cn_move] == 0.0 and set(np.flatnonzero(gains[kind][i])) <= set(tried)
                 reference = reader._value(kept)            # the agents before on their kept moves
-                sure = reader._futures == [None]   # every order taken: the one copy plays the real future
+                sure = reader.future_is_certain   # every order taken: the one copy plays the real future
                 for a in tried:
                     trial = with_move(kept, kind, i, a)
                     value = reader._value(trial)

@@ -266,6 +266,12 @@ class RolloutCN:
         self.tries += len(self._futures)
         return self._native.play_many(self._snapshot, actions, self._futures, self.horizon_s, self.threads)
 
+    @property
+    def future_is_certain(self) -> bool:
+        """Whether this decision's tries play the real future: known orders, or every order taken (one copy
+        per try, no draws)."""
+        return len(self._futures) == 1 and self._futures[0] is None
+
     def move_gain(self, trial: np.ndarray, reference: np.ndarray) -> float:
         """A tried move's gain over the reference move, as the lookahead gains give it: ``paired_gain`` over this
         decision's draws; where the future is certain (known orders, or every order taken: the one copy plays
@@ -273,7 +279,7 @@ class RolloutCN:
         less time) and 0 where it changes nothing, so that a certain gain clears any bar, as the planner
         departs on it (``certain="lines"``: the gain in lines, as sessions 18-19 read it: a one-line gain
         read 1 there, below a bar of 2, and a gain in time alone 0)."""
-        if self.certain == "sure" and len(self._futures) == 1 and self._futures[0] is None:
+        if self.certain == "sure" and self.future_is_certain:
             t, r = tuple(trial.mean(0)), tuple(reference.mean(0))
             return 8.0 if t > r else (-8.0 if t < r else 0.0)
         return paired_gain(trial, reference)

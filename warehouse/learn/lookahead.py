@@ -31,6 +31,7 @@ SCALE = 8.0   # gains are clipped at 8 standard errors (rollout.paired_gain): th
 # stored none and read the gains in lines; new runs store ``certain=sure`` (``naming_certain``), so that every
 # checkpoint plays with the gains it was trained on.
 STORED_CERTAIN = "lines"
+NEW_RUN_CERTAIN = "sure"   # what a new run reads (and stores) when its planner names none
 
 
 def naming_certain(spec: str, certain: str) -> str:

@@ -54,7 +54,7 @@ from warehouse.learn.gae import gae, link_chains
 from warehouse.learn.losses import manager_head_loss, manager_loss, worker_loss
 from warehouse.learn.manager import ManagerBuffer
 from warehouse.learn.model import EnvSpec, Learner, choosing_agents
-from warehouse.learn.lookahead import LookaheadFeatures, naming_certain
+from warehouse.learn.lookahead import NEW_RUN_CERTAIN, LookaheadFeatures, naming_certain
 from warehouse.learn.networks import RowGroups, clip_per_member
 
 # Config fields that may change when a run resumes (they do not change what is learnt).
@@ -117,7 +117,7 @@ class Trainer:
             ckpt = load_checkpoint(self.ckpt_path)
             cfg = self._merge_resumed_config(TrainConfig.from_dict(dict(ckpt["config"])), cfg)
         elif cfg.lookahead:   # a new run stores which gains it reads where the future is certain (lookahead.py)
-            cfg = dataclasses.replace(cfg, lookahead=naming_certain(cfg.lookahead, "sure"))
+            cfg = dataclasses.replace(cfg, lookahead=naming_certain(cfg.lookahead, NEW_RUN_CERTAIN))
         self.cfg = cfg
         self.on_episodes = on_episodes
         torch.set_num_threads(cfg.threads)
@@ -546,7 +546,7 @@ class Trainer:
         a, b = saved.to_dict(), given.to_dict()
         if b.get("layout") in ("", None):
             b["layout"] = a["layout"]
-        if b["lookahead"] and naming_certain(b["lookahead"], "sure") == a["lookahead"]:
+        if b["lookahead"] and naming_certain(b["lookahead"], NEW_RUN_CERTAIN) == a["lookahead"]:
             b["lookahead"] = a["lookahead"]   # the run named the certain gains when it started (``__init__``)
         differ = [k for k in a if k not in RESUMABLE_CHANGES and a[k] != b[k]]
         if differ:
