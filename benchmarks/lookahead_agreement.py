@@ -32,24 +32,16 @@ def episode_agreement(policy, env, seed: int) -> tuple[float, Counter]:
     planner = policy._lookahead.planners[0]
     if planner.gains != "sequential":
         raise SystemExit(f"{policy.config.lookahead}: the agreement is with the sequential planner (gains=sequential)")
-    seen: dict = {}
-    sequential = planner._sequential
-
-    def keeping(obs, mask, gains=None):   # what the planner keeps from the state the learner reads
-        cn, kept = sequential(obs, mask, gains)
-        seen.update(cn=cn, kept={k: v.copy() for k, v in kept.items()}, certain=planner.future_is_certain)
-        return cn, kept
-
-    planner._sequential = keeping
     counts: Counter = Counter()
     while not batch.done:
-        seen.clear()
+        before = planner.last_plan
         actions = policy.act(batch.obs, batch.mask)
-        if seen:
+        plan = planner.last_plan   # what the planner kept from the state the learner reads
+        if plan is not before:
             for k in ("agv", "picker"):
                 for i in np.flatnonzero((np.asarray(batch.mask[k])[:, 1:] != 0).any(1)):
-                    kept, cn = int(seen["kept"][k][i]), int(seen["cn"][k][i])
-                    counts[(kept != cn, seen["certain"], int(actions[k][i]) == kept)] += 1
+                    kept, cn = int(plan.kept[k][i]), int(plan.cn[k][i])
+                    counts[(kept != cn, bool(plan.certain), int(actions[k][i]) == kept)] += 1   # nothing tried: uncertain
                     counts["cn waits, learner goes"] += int(cn == 0 and int(actions[k][i]) != 0)
         batch = env.step(actions)
     return float(env.episode_summary()["pick_rate"]), counts

@@ -112,6 +112,54 @@ def test_the_trace_names_cn_move_the_moves_tried_and_the_move_kept():
     assert 0 < departs < len(traced.trace)   # the planner departs from CN sometimes, not always
 
 
+@pytest.mark.parametrize("side_by_side", [False, True])
+def test_last_plan_holds_each_decisions_cn_move_tries_and_kept_move(side_by_side):
+    """Over a whole episode: the plan's kept move is the move played, its CN move CN's, its tried moves the
+    trace's (sequential) or candidates_of's (side by side), and it is certain or not only where it tried; lookahead's
+    plan on the same states keeps the same moves."""
+    options = dict(candidates=3, horizon_s=60.0, future_orders="resampled", future_samples=3)
+    if side_by_side:
+        options["side_by_side"] = True
+    env = PTGEnv(load_layout(TINY))
+    planner = RolloutCN(**options)
+    planner.trace = [] if not side_by_side else None
+    twin, twin_env = RolloutCN(**options, gains="side_by_side" if side_by_side else "sequential"), PTGEnv(load_layout(TINY))
+    certain_seen, departures, steps = set(), 0, 0
+
+    def check(env, batch, actions):
+        nonlocal departures, steps
+        plan, start = planner.last_plan, len(planner.trace or [])
+        for k in actions:
+            assert (plan.kept[k] == actions[k]).all()
+        if plan.gains is not None:   # side by side: act reads the gains; sequential act computes none
+            assert side_by_side
+        tried = {(k, i, a) for k in plan.tried for i, a in zip(*np.nonzero(plan.tried[k]))}
+        if side_by_side:   # candidates_of names the same moves without trying them
+            cn_move, listed = planner.candidates_of(batch.obs, batch.mask)
+            assert tried == {(k, i, a) for k, i, _, moves in listed for a in moves}
+            assert all((cn_move[k] == plan.cn[k]).all() for k in actions)
+        else:
+            step_trace = planner.trace[check.seen:start]
+            check.seen = start
+            assert tried == {(k, i, a) for k, i, _, moves, _, _ in step_trace for a in moves}
+            for k, i, cn_move, _, _, kept in step_trace:
+                assert plan.cn[k][i] == cn_move and plan.kept[k][i] == kept
+        assert (plan.certain is None) == (not tried)
+        certain_seen.add(plan.certain)
+        departures += sum(int((plan.kept[k] != plan.cn[k]).sum()) for k in actions)
+        steps += 1
+    check.seen = 0
+    _, moves = play(env, planner, seed=2, check=check)
+    # the same decisions through lookahead (the learner's path): the same kept moves on every state
+    batch = twin_env.reset(seed=2)
+    twin.reset(twin_env, 2)
+    for played in moves:
+        cn_move, gains = twin.lookahead(batch.obs, batch.mask)
+        assert twin.last_plan.gains is gains and all((twin.last_plan.kept[k] == played[k]).all() for k in played)
+        batch = twin_env.step(played)
+    assert batch.done and departures > 0 and {True, False} <= certain_seen   # departs; orders left and none left
+
+
 def test_resampled_copies_play_fresh_future_orders_and_keep_the_taken_ones():
     env = PTGEnv(load_layout(TINY))
     batch = env.reset(seed=2)

@@ -43,14 +43,33 @@ Where the future is certain (every order taken, or known orders) ``certain="sure
 a tried move +8 / -8 where the planner's order (more lines, then less time) ranks it better / worse, so
 the gains clear a learner's bar exactly where the sequential planner departs; ``certain="lines"`` keeps
 the gain in lines that sessions 18-19's learners read.
+
+For probes and policies built on the planner: ``last_plan`` holds the last decision's ``Plan`` (CN's move,
+the move kept, the gains, the moves tried, whether the future was certain), and ``candidates_of`` names the
+moves the side-by-side tries would try without trying them.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 
 from warehouse.heuristics.coordinated_nearest import CoordinatedNearest
 from warehouse.heuristics.rollout_native import NativeTries, future_orders as native_future, unsupported_reason
+
+
+class Plan(NamedTuple):
+    """What one decision's tries made: CN's joint move, the joint move kept, the gains (None where ``act``
+    made the plan: it computes none) and ``tried``, per kind bool [n_agents, n_actions], the moves tried
+    besides each agent's CN move; ``certain``: whether the tries played the real future
+    (``future_is_certain``), None where nothing was tried."""
+
+    cn: dict
+    kept: dict
+    gains: dict | None
+    tried: dict
+    certain: bool | None
 
 
 class RolloutCN:
@@ -112,6 +131,7 @@ class RolloutCN:
         # (kind, agent, CN's move, the moves tried besides it, CN's score of CN's move and of each tried one,
         # the move kept). For probes of where and why the planner departs from CN.
         self.trace: list[tuple] | None = None
+        self.last_plan: Plan | None = None   # the last decision's Plan (act or lookahead), for probes
 
     def reset(self, env, seed: int | None = None) -> None:
         self.base.reset(env, seed)
@@ -140,11 +160,11 @@ class RolloutCN:
         CN move (the earlier agents on their kept moves) is written there, as ``candidate_gains`` gives it."""
         actions = self.base.act(obs, mask)
         cn = {k: v.copy() for k, v in actions.items()}
-        choices = self._choices(mask)
-        if not choices or self.candidates == 1:
-            return cn, actions
+        tried_moves = {k: np.zeros(np.shape(mask[k]), bool) for k in mask}
+        choices = self._choices(mask) if self.candidates > 1 else []
         best = None
-        self._start_decision()
+        if choices:
+            self._start_decision()
         for kind, i, score in choices:
             tried = self._tried(kind, i, score, actions)
             if not tried:
@@ -152,6 +172,7 @@ class RolloutCN:
             if best is None:
                 best = self._value(actions)
             cn_move, reference = int(actions[kind][i]), best
+            tried_moves[kind][i, tried] = True
             for a in tried:
                 trial = with_move(actions, kind, i, a)
                 value = self._value(trial)
@@ -162,6 +183,7 @@ class RolloutCN:
             if self.trace is not None:
                 scores = [float(score[m - 1]) if m > 0 else float("nan") for m in (cn_move, *tried)]
                 self.trace.append((kind, i, cn_move, tuple(tried), tuple(scores), int(actions[kind][i])))
+        self.last_plan = Plan(cn, actions, gains, tried_moves, None if best is None else self.future_is_certain)
         return cn, actions
 
     def candidate_gains(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
@@ -175,6 +197,18 @@ class RolloutCN:
         order taken) a gain is +8 or -8, by more lines then less time, as the planner departs
         (``move_gain``); a single random draw gives the gain in lines itself: there is no spread to divide by."""
         return self.lookahead(obs, mask)[1]
+
+    def candidates_of(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray]) -> tuple[dict, list]:
+        """(CN's joint move, [(kind, agent, CN's score per location, the moves tried besides its CN move)]): what
+        the side-by-side tries of this decision would try, every other agent on CN's move, without trying
+        anything (no copy is played, no future drawn). For policies and probes that score the same moves
+        another way."""
+        if self.env is None:
+            raise RuntimeError("call reset(env, seed) before candidates_of()")
+        actions = self.base.act(obs, mask)
+        choices = self._choices(mask) if self.candidates > 1 else []
+        return actions, [(kind, i, score, tried) for kind, i, score in choices
+                         if (tried := self._tried(kind, i, score, actions))]
 
     def lookahead(self, obs: dict[str, np.ndarray], mask: dict[str, np.ndarray]) -> tuple[dict, dict]:
         """(CN's joint move, ``candidate_gains``): the move each gain is measured against, with the gains.
@@ -193,7 +227,12 @@ class RolloutCN:
         """Every deciding agent takes its tried move of the largest gain (``candidate_gains``) where that gain
         clears ``depart_z`` standard errors (is above 0 without it), CN's move elsewhere; a picker keeps
         CN's move where another picker already goes to that location."""
-        actions, gains = self._gains(obs, mask)
+        self._gains(obs, mask)
+        return self.last_plan.kept
+
+    def _side_by_side_choice(self, cn: dict[str, np.ndarray], gains: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """``_act_side_by_side``'s joint move from CN's and the side-by-side gains (no tries)."""
+        actions = {k: v.copy() for k, v in cn.items()}
         bar = self.depart_z if len(self._futures) > 1 else 0.0
         for kind in ("agv", "picker"):
             for i in range(len(actions[kind])):
@@ -206,23 +245,26 @@ class RolloutCN:
         return actions
 
     def _gains(self, obs, mask) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
-        """CN's joint move and ``candidate_gains``'s gains."""
+        """CN's joint move and ``candidate_gains``'s gains (side by side); the plan in ``last_plan``."""
         gains = {k: np.zeros(np.shape(mask[k]), np.float32) for k in mask}
+        tried_moves = {k: np.zeros(np.shape(mask[k]), bool) for k in mask}
         actions = self.base.act(obs, mask)
-        choices = self._choices(mask)
+        choices = self._choices(mask) if self.candidates > 1 else []
         self._futures = [None]
-        if not choices or self.candidates == 1:
-            return actions, gains
         best = None
-        self._start_decision()
+        if choices:
+            self._start_decision()
         for kind, i, score in choices:
             tried = self._tried(kind, i, score, actions)
             if not tried:
                 continue
             if best is None:
                 best = self._value(actions)
+            tried_moves[kind][i, tried] = True
             for a in tried:
                 gains[kind][i, a] = self.move_gain(self._value(with_move(actions, kind, i, a)), best)
+        self.last_plan = Plan(actions, self._side_by_side_choice(actions, gains), gains, tried_moves,
+                              None if best is None else self.future_is_certain)
         return actions, gains
 
     def _choices(self, mask: dict[str, np.ndarray]) -> list[tuple[str, int, np.ndarray]]:
