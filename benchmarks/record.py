@@ -4,7 +4,9 @@ A record opens with two lines: the command that made it (quoted so that it can b
 back into a shell from the repository root) and the machine it ran on (date, host, cores,
 load, library versions), because figures from a shared 2-core machine mean little without
 them. The text is printed, and with ``--out`` written atomically: a run killed halfway
-leaves the previous record whole.
+leaves the previous record whole. A script rewrites only its own records: an ``--out`` that
+opens with another script's command, or with none (a record written by hand), is refused
+unless appended to, so a reused file name never loses another record.
 
 The scripts import it as ``record`` (their folder is first on ``sys.path`` when run as
 ``python benchmarks/NAME.py``).
@@ -14,6 +16,7 @@ from __future__ import annotations
 
 import os
 import platform
+import re
 import shlex
 import sys
 import time
@@ -27,10 +30,15 @@ from warehouse.atomic import atomic_write_text
 VERSIONED = ("numpy", "scipy", "torch", "networkx")
 
 
+def script_name() -> str:
+    """``benchmarks/NAME.py`` of the running script, as its command line names it."""
+    return f"benchmarks/{Path(sys.argv[0]).name}"
+
+
 def command_line(argv: Sequence[str] | None = None) -> str:
     """``# [PYTHONPATH=P] python benchmarks/NAME.py ARGS`` for the running script; ``argv``
     replaces ``sys.argv[1:]`` for scripts whose ``main(argv)`` is called directly."""
-    script = f"benchmarks/{Path(sys.argv[0]).name}"
+    script = script_name()
     args = list(sys.argv[1:] if argv is None else argv)
     path = os.environ.get("PYTHONPATH")
     env = f"PYTHONPATH={shlex.quote(path)} " if path else ""
@@ -65,6 +73,18 @@ def emit(text: str | Sequence[str], out: str | Path | None, *, echo: bool = True
         sys.stdout.flush()
     if out:
         path = Path(out)
+        if not append and path.exists():
+            refuse_other_record(path)
         whole = path.read_text() + "\n" + text if append and path.exists() else text
         atomic_write_text(path, whole)
     return text
+
+
+def refuse_other_record(path: Path) -> None:
+    """SystemExit unless the record at ``path`` opens with this script's command line."""
+    first = path.read_text().split("\n", 1)[0]
+    opened_by = re.match(r"# (?:\S+=\S* )*python (benchmarks/[\w.-]+\.py)(?: |$)", first)
+    if not opened_by or opened_by.group(1) != script_name():
+        whose = f"{opened_by.group(1)}'s record" if opened_by else "a record not written by a script"
+        raise SystemExit(f"{path} holds {whose} (it opens: {first[:120]!r}); {script_name()} rewrites only its own "
+                         "records: give another --out, or remove the file to replace it")
