@@ -80,26 +80,32 @@ def play(layout: str, seed: int, spec: str) -> dict[str, np.ndarray]:
             "departs": np.array(labels), "pick_rate": np.array(env.pick_rate()), "planner": np.array(spec)}
 
 
+def cached(path: Path | None, spec: str, make, played_before: str = DEFAULT_PLANNER) -> tuple[dict, bool]:
+    """(the episode cached at ``path``, False), refused if another planner played it; else (``make()``, True),
+    cached there. ``played_before``: the planner of episodes cached before the planner was recorded."""
+    if path and path.exists():
+        with np.load(path) as data:
+            ep = dict(data)
+        played = str(ep.get("planner", played_before))
+        if played != spec:
+            raise SystemExit(f"{path} was played by --planner {played!r}, not {spec!r}: "
+                             "give this planner its own --cache folder")
+        return ep, False
+    ep = make()
+    if path:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write(path, lambda fh: np.savez(fh, **ep))
+    return ep, True
+
+
 def episodes(layout: str, seeds: tuple[int, ...], spec: str, cache: Path | None) -> list[dict[str, np.ndarray]]:
     out = []
     for seed in seeds:
-        path = cache / f"seed_{seed}.npz" if cache else None
-        if path and path.exists():
-            with np.load(path) as data:
-                ep = dict(data)
-            # Episodes cached before the planner was recorded were all played by the then only planner.
-            played = str(ep.get("planner", DEFAULT_PLANNER))
-            if played != spec:
-                raise SystemExit(f"{path} was played by --planner {played!r}, not {spec!r}: "
-                                 "give this planner its own --cache folder")
-            out.append(ep)
-            continue
-        ep = play(layout, seed, spec)
-        if path:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            atomic_write(path, lambda fh, ep=ep: np.savez(fh, **ep))
-        print(f"seed {seed}: {len(ep['departs'])} decisions, {ep['departs'].mean():.1%} departures, "
-              f"{float(ep['pick_rate']):.1f} lines/h", flush=True)
+        # Episodes cached before the planner was recorded were all played by the then only planner.
+        ep, made = cached(cache / f"seed_{seed}.npz" if cache else None, spec, lambda: play(layout, seed, spec))
+        if made:
+            print(f"seed {seed}: {len(ep['departs'])} decisions, {ep['departs'].mean():.1%} departures, "
+                  f"{float(ep['pick_rate']):.1f} lines/h", flush=True)
         out.append(ep)
     return out
 
