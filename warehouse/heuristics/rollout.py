@@ -36,9 +36,10 @@ and each agent takes its best tried move where the gain clears ``depart_z``: the
 point to, with the same tries a learner reading them is given. ``gains="sequential"`` gives a learner
 the sequential planner's own tries instead (each agent's gains with the agents before it on their kept
 moves), the planner's moves unchanged. On PTG Medium with 5 candidates, 150 s
-tries and 16 draws it makes about 1.5% less than the sequential planner (1,343 against 1,364 lines/h,
-+9.9% and +11.6% over FM on the same 100 episodes; ``benchmarks/results/train_ptg_lookahead.txt``):
-an agent's best move given the moves the agents before it keep is better than its best against CN's.
+tries and 16 draws it makes about 0.6% less than the sequential planner (1,356 against 1,364 lines/h,
++11.0% and +11.6% over FM on the same 100 episodes; with ``certain="lines"`` 1,343, +9.9%;
+``benchmarks/results/train_ptg_lookahead.txt``): an agent's best move given the moves the agents before
+it keep is better than its best against CN's.
 Where the future is certain (every order taken, or known orders) ``certain="sure"`` (the default) gives
 a tried move +8 / -8 where the planner's order (more lines, then less time) ranks it better / worse, so
 the gains clear a learner's bar exactly where the sequential planner departs; ``certain="lines"`` keeps
