@@ -167,7 +167,9 @@ def test_runs_with_options_beyond_the_paper_get_their_own_rows(tmp_path):
     assert table.variant_of("iac", {"goal_noop": False}) == "iac"   # flat learners have no goals
     assert table.variant_of("hseac", {"expert": "coordinated", "distance_features": True}) == "hseac+dist+fromCN"
     assert (table.variant_of("hseac", {"lookahead": "rollout:future_samples=16", "lookahead_prior": 40.0})
-            == "hseac+lookahead(future_samples=16)+lprior")   # planning as an input: never pooled with a learner
+            == "hseac+lookahead(future_samples=16)+lprior40")   # planning as an input: never pooled with a learner
+    assert (table.variant_of("hseac", {"lookahead": "rollout", "lookahead_prior": 2000.0})
+            != table.variant_of("hseac", {"lookahead": "rollout", "lookahead_prior": 80.0}))   # nor two priors
     assert table.variant_of("hseac", {"lookahead": "", "lookahead_prior": 0.0}) == "hseac"
     assert table.variant_of("iac", {"expert": "rollout"}) == "iac+fromRollout"
     assert table.variant_of("iac", {"expert": "rollout:candidates=2,horizon_s=300"}) == "iac+fromRollout(candidates=2,horizon_s=300)"

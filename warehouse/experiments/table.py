@@ -98,7 +98,8 @@ VARIANT_FLAGS: tuple[tuple[str, Callable[[Any], bool], str | Callable[[Any], str
     ("expert", lambda v: bool(v), _expert_suffix, "all"),            # imitated a heuristic first
     ("init_from", lambda v: bool(v), "warm", "all"),                  # started from another run's networks
     ("lookahead", lambda v: bool(v), lambda v: "lookahead" + _policy_label(v).removeprefix("Rollout"), "all"),
-    ("lookahead_prior", lambda v: bool(v), "lprior", "all"),          # the lookahead gates start at +prior
+    # the lookahead gates start at +prior; its value names the row: runs of one planner at priors 80 and 2,000 differ
+    ("lookahead_prior", lambda v: bool(v), lambda v: f"lprior{v:g}", "all"),
     ("lookahead_base_z", lambda v: bool(v), lambda v: f"lbase{v:g}", "all"),   # CN's move scores a bar of v SEs
 )
 
