@@ -280,14 +280,17 @@ def main() -> int:
         bars = [float(b) for b in args.bars.split(",")]
     except ValueError as err:
         p.error(str(err))
+    train_seeds, test_seeds = parse_seeds(args.train_seeds), parse_seeds(args.test_seeds)
+    n_valid = max(1, int(round(args.valid_share * len(train_seeds))))
+    if not args.measure_only and not 0 < n_valid < len(train_seeds):
+        p.error(f"--train-seeds {args.train_seeds} gives {len(train_seeds)} episodes: the models need some to fit and "
+                f"--valid-share {args.valid_share} of them ({n_valid}) held back; give more train seeds")
     torch.set_num_threads(1)
     cache = Path(args.cache) if args.cache else None
-    train_seeds, test_seeds = parse_seeds(args.train_seeds), parse_seeds(args.test_seeds)
     train = episodes(args.layout, train_seeds, args.planner, cache)
     test = episodes(args.layout, test_seeds, args.planner, cache)
     if args.measure_only:
         return 0
-    n_valid = max(1, int(round(args.valid_share * len(train))))
     fit_eps, valid_eps = train[:-n_valid], train[-n_valid:]
     width = max(e["obs"].shape[1] for e in train + test)
     lines = [*record.header(f"{args.layout}, planner {args.planner}; measured on CN's episodes, fitted on seeds "
