@@ -46,7 +46,7 @@ from warehouse.heuristics.nearest import location_metres
 from warehouse.heuristics.rollout import RolloutCN
 
 import record  # benchmarks/, the script's folder, is first on sys.path
-from probe_planner_departures import auc, cached
+from probe_planner_departures import auc, cached, padded
 from probe_ptg_rollout import gain, play as play_heuristic
 
 DEFAULT_PLANNER = ("rollout:candidates=5,horizon_s=150,future_orders=resampled,future_samples=8,depart_z=2,"
@@ -129,11 +129,7 @@ def measure(layout: str, seed: int, spec: str) -> dict[str, np.ndarray]:
             step_of += [step] * len(k)
         batch = env.step(cn)
         step += 1
-    width = max(len(o) for o in obs_rows)
-    obs = np.zeros((len(obs_rows), width), np.float32)
-    for i, o in enumerate(obs_rows):
-        obs[i, :len(o)] = o
-    return {"picker": np.array(kinds), "summary": np.array(rows, np.float64), "obs": obs,
+    return {"picker": np.array(kinds), "summary": np.array(rows, np.float64), "obs": padded(obs_rows),
             "gain": np.array(g1, np.float32), "gain_again": np.array(g2, np.float32), "step": np.array(step_of),
             "pick_rate": np.array(env.pick_rate()), "planner": np.array(spec)}
 
@@ -234,15 +230,12 @@ class AmortisedCN:
         if not candidates:
             return actions
         kinds, rows, obs_rows, keys = move_rows(self.env, obs, candidates, self.planner.base, self.metres)
-        kinds = np.array(kinds)
-        obs_m = np.zeros((len(obs_rows), self.width), np.float32)
-        for i, o in enumerate(obs_rows):
-            obs_m[i, :len(o)] = o
+        kinds, rows, obs_m = np.array(kinds), np.array(rows), padded(obs_rows, self.width)
         pred = np.empty(len(keys))
         for kind, picker in (("agv", False), ("picker", True)):
             sel = kinds == picker
             if sel.any():
-                pred[sel] = self.models[kind].predict({"summary": np.array(rows)[sel], "obs": obs_m[sel]})
+                pred[sel] = self.models[kind].predict({"summary": rows[sel], "obs": obs_m[sel]})
         chosen = {k: v.copy() for k, v in actions.items()}
         best: dict = {}
         for j, (picker, (agent, move)) in enumerate(zip(kinds, keys)):
@@ -256,6 +249,16 @@ class AmortisedCN:
             chosen[kind][agent] = move
             self.departures += 1
         return chosen
+
+
+def held_back(n_train: int, share: float) -> int:
+    """How many of ``n_train`` train episodes (the last ones) are held back to stop the fits; ValueError when
+    that leaves none to fit or none held back."""
+    n_valid = max(1, int(round(share * n_train)))
+    if not 0 < n_valid < n_train:
+        raise ValueError(f"the train seeds give {n_train} episodes: the models need some to fit and --valid-share "
+                         f"{share} of them ({n_valid}) held back; give more train seeds")
+    return n_valid
 
 
 def correlation(a: np.ndarray, b: np.ndarray) -> float:
@@ -281,10 +284,10 @@ def main() -> int:
     except ValueError as err:
         p.error(str(err))
     train_seeds, test_seeds = parse_seeds(args.train_seeds), parse_seeds(args.test_seeds)
-    n_valid = max(1, int(round(args.valid_share * len(train_seeds))))
-    if not args.measure_only and not 0 < n_valid < len(train_seeds):
-        p.error(f"--train-seeds {args.train_seeds} gives {len(train_seeds)} episodes: the models need some to fit and "
-                f"--valid-share {args.valid_share} of them ({n_valid}) held back; give more train seeds")
+    try:
+        n_valid = 0 if args.measure_only else held_back(len(train_seeds), args.valid_share)
+    except ValueError as err:
+        p.error(f"--train-seeds {args.train_seeds}: {err}")
     torch.set_num_threads(1)
     cache = Path(args.cache) if args.cache else None
     train = episodes(args.layout, train_seeds, args.planner, cache)

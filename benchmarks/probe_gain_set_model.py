@@ -27,7 +27,8 @@ from warehouse.envs.ptg import PTGEnv
 from warehouse.experiments.sweep import parse_seeds
 
 import record  # benchmarks/, the script's folder, is first on sys.path
-from probe_amortised_gains import DEFAULT_PLANNER, SUMMARIES, TAKEN, GainModel, correlation, episodes, stack
+from probe_amortised_gains import (DEFAULT_PLANNER, SUMMARIES, TAKEN, GainModel, correlation, episodes, held_back,
+                                   stack)
 
 PLACE_AT = len(SUMMARIES)   # the tried location's (row, col) in the summary rows; CN's follow nine columns later
 
@@ -110,12 +111,14 @@ def main() -> int:
     p.add_argument("--cache", required=True, help="probe_amortised_gains.py's cache of measured episodes")
     p.add_argument("--out", default=None)
     args = p.parse_args()
+    train_seeds = parse_seeds(args.train_seeds)
+    try:
+        n_valid = held_back(len(train_seeds), args.valid_share)
+    except ValueError as err:
+        p.error(f"--train-seeds {args.train_seeds}: {err}")
     torch.set_num_threads(2)
-    train = episodes(args.layout, parse_seeds(args.train_seeds), args.planner, Path(args.cache))
+    train = episodes(args.layout, train_seeds, args.planner, Path(args.cache))
     test = episodes(args.layout, parse_seeds(args.test_seeds), args.planner, Path(args.cache))
-    n_valid = max(1, int(round(args.valid_share * len(train))))
-    if not 0 < n_valid < len(train):
-        p.error("too few --train-seeds to fit and hold back some")
     env = PTGEnv(load_layout(args.layout))
     dims = (env.n_agents["agv"], env.n_agents["picker"], env.max_lines)
     width = max(e["obs"].shape[1] for e in train + test)

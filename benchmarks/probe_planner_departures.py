@@ -72,12 +72,17 @@ def play(layout: str, seed: int, spec: str) -> dict[str, np.ndarray]:
             obs_rows.append(np.asarray(batch.obs[kind][agent], np.float32).ravel())
             labels.append(kept != cn_move)
         batch = env.step(moves)
-    width = max(len(o) for o in obs_rows)
-    obs = np.zeros((len(obs_rows), width), np.float32)
-    for r, o in enumerate(obs_rows):
-        obs[r, :len(o)] = o
-    return {"picker": np.array(kinds), "summary": np.array(rows, np.float64), "obs": obs,
+    return {"picker": np.array(kinds), "summary": np.array(rows, np.float64), "obs": padded(obs_rows),
             "departs": np.array(labels), "pick_rate": np.array(env.pick_rate()), "planner": np.array(spec)}
+
+
+def padded(rows: list[np.ndarray], width: int | None = None) -> np.ndarray:
+    """float32 [len(rows), width]: observation vectors of different lengths (the kinds differ), zero-padded to
+    ``width`` (the longest by default)."""
+    out = np.zeros((len(rows), max(len(r) for r in rows) if width is None else width), np.float32)
+    for i, r in enumerate(rows):
+        out[i, :len(r)] = r
+    return out
 
 
 def cached(path: Path | None, spec: str, make, played_before: str = DEFAULT_PLANNER) -> tuple[dict, bool]:

@@ -124,10 +124,10 @@ def test_last_plan_holds_each_decisions_cn_move_tries_and_kept_move(side_by_side
     planner = RolloutCN(**options)
     planner.trace = [] if not side_by_side else None
     twin, twin_env = RolloutCN(**options, gains="side_by_side" if side_by_side else "sequential"), PTGEnv(load_layout(TINY))
-    certain_seen, departures, steps = set(), 0, 0
+    certain_seen, departures = set(), 0
 
     def check(env, batch, actions):
-        nonlocal departures, steps
+        nonlocal departures
         plan, start = planner.last_plan, len(planner.trace or [])
         for k in actions:
             assert (plan.kept[k] == actions[k]).all()
@@ -147,7 +147,6 @@ def test_last_plan_holds_each_decisions_cn_move_tries_and_kept_move(side_by_side
         assert (plan.certain is None) == (not tried)
         certain_seen.add(plan.certain)
         departures += sum(int((plan.kept[k] != plan.cn[k]).sum()) for k in actions)
-        steps += 1
     check.seen = 0
     _, moves = play(env, planner, seed=2, check=check)
     # the same decisions through lookahead (the learner's path): the same kept moves on every state
