@@ -39,6 +39,7 @@ import torch
 
 from warehouse.compile import load_layout
 from warehouse.envs.ptg import PTGEnv
+from warehouse.envs.ptg.events import E_AGV_ARRIVE, E_DEPOT_DONE, E_PICK_DONE, E_PICKER_ARRIVE
 from warehouse.experiments.sweep import parse_seeds
 from warehouse.heuristics import make_policy
 from warehouse.heuristics.coordinated_nearest import CoordinatedNearest
@@ -81,6 +82,24 @@ def place(env: PTGEnv, kind: str, agent: int, loc: int, walk: np.ndarray, there:
             float(sim.loc_picker[loc] >= 0), float(sim.agv_need[:, loc].sum())]
 
 
+def agent_timing(sim) -> np.ndarray:
+    """float32 [V + P]: seconds / 100 until each agent's current activity ends (its arrival, its pick or the pick
+    it is being served, the depot), from the simulator's event queue; 0 for an agent idle, waiting or queued.
+    The observation does not carry these (it has cells and busy flags), the planner's copies do."""
+    V = sim.V
+    out = np.full(V + sim.P, np.inf)
+    for t, _, kind, a in sim.heap:
+        if kind in (E_AGV_ARRIVE, E_DEPOT_DONE):
+            out[a] = min(out[a], t)
+        elif kind == E_PICKER_ARRIVE:
+            out[V + a] = min(out[V + a], t)
+        elif kind == E_PICK_DONE:
+            out[V + a] = min(out[V + a], t)
+            v = int(sim.pk_serving[a])
+            out[v] = min(out[v], t)
+    return np.where(np.isfinite(out), (out - sim.t) / 100.0, 0.0).astype(np.float32)
+
+
 def move_rows(env: PTGEnv, obs: dict, candidates: list, cn: CoordinatedNearest,
               metres: np.ndarray) -> tuple[list, list, list, list]:
     """Per tried move of this decision: (kind is picker, summaries and both locations' ``PLACE``, the worker's
@@ -112,7 +131,7 @@ def measure(layout: str, seed: int, spec: str) -> dict[str, np.ndarray]:
     first.reset(env, seed)
     second.reset(env, seed + SECOND_DRAWS)
     metres = location_metres(env.layout)
-    kinds, rows, obs_rows, g1, g2, step_of = [], [], [], [], [], []
+    kinds, rows, obs_rows, g1, g2, step_of, timing = [], [], [], [], [], [], []
     step = 0
     while not batch.done:
         cn, candidates = first.candidates_of(batch.obs, batch.mask)
@@ -127,10 +146,12 @@ def measure(layout: str, seed: int, spec: str) -> dict[str, np.ndarray]:
             rows += r
             obs_rows += o
             step_of += [step] * len(k)
+            timing += [agent_timing(env.sim)] * len(k)
         batch = env.step(cn)
         step += 1
     return {"picker": np.array(kinds), "summary": np.array(rows, np.float64), "obs": padded(obs_rows),
             "gain": np.array(g1, np.float32), "gain_again": np.array(g2, np.float32), "step": np.array(step_of),
+            "timing": np.array(timing, np.float32),
             "pick_rate": np.array(env.pick_rate()), "planner": np.array(spec)}
 
 
@@ -146,8 +167,11 @@ def episodes(layout: str, seeds: tuple[int, ...], spec: str, cache: Path | None)
 
 
 def stack(eps: list[dict], picker: bool, width: int) -> dict[str, np.ndarray]:
-    """One kind's tried moves of ``eps``: summaries, observations zero-padded to ``width``, both gains."""
+    """One kind's tried moves of ``eps``: summaries, observations zero-padded to ``width``, both gains, and the
+    agents' timing where every episode's cache holds it (caches made before it was measured do not)."""
     parts = {"summary": [], "obs": [], "gain": [], "gain_again": []}
+    if all("timing" in e for e in eps):
+        parts["timing"] = []
     for e in eps:
         keep = e["picker"] == picker
         for name in parts:

@@ -1,6 +1,6 @@
 """Does a model over the whole joint state learn the pickers' planner gains better than one over a few features?
 
-    PYTHONPATH=. python benchmarks/probe_gain_set_model.py --cache results/probe_amortised2 \
+    PYTHONPATH=. python benchmarks/probe_gain_set_model.py --cache results/probe_amortised3 \
         --out benchmarks/results/ptg_gain_set_model.txt
 
 ``probe_amortised_gains.py`` found the planner's gains real (two independent measurements agree) and its regressions
@@ -12,6 +12,10 @@ distance of its current and target cells; its order's lines there). A DeepSets m
 pooled, with the move's summaries) is fitted on the same cache, the same split and the same measurement as
 ``probe_amortised_gains.py``, and scored beside that probe's place-feature MLP. Pickers only: they see every AGV's
 order, AGVs only their own.
+
+Where the cache holds each agent's time to its next event (``agent_timing``; caches made since session 22),
+both models are fitted again with it: the observation has each agent's cells and busy flag, not when it will be
+free, which the planner's copies know (``ptg_gain_set_model_timing.txt``).
 """
 
 from __future__ import annotations
@@ -33,8 +37,9 @@ from probe_amortised_gains import (DEFAULT_PLANNER, SUMMARIES, TAKEN, GainModel,
 PLACE_AT = len(SUMMARIES)   # the tried location's (row, col) in the summary rows; CN's follow nine columns later
 
 
-def elements(data: dict, n_agv: int, n_picker: int, max_lines: int) -> np.ndarray:
-    """[moves, agents, features]: each agent of the deciding picker's observation, relative to the tried location."""
+def elements(data: dict, n_agv: int, n_picker: int, max_lines: int, timing: bool = False) -> np.ndarray:
+    """[moves, agents, features]: each agent of the deciding picker's observation, relative to the tried location;
+    with ``timing``, also the seconds until the agent's current activity ends (``agent_timing``: not observed)."""
     obs, summary = data["obs"], data["summary"]
     n, order_dim = n_agv + n_picker, 3 + 3 * max_lines
     blocks = obs[:, 6:6 + 6 * n].reshape(-1, n, 6)
@@ -52,7 +57,8 @@ def elements(data: dict, n_agv: int, n_picker: int, max_lines: int) -> np.ndarra
     kind = np.zeros((len(obs), n, 1), np.float32)
     kind[:, n_agv:] = 1
     me = (np.abs(blocks - obs[:, None, :6]).sum(-1) < 1e-6).astype(np.float32)[..., None]
-    return np.concatenate([blocks, orders[:, :, :3], np.stack(rel, -1), kind, me], -1).astype(np.float32)
+    extra = [data["timing"][..., None]] if timing else []
+    return np.concatenate([blocks, orders[:, :, :3], np.stack(rel, -1), kind, me, *extra], -1).astype(np.float32)
 
 
 class SetModel(torch.nn.Module):
@@ -68,9 +74,10 @@ class SetModel(torch.nn.Module):
         return self.head(torch.cat([z.mean(1), z.max(1).values, summary], -1)).squeeze(-1)
 
 
-def fit_set_model(parts: dict, dims: tuple[int, int, int], hidden: int, seed: int = 0) -> tuple[SetModel, dict]:
+def fit_set_model(parts: dict, dims: tuple[int, int, int], hidden: int, seed: int = 0,
+                  timing: bool = False) -> tuple[SetModel, dict]:
     """Fitted on parts["fit"], stopped on parts["valid"]; returns the model and each part's standardised tensors."""
-    elems = {k: elements(d, *dims) for k, d in parts.items()}
+    elems = {k: elements(d, *dims, timing=timing) for k, d in parts.items()}
     flat = elems["fit"].reshape(-1, elems["fit"].shape[-1])
     em, es = flat.mean(0), flat.std(0) + 1e-6
     sm, ss = parts["fit"]["summary"].mean(0), parts["fit"]["summary"].std(0) + 1e-6
@@ -135,6 +142,15 @@ def main() -> int:
             ("place-feature MLP (probe_amortised_gains.py's)", correlation(mlp.predict(parts["test"])[left], g1)),
             (f"DeepSets ({args.hidden} wide) over every agent, relative to the move", correlation(set_test, g1)),
             ("DeepSets on its own fit rows", correlation(set_fit, parts["fit"]["gain"]))]
+    if "timing" in parts["fit"]:   # the cache holds each agent's time to its next event: is that what is missing?
+        timed, timed_tensors = fit_set_model(parts, dims, args.hidden, timing=True)
+        with_time = {k: {**d, "summary": np.hstack([d["summary"], d["timing"]])} for k, d in parts.items()}
+        timed_mlp = GainModel(64).fit(with_time["fit"], with_time["valid"])
+        with torch.no_grad():
+            timed_test = timed(*timed_tensors["test"][:2]).numpy()[left]
+        rows += [("place-feature MLP + every agent's time to its next event",
+                  correlation(timed_mlp.predict(with_time["test"])[left], g1)),
+                 ("DeepSets + each agent's time to its next event", correlation(timed_test, g1))]
     lines = [*record.header(f"{args.layout}, pickers' tried moves of {args.cache} (planner {args.planner}); fitted on "
                             f"{args.train_seeds} less the last {n_valid}, scored on {args.test_seeds} where orders are left"),
              f"# {int(left.sum())} test moves; correlation with the first measurement of each tried move's gain"]
