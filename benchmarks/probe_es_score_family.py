@@ -161,8 +161,8 @@ def _play(job: tuple[str, object, int]) -> float:
 
 
 def paired_line(name: str, rates: np.ndarray, base: np.ndarray, base_name: str) -> str:
-    mean, half, _ = mean_ci(100.0 * (rates / base - 1.0))
-    return f"  {name:<10} vs {base_name:<3} {mean:+6.2f}% ± {half:.2f}  (above on {int((rates > base).sum())} of {len(rates)})"
+    gain = mean_ci(100.0 * (rates / base - 1.0))
+    return f"  {name:<10} vs {base_name:<3} {gain.mean:+6.2f}% ± {gain.half_width:.2f}  (above on {int((rates > base).sum())} of {len(rates)})"
 
 
 def search(pool, args, names: list[str], lines: list[str], started: float) -> np.ndarray:

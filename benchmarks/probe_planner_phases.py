@@ -103,8 +103,8 @@ def main() -> int:
              f"{'decisions then / all':>21}"]
     for label, _, _ in runs:
         r = out[label]
-        gain, half, _ = mean_ci(100.0 * (r[:, 0] / cn - 1.0))
-        lines.append(f"{label:<30} {r[:, 0].mean():9.1f} {gain:+8.2f}% ± {half:4.2f} {r[:, 1].mean():29.0f} "
+        gain = mean_ci(100.0 * (r[:, 0] / cn - 1.0))
+        lines.append(f"{label:<30} {r[:, 0].mean():9.1f} {gain.mean:+8.2f}% ± {gain.half_width:4.2f} {r[:, 1].mean():29.0f} "
                      f"{r[:, 2].mean():10.0f} / {r[:, 3].mean():.0f}")
     record.emit(lines, args.out)
     return 0

@@ -54,6 +54,8 @@ def test_t_interval():
     assert t_critical(99) == pytest.approx(1.984, abs=1e-3)
     mean, hw, sd = mean_ci([1.0, 2.0, 3.0])
     assert mean == 2.0 and sd == 1.0 and hw == pytest.approx(4.303 / np.sqrt(3), abs=1e-3)
+    named = mean_ci([1.0, 2.0, 3.0])   # named fields, so a caller cannot read the tuple as (mean, low, high)
+    assert (named.mean, named.half_width, named.sd) == (mean, hw, sd)
 
 
 def test_record_episode_gif(tmp_path):

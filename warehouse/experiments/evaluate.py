@@ -11,7 +11,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -49,17 +49,25 @@ def t_critical(df: int, ci: float = 0.95) -> float:
     return z + g1 / df + g2 / df ** 2 + g3 / df ** 3 + g4 / df ** 4
 
 
-def mean_ci(values, ci: float = 0.95) -> tuple[float, float, float]:
-    """(mean, CI half-width, sample sd)."""
+class MeanCI(NamedTuple):
+    """A sample's mean with the half-width of its t confidence interval (mean ± half_width) and its sd."""
+
+    mean: float
+    half_width: float
+    sd: float
+
+
+def mean_ci(values, ci: float = 0.95) -> MeanCI:
+    """(mean, CI half-width, sample sd), named: not (mean, low, high)."""
     x = np.asarray(values, dtype=np.float64)
     n = x.size
     if n == 0:
-        return float("nan"), float("nan"), float("nan")
+        return MeanCI(float("nan"), float("nan"), float("nan"))
     mean = float(x.mean())
     if n == 1:
-        return mean, float("nan"), float("nan")
+        return MeanCI(mean, float("nan"), float("nan"))
     sd = float(x.std(ddof=1))
-    return mean, t_critical(n - 1, ci) * sd / math.sqrt(n), sd
+    return MeanCI(mean, t_critical(n - 1, ci) * sd / math.sqrt(n), sd)
 
 
 @dataclass
