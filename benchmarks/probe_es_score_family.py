@@ -76,16 +76,17 @@ class ScoredCN(CoordinatedNearest):
         sim, V = self.env.sim, self.env.n_agents["agv"]
         m_agv, m_pk = np.asarray(mask["agv"]) != 0, np.asarray(mask["picker"]) != 0
         agv = np.zeros(V, np.int64)
-        deciding = np.flatnonzero(m_agv[:, 1:].any(1)).tolist()
-        terms = None
-        for v in deciding:
+        terms = None   # computed once, when some AGV has item lines to choose from (as CN's walk)
+        for v in np.flatnonzero(m_agv[:, 1:].any(1)).tolist():
             valid = m_agv[v, 1:]
-            if not valid[sim.n_delivery:].any():           # delivering: the nearest depot, as CN
-                agv[v] = int(np.argmin(np.where(valid, self._from[int(sim.cur[v])], np.inf))) + 1
-                continue
-            if terms is None:
+            if terms is None and valid[sim.n_delivery:].any():
                 terms = self._shared_agv_terms()
-            agv[v] = int(np.argmin(self._agv_score(v, valid, terms))) + 1
+            score = self.agv_scores(v, valid, None if terms is None else terms[0])   # CN's own score
+            if score is None:                                    # delivering: the nearest depot, as CN
+                score = np.where(valid, self._from[int(sim.cur[v])], np.inf)
+            else:
+                score = self._more_agv_terms(v, score, terms)
+            agv[v] = int(np.argmin(score)) + 1
         return {"agv": agv, "picker": self._scored_picks(m_pk)}
 
     def _shared_agv_terms(self) -> list[np.ndarray]:
@@ -97,10 +98,12 @@ class ScoredCN(CoordinatedNearest):
         picker_headed = COUNT_M * (sim.loc_picker >= 0)
         return [walk, free_walk, headed, picker_headed, COUNT_M * sim.agv_need.sum(0)]
 
-    def _agv_score(self, v: int, valid: np.ndarray, terms: list[np.ndarray]) -> np.ndarray:
+    def _more_agv_terms(self, v: int, score: np.ndarray, terms: list[np.ndarray]) -> np.ndarray:
+        """CN's score of AGV ``v`` (travel + ``weight`` x the nearest picker's walk; inf where not allowed) plus
+        the family's other terms."""
         sim, w = self.env.sim, self.w_agv
-        walk, free_walk, headed, picker_headed, needing = terms
-        score = self._from[int(sim.cur[v])] + w[0] * walk + w[1] * free_walk + w[2] * headed + w[3] * picker_headed
+        _, free_walk, headed, picker_headed, needing = terms
+        score = score + w[1] * free_walk + w[2] * headed + w[3] * picker_headed
         lines = np.flatnonzero(sim.agv_need[v])
         if len(lines) > 1 and w[4] != 0:
             d = self._from[:, lines]                                  # [L, lines]
@@ -108,8 +111,7 @@ class ScoredCN(CoordinatedNearest):
             score = score + w[4] * np.where(np.isfinite(other), other, 0.0)
         if len(lines) == 1:
             score = score + w[5] * self._depot
-        score = score + w[6] * (needing - COUNT_M * sim.agv_need[v])
-        return np.where(valid, score, np.inf)
+        return score + w[6] * (needing - COUNT_M * sim.agv_need[v])
 
     def _scored_picks(self, m: np.ndarray) -> np.ndarray:
         sim, u = self.env.sim, self.w_pk
@@ -129,7 +131,7 @@ class ScoredCN(CoordinatedNearest):
                 continue
             walk_s = self._from[int(sim.cur[V + p])] / sim.p.picker_speed
             arrive = sim.t + walk_s
-            start = np.maximum(arrive, there)
+            start = np.maximum(arrive, there)                         # CN's pick_starts, before its mask
             score = start + u[0] * walk_s + u[1] * (start - arrive) + u[2] * headed + u[3] * not_headed
             if u[4] != 0:
                 locs = np.flatnonzero(open_ & ~taken)

@@ -31,6 +31,11 @@ PLANNER = "rollout:candidates=5,horizon_s=150,future_orders=resampled,future_sam
 PHASES = ("always", "orders taken", "orders to come")
 
 
+def every_order_taken(sim) -> bool:
+    """Whether every order of the episode is on an AGV: from then on the planner's tries play the known future."""
+    return sim.next_order >= sim.n_orders
+
+
 class PhasePlanner(RolloutCN):
     """The rollout planner that tries moves only in one phase of the episode and plays CN's move in the other."""
 
@@ -41,9 +46,7 @@ class PhasePlanner(RolloutCN):
         self.phase = phase
 
     def _choices(self, mask):
-        sim = self.env.sim
-        taken = sim.next_order >= sim.n_orders
-        if self.phase != "always" and taken != (self.phase == "orders taken"):
+        if self.phase != "always" and every_order_taken(self.env.sim) != (self.phase == "orders taken"):
             return []
         return super()._choices(mask)
 
@@ -69,9 +72,8 @@ def _play(job: tuple[str, str | None, int]) -> tuple[float, float, int, int]:
     policy.reset(env, seed)
     taken_at, late, steps = None, 0, 0
     while not batch.done:
-        sim = env.sim
-        if sim.next_order >= sim.n_orders:
-            taken_at = sim.t if taken_at is None else taken_at
+        if every_order_taken(env.sim):
+            taken_at = env.sim.t if taken_at is None else taken_at
             late += 1
         batch = env.step(policy.act(batch.obs, batch.mask))
         steps += 1
