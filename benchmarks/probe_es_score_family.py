@@ -9,7 +9,8 @@ buried in noise near their policies (``ptg_gradient_noise.txt``). This probe sea
 family directly on the pick rate, with no gradient: every deciding worker scores each location
 it may go to by a weighted sum of what CN and the coordination features see of it, plus a few
 things they do not (queues, shared lines, the next stop), and goes to the lowest score, as CN
-does. CN is the point ``CN_WEIGHTS`` of the family (tested), so the search starts at CN.
+does. CN is the point ``CN_WEIGHTS`` of the family (every evaluation checks that it replays CN), so the
+search starts at CN.
 
 AGV ``v`` with item lines left, per location ``l`` of its order (metres):
 
