@@ -24,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
+from warehouse.experiments.curves import smooth
+from warehouse.experiments.sooner import sooner_test
 from warehouse.experiments.table import ALGO_ORDER, algo_label, ordered, variant_of
 
 import record  # benchmarks/, the script's folder, is first on sys.path
@@ -37,13 +39,6 @@ def load_run(folder: Path) -> tuple[str, int, np.ndarray, bool]:
     return variant_of(cfg["algo"], cfg), int(cfg["seed"]), rates, (folder / "final.json").exists()
 
 
-def trailing_mean(x: np.ndarray, w: int) -> np.ndarray:
-    c = np.cumsum(np.insert(x, 0, 0.0))
-    idx = np.arange(1, len(x) + 1)
-    lo = np.maximum(0, idx - w)
-    return (c[idx] - c[lo]) / (idx - lo)
-
-
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("runs", nargs="+", type=Path)
@@ -53,6 +48,9 @@ def main() -> int:
     p.add_argument("--title", default="")
     p.add_argument("--png", default=None)
     p.add_argument("--out", default=None)
+    p.add_argument("--sooner", action="append", default=[], metavar="FAST:SLOW[@LEVEL]",
+                   help="seed by seed, does FAST reach LEVEL (default: SLOW's final) in fewer episodes than SLOW? "
+                        "(one-sided exact Mann-Whitney test on each run's first episode there; needs scipy)")
     args = p.parse_args()
 
     runs: dict[str, list[tuple[int, np.ndarray, bool]]] = defaultdict(list)
@@ -71,7 +69,7 @@ def main() -> int:
     curves, finals = {}, {}
     for algo in order:
         n = min(len(r) for _, r, _ in runs[algo])   # common length over seeds
-        sm = np.stack([trailing_mean(r[:n], args.smooth) for _, r, _ in runs[algo]])
+        sm = np.stack([smooth(r[:n], args.smooth) for _, r, _ in runs[algo]])
         curves[algo] = sm
         finals[algo] = np.array([r[-args.window:].mean() for _, r, _ in runs[algo]])
 
@@ -100,6 +98,8 @@ def main() -> int:
             cells.append(f"{int(hit[0]) + 1:>{w}}" if hit.size else f"{'never':>{w}}")
         lines.append(f"{a:{w}} " + " ".join(cells))
     lines.append("# (* = run not finished: its budget was cut)")
+    for spec in args.sooner:
+        lines.extend(sooner_lines(spec, runs, finals, args.smooth))
     record.emit(lines, args.out)
 
     if args.png:
@@ -128,6 +128,25 @@ def main() -> int:
         fig.tight_layout()
         fig.savefig(args.png, dpi=110)
     return 0
+
+
+def sooner_lines(spec: str, runs: dict, finals: dict, window: int) -> list[str]:
+    pair, _, level_s = spec.partition("@")
+    fast, _, slow = pair.partition(":")
+    for algo in (fast, slow):
+        if algo not in runs:
+            raise SystemExit(f"--sooner {spec}: no runs of {algo!r}; the runs hold {', '.join(sorted(runs))}")
+    level = float(level_s) if level_s else float(finals[slow].mean())
+    t = sooner_test([r for _, r, _ in runs[fast]], [r for _, r, _ in runs[slow]], level, window=window)
+
+    def firsts(algo: str, eps: tuple[int, ...]) -> str:
+        cells = ", ".join(f"s{s}:{'never' if e == t.never else e}" for (s, _, _), e in zip(runs[algo], eps))
+        return f"#   {algo}: {cells} (median {np.median(eps):,.0f})"
+
+    return [f"# sooner, seed by seed: first episode where each run's curve (smoothed over {window}) reaches {level:.2f}"
+            f"{'' if level_s else f' ({slow} final)'}",
+            firsts(fast, t.fast), firsts(slow, t.slow),
+            f"#   {fast} first in {t.fast_first:g} of {t.pairs} run pairs; one-sided exact Mann-Whitney p {t.p_value:.3f}"]
 
 
 if __name__ == "__main__":

@@ -1,0 +1,84 @@
+"""Does one learner reach a pick-rate level in fewer episodes than another, seed by seed?
+
+A mean curve can reach a level sooner because one lucky seed pulls it up; the
+seed-by-seed reading asks whether a run of the fast learner tends to get there
+before a run of the slow one. Each run's per-episode pick rates are smoothed by a
+trailing mean, its first episode at the level is read off, and the two sets of
+first episodes are compared by a one-sided Mann-Whitney U test. The p-value is
+exact: every split of the pooled runs into the two groups is counted (runs that
+never reach the level tie at one past the longest run, and the permutation
+distribution handles those ties exactly, which the normal approximation does not).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from math import comb
+
+import numpy as np
+
+from warehouse.experiments.curves import smooth
+
+# Counting every split is quick up to this many (9 + 9 runs: 48,620 splits).
+MAX_EXACT_SPLITS = 1_000_000
+
+
+@dataclass(frozen=True)
+class SoonerTest:
+    level: float
+    never: int                  # the episode number given to a run that never reaches the level
+    fast: tuple[int, ...]       # first episode at the level, per run of the learner expected to be faster
+    slow: tuple[int, ...]
+    fast_first: float           # pairs (fast run, slow run) where the fast run gets there first; ties count 1/2
+    pairs: int
+    p_value: float              # one-sided: P(U <= observed) when both groups come from one distribution
+
+    @property
+    def fast_median(self) -> float:
+        return float(np.median(self.fast))
+
+    @property
+    def slow_median(self) -> float:
+        return float(np.median(self.slow))
+
+
+def first_episode_at(pick_rates: Sequence[float], level: float, window: int) -> int | None:
+    """The first episode (1-based) whose trailing mean over ``window`` episodes is at least ``level``."""
+    hits = np.flatnonzero(smooth(np.asarray(pick_rates, dtype=np.float64), window) >= level)
+    return int(hits[0]) + 1 if hits.size else None
+
+
+def sooner_test(fast_runs: Sequence[Sequence[float]], slow_runs: Sequence[Sequence[float]], level: float, *,
+                window: int = 100) -> SoonerTest:
+    """Compare the first episodes at ``level`` of two learners' runs (each a list of per-episode pick rates)."""
+    if len(fast_runs) < 2 or len(slow_runs) < 2:
+        raise ValueError(f"a seed-by-seed test needs at least 2 runs of each learner, got "
+                         f"{len(fast_runs)} and {len(slow_runs)}")
+    never = max(len(r) for r in (*fast_runs, *slow_runs)) + 1
+    fast = tuple(first_episode_at(r, level, window) or never for r in fast_runs)
+    slow = tuple(first_episode_at(r, level, window) or never for r in slow_runs)
+    u_fast_later = _u_statistic(fast, slow)
+    pairs = len(fast) * len(slow)
+    return SoonerTest(level=level, never=never, fast=fast, slow=slow, fast_first=pairs - u_fast_later,
+                      pairs=pairs, p_value=_exact_p_less(fast, slow))
+
+
+def _u_statistic(x: Sequence[float], y: Sequence[float]) -> float:
+    """Pairs where x's value is larger, ties counting 1/2 (the Mann-Whitney U of x)."""
+    xa, ya = np.asarray(x, dtype=np.float64)[:, None], np.asarray(y, dtype=np.float64)[None, :]
+    return float((xa > ya).sum() + 0.5 * (xa == ya).sum())
+
+
+def _exact_p_less(x: Sequence[float], y: Sequence[float]) -> float:
+    """P(U_x <= observed U_x) over every split of the pooled values into groups of len(x) and len(y)."""
+    splits = comb(len(x) + len(y), len(x))
+    if splits > MAX_EXACT_SPLITS:
+        raise ValueError(f"{len(x)} + {len(y)} runs give {splits:,} splits, more than the exact test counts "
+                         f"({MAX_EXACT_SPLITS:,}); compare fewer runs")
+    try:
+        from scipy.stats import PermutationMethod, mannwhitneyu
+    except ImportError as exc:  # scipy is in the test extra
+        raise RuntimeError("the seed-by-seed test needs scipy: pip install scipy") from exc
+    # n_resamples=inf: scipy counts every split (exact, ties included) instead of sampling them.
+    return float(mannwhitneyu(x, y, alternative="less", method=PermutationMethod(n_resamples=np.inf)).pvalue)
