@@ -51,6 +51,9 @@ def main() -> int:
     p.add_argument("--sooner", action="append", default=[], metavar="FAST:SLOW[@LEVEL]",
                    help="seed by seed, does FAST reach LEVEL (default: SLOW's final) in fewer episodes than SLOW? "
                         "(one-sided exact Mann-Whitney test on each run's first episode there; needs scipy)")
+    p.add_argument("--sooner-levels", default="", metavar="L1,L2,...",
+                   help="also run every --sooner test at these levels, one line each: a p-value at one level "
+                        "can hinge on a single run crossing it a little earlier or later")
     args = p.parse_args()
 
     runs: dict[str, list[tuple[int, np.ndarray, bool]]] = defaultdict(list)
@@ -99,7 +102,7 @@ def main() -> int:
         lines.append(f"{a:{w}} " + " ".join(cells))
     lines.append("# (* = run not finished: its budget was cut)")
     for spec in args.sooner:
-        lines.extend(sooner_lines(spec, runs, finals, args.smooth))
+        lines.extend(sooner_lines(spec, runs, finals, args.smooth, levels_list(args.sooner_levels, '--sooner-levels')))
     record.emit(lines, args.out)
 
     if args.png:
@@ -130,23 +133,40 @@ def main() -> int:
     return 0
 
 
-def sooner_lines(spec: str, runs: dict, finals: dict, window: int) -> list[str]:
+def levels_list(text: str, option: str) -> list[float]:
+    try:
+        return [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise SystemExit(f"{option} {text!r}: give pick rates separated by commas, e.g. 64,64.5,65") from None
+
+
+def sooner_lines(spec: str, runs: dict, finals: dict, window: int, scan: list[float]) -> list[str]:
     pair, _, level_s = spec.partition("@")
     fast, _, slow = pair.partition(":")
     for algo in (fast, slow):
         if algo not in runs:
             raise SystemExit(f"--sooner {spec}: no runs of {algo!r}; the runs hold {', '.join(sorted(runs))}")
+    if level_s and len(levels_list(level_s, f"--sooner {spec}")) != 1:
+        raise SystemExit(f"--sooner {spec}: give one level after @ (more levels go in --sooner-levels)")
     level = float(level_s) if level_s else float(finals[slow].mean())
-    t = sooner_test([r for _, r, _ in runs[fast]], [r for _, r, _ in runs[slow]], level, window=window)
+    fast_runs, slow_runs = [r for _, r, _ in runs[fast]], [r for _, r, _ in runs[slow]]
+    t = sooner_test(fast_runs, slow_runs, level, window=window)
 
     def firsts(algo: str, eps: tuple[int, ...]) -> str:
         cells = ", ".join(f"s{s}:{'never' if e == t.never else e}" for (s, _, _), e in zip(runs[algo], eps))
         return f"#   {algo}: {cells} (median {np.median(eps):,.0f})"
 
-    return [f"# sooner, seed by seed: first episode where each run's curve (smoothed over {window}) reaches {level:.2f}"
-            f"{'' if level_s else f' ({slow} final)'}",
-            firsts(fast, t.fast), firsts(slow, t.slow),
-            f"#   {fast} first in {t.fast_first:g} of {t.pairs} run pairs; one-sided exact Mann-Whitney p {t.p_value:.3f}"]
+    out = [f"# sooner, seed by seed: first episode where each run's curve (smoothed over {window}) reaches {level:.2f}"
+           f"{'' if level_s else f' ({slow} final)'}",
+           firsts(fast, t.fast), firsts(slow, t.slow),
+           f"#   {fast} first in {t.fast_first:g} of {t.pairs} run pairs; one-sided exact Mann-Whitney p {t.p_value:.3f}"]
+    if scan:
+        out.append(f"#   at other levels: level, median first episode {fast} / {slow}, {fast} first in pairs, p")
+        for other in scan:
+            u = sooner_test(fast_runs, slow_runs, other, window=window)
+            out.append(f"#   {other:8.2f} {u.fast_median:7,.0f} / {u.slow_median:<7,.0f} {u.fast_first:5g} of {u.pairs}"
+                       f"  p {u.p_value:.3f}")
+    return out
 
 
 if __name__ == "__main__":
