@@ -54,6 +54,25 @@ def evaluate(policy: str, layout: str, episodes: int, greedy: bool, cache: Path)
     return np.array([rates[s] for s in range(episodes)])
 
 
+def run_set_cache(cache_root: str | Path, run_set: Path) -> Path:
+    """The cache folder of one run set (ALGO/seed_S/ folders), keyed by the set's whole path: two sets may share
+    a folder name (results/learn/gtp_small_lr1e-3 and results/learn_distance/gtp_small_lr1e-3), and their
+    checkpoints must never share cached evaluations."""
+    return Path(cache_root) / run_set.as_posix().strip("/").replace("/", "__")
+
+
+def policy_cache(cache_root: str | Path, run_folder: Path, greedy: bool) -> Path:
+    """The cached evaluation of a run folder's (RUN_SET/ALGO/seed_S) final checkpoint."""
+    return (run_set_cache(cache_root, run_folder.parent.parent)
+            / f"{run_folder.parent.name}_{run_folder.name}_{'greedy' if greedy else 'sampled'}.json")
+
+
+def final_policy_rates(run_folder: Path, layout: str, episodes: int, greedy: bool, cache_root: str | Path) -> np.ndarray:
+    """Pick rate per episode of a run's last checkpoint (seeds 0 .. episodes-1), evaluated once and cached."""
+    return evaluate(str(run_folder / "checkpoints" / "latest.pt"), layout, episodes, greedy,
+                    policy_cache(cache_root, run_folder, greedy))
+
+
 def paired(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
     """Mean of a - b in percent of mean(b), with its 95% CI half-width (normal approximation)."""
     d = a - b
@@ -72,10 +91,8 @@ def main() -> int:
                    help="sampled play only (half the evaluation time)")
     args = p.parse_args()
     runs_dir = Path(args.runs)
-    # keyed by the run set's whole path: two sets may share a folder name (results/learn/gtp_small_lr1e-3 and
-    # results/learn_distance/gtp_small_lr1e-3), and their checkpoints must never share cached evaluations
     run_set = runs_dir.as_posix().strip("/")
-    cache = Path(args.cache) / run_set.replace("/", "__")
+    cache = run_set_cache(args.cache, runs_dir)
     if args.out and Path(args.out).exists():
         # the record is rewritten, not appended to: it must be this run set's (session 19 wrote another
         # set's evaluation over session 18's record this way)
@@ -96,11 +113,9 @@ def main() -> int:
     for folder in folders:
         name = f"{folder.parent.name}/{folder.name}"
         train = float(json.loads((folder / "final.json").read_text())["pick_rate_final"])
-        ckpt = str(folder / "checkpoints" / "latest.pt")
         cells = []
         for greedy in (False,) if args.no_greedy else (False, True):
-            rates = evaluate(ckpt, layout, args.episodes, greedy, cache / f"{name.replace('/', '_')}_"
-                             f"{'greedy' if greedy else 'sampled'}.json")
+            rates = final_policy_rates(folder, layout, args.episodes, greedy, args.cache)
             gain, half = paired(rates, base)
             cells.append(f"{rates.mean():8.2f} {gain:+7.1f}% ± {half:4.1f}")
         lines.append(f"{name:14} {train:13.2f} " + " ".join(cells))
