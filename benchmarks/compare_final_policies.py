@@ -22,6 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from warehouse.experiments.runners import layout_key
+
 from eval_final_policies import final_policy_rates
 import record  # benchmarks/, the script's folder, is first on sys.path
 
@@ -51,7 +53,7 @@ def main() -> int:
 
     groups = {name: finished_runs(d) for name, d in (("A", args.a), ("B", args.b))}
     layouts = {json.loads((r / "config.json").read_text())["layout"] for runs in groups.values() for r in runs}
-    if len({Path(x).stem for x in layouts}) != 1:
+    if len({layout_key(x) for x in layouts}) != 1:   # "gtp/small" and "layouts/gtp/small.json" are one layout
         raise SystemExit(f"the runs were trained on different layouts ({', '.join(sorted(layouts))})")
     layout = sorted(layouts)[0]
     lines = [*record.header(),

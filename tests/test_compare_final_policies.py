@@ -12,12 +12,13 @@ ROOT = Path(__file__).resolve().parents[1]
 EPISODES = 4
 
 
-def make_run(run_set: Path, algo: str, seed: int, rates: dict[str, list[float]], cache: Path) -> None:
+def make_run(run_set: Path, algo: str, seed: int, rates: dict[str, list[float]], cache: Path,
+             layout: str = "gtp/small") -> None:
     """A finished run with a checkpoint, and its evaluations already in the cache (so nothing is played)."""
     run = run_set / algo / f"seed_{seed}"
     (run / "checkpoints").mkdir(parents=True)
     (run / "checkpoints" / "latest.pt").write_bytes(b"")
-    (run / "config.json").write_text(json.dumps({"algo": algo, "seed": seed, "layout": "gtp/small"}))
+    (run / "config.json").write_text(json.dumps({"algo": algo, "seed": seed, "layout": layout}))
     (run / "final.json").write_text(json.dumps({"pick_rate_final": 1.0}))
     set_cache = cache / run_set.name   # the command names the set by its relative path, its cache key
     set_cache.mkdir(parents=True, exist_ok=True)
@@ -65,3 +66,15 @@ def test_a_finished_run_without_its_checkpoint_is_named(tmp_path):
     done = compare(tmp_path, "zone/hseac", "dist/iac")
     assert done.returncode != 0
     assert "seed_1 finished but kept no checkpoints/latest.pt" in done.stderr
+
+
+def test_runs_of_two_layouts_are_not_compared(tmp_path):
+    for seed in (0, 1):
+        # the same layout named two ways is one layout; a PTG layout of the same file name is another
+        make_run(tmp_path / "zone", "hseac", seed, {"sampled": [1] * EPISODES}, tmp_path / "cache",
+                 layout="layouts/gtp/small.json" if seed else "gtp/small")
+        make_run(tmp_path / "dist", "iac", seed, {"sampled": [1] * EPISODES}, tmp_path / "cache",
+                 layout="layouts/ptg/small.json")
+    done = compare(tmp_path, "zone/hseac", "dist/iac")
+    assert done.returncode != 0
+    assert "trained on different layouts" in done.stderr and "ptg/small" in done.stderr
