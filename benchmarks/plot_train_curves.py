@@ -101,8 +101,9 @@ def main() -> int:
             cells.append(f"{int(hit[0]) + 1:>{w}}" if hit.size else f"{'never':>{w}}")
         lines.append(f"{a:{w}} " + " ".join(cells))
     lines.append("# (* = run not finished: its budget was cut)")
+    scan = levels_list(args.sooner_levels, "--sooner-levels")
     for spec in args.sooner:
-        lines.extend(sooner_lines(spec, runs, finals, args.smooth, levels_list(args.sooner_levels, '--sooner-levels')))
+        lines.extend(sooner_lines(spec, runs, finals, args.smooth, scan))
     record.emit(lines, args.out)
 
     if args.png:

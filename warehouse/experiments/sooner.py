@@ -58,20 +58,15 @@ def sooner_test(fast_runs: Sequence[Sequence[float]], slow_runs: Sequence[Sequen
     never = max(len(r) for r in (*fast_runs, *slow_runs)) + 1
     fast = tuple(first_episode_at(r, level, window) or never for r in fast_runs)
     slow = tuple(first_episode_at(r, level, window) or never for r in slow_runs)
-    u_fast_later = _u_statistic(fast, slow)
+    u_fast_later, p_value = _mann_whitney_less(fast, slow)
     pairs = len(fast) * len(slow)
     return SoonerTest(level=level, never=never, fast=fast, slow=slow, fast_first=pairs - u_fast_later,
-                      pairs=pairs, p_value=_exact_p_less(fast, slow))
+                      pairs=pairs, p_value=p_value)
 
 
-def _u_statistic(x: Sequence[float], y: Sequence[float]) -> float:
-    """Pairs where x's value is larger, ties counting 1/2 (the Mann-Whitney U of x)."""
-    xa, ya = np.asarray(x, dtype=np.float64)[:, None], np.asarray(y, dtype=np.float64)[None, :]
-    return float((xa > ya).sum() + 0.5 * (xa == ya).sum())
-
-
-def _exact_p_less(x: Sequence[float], y: Sequence[float]) -> float:
-    """P(U_x <= observed U_x) over every split of the pooled values into groups of len(x) and len(y)."""
+def _mann_whitney_less(x: Sequence[float], y: Sequence[float]) -> tuple[float, float]:
+    """(U of x: pairs where x's value is larger, ties counting 1/2; P(U_x <= observed) over every split of the
+    pooled values into groups of len(x) and len(y))."""
     splits = comb(len(x) + len(y), len(x))
     if splits > MAX_EXACT_SPLITS:
         raise ValueError(f"{len(x)} + {len(y)} runs give {splits:,} splits, more than the exact test counts "
@@ -81,4 +76,5 @@ def _exact_p_less(x: Sequence[float], y: Sequence[float]) -> float:
     except ImportError as exc:  # scipy is in the test extra
         raise RuntimeError("the seed-by-seed test needs scipy: pip install scipy") from exc
     # n_resamples=inf: scipy counts every split (exact, ties included) instead of sampling them.
-    return float(mannwhitneyu(x, y, alternative="less", method=PermutationMethod(n_resamples=np.inf)).pvalue)
+    result = mannwhitneyu(x, y, alternative="less", method=PermutationMethod(n_resamples=np.inf))
+    return float(result.statistic), float(result.pvalue)
