@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from warehouse.experiments.curves import smooth
-from warehouse.experiments.sooner import sooner_test
+from warehouse.experiments.sooner import SAMPLED_SPLITS, SoonerTest, sooner_test
 from warehouse.experiments.table import ALGO_ORDER, algo_label, ordered, variant_of
 
 import record  # benchmarks/, the script's folder, is first on sys.path
@@ -50,7 +50,8 @@ def main() -> int:
     p.add_argument("--out", default=None)
     p.add_argument("--sooner", action="append", default=[], metavar="FAST:SLOW[@LEVEL]",
                    help="seed by seed, does FAST reach LEVEL (default: SLOW's final) in fewer episodes than SLOW? "
-                        "(one-sided exact Mann-Whitney test on each run's first episode there; needs scipy)")
+                        "(one-sided Mann-Whitney test on each run's first episode there, exact up to 12 + 12 runs, "
+                        "past that on 200,000 sampled splits; needs scipy)")
     p.add_argument("--sooner-levels", default="", metavar="L1,L2,...",
                    help="also run every --sooner test at these levels, one line each: a p-value at one level "
                         "can hinge on a single run crossing it a little earlier or later")
@@ -141,6 +142,10 @@ def levels_list(text: str, option: str) -> list[float]:
         raise SystemExit(f"{option} {text!r}: give pick rates separated by commas, e.g. 64,64.5,65") from None
 
 
+def kind(t: SoonerTest) -> str:
+    return "exact" if t.exact else f"sampled ({SAMPLED_SPLITS:,} splits)"
+
+
 def sooner_lines(spec: str, runs: dict, finals: dict, window: int, scan: list[float]) -> list[str]:
     pair, _, level_s = spec.partition("@")
     fast, _, slow = pair.partition(":")
@@ -160,13 +165,13 @@ def sooner_lines(spec: str, runs: dict, finals: dict, window: int, scan: list[fl
     out = [f"# sooner, seed by seed: first episode where each run's curve (smoothed over {window}) reaches {level:.2f}"
            f"{'' if level_s else f' ({slow} final)'}",
            firsts(fast, t.fast), firsts(slow, t.slow),
-           f"#   {fast} first in {t.fast_first:g} of {t.pairs} run pairs; one-sided exact Mann-Whitney p {t.p_value:.3f}"]
+           f"#   {fast} first in {t.fast_first:g} of {t.pairs} run pairs; one-sided {kind(t)} Mann-Whitney p {t.p_value:.3f}"]
     if scan:
         out.append(f"#   at other levels: level, median first episode {fast} / {slow}, {fast} first in pairs, p")
         for other in scan:
             u = sooner_test(fast_runs, slow_runs, other, window=window)
             out.append(f"#   {other:8.2f} {u.fast_median:7,.0f} / {u.slow_median:<7,.0f} {u.fast_first:5g} of {u.pairs}"
-                       f"  p {u.p_value:.3f}")
+                       f"  p {u.p_value:.3f}{'' if u.exact else ' (sampled)'}")
     return out
 
 

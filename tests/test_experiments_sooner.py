@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from warehouse.experiments import sooner
 from warehouse.experiments.sooner import first_episode_at, sooner_test
 
 LENGTH = 10
@@ -49,12 +50,24 @@ def test_a_slower_learner_gets_a_large_p():
     assert t.p_value == pytest.approx(1.0)
 
 
-def test_too_few_runs_and_too_many_splits_are_refused():
+def test_too_few_runs_are_refused():
     with pytest.raises(ValueError, match="at least 2 runs"):
         sooner_test([run_reaching(1)], [run_reaching(2), run_reaching(3)], 0.5)
-    many = [run_reaching(1 + i % 9) for i in range(12)]
-    with pytest.raises(ValueError, match="compare fewer runs"):
-        sooner_test(many, many, 0.5, window=1)
+
+
+def test_past_the_exact_limit_the_splits_are_sampled_reproducibly(monkeypatch):
+    fast = [run_reaching(e) for e in (1, 2, 3, 5, 6, 7, 8, 10, 11)]
+    slow = [run_reaching(e) for e in (2, 4, 5, 6, 8, 9, 10, 11, 12)]
+    exact = sooner_test(fast, slow, 0.5, window=1)
+    # C(18, 9) = 48,620 splits; with fewer draws than splits scipy samples them (it counts every split otherwise)
+    monkeypatch.setattr(sooner, "MAX_EXACT_SPLITS", 10)
+    monkeypatch.setattr(sooner, "SAMPLED_SPLITS", 20_000)
+    sampled = sooner_test(fast, slow, 0.5, window=1)
+    assert exact.exact and not sampled.exact
+    assert sampled.fast_first == exact.fast_first
+    assert sampled.p_value != exact.p_value                              # sampled, not counted
+    assert sampled.p_value == pytest.approx(exact.p_value, abs=0.015)   # 20,000 draws: sd about 0.0035
+    assert sooner_test(fast, slow, 0.5, window=1) == sampled             # a fixed seed: the same p again
 
 
 def test_the_p_value_is_counted_not_sampled():

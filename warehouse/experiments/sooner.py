@@ -8,6 +8,8 @@ first episodes are compared by a one-sided Mann-Whitney U test. The p-value is
 exact: every split of the pooled runs into the two groups is counted (runs that
 never reach the level tie at one past the longest run, and the permutation
 distribution handles those ties exactly, which the normal approximation does not).
+Past a million splits (12 + 12 runs) the splits are sampled instead, 200,000 of
+them from a fixed seed, so the p-value is still reproducible; the result says which.
 """
 
 from __future__ import annotations
@@ -20,8 +22,9 @@ import numpy as np
 
 from warehouse.experiments.curves import smooth
 
-# Counting every split is quick up to this many (9 + 9 runs: 48,620 splits).
+# Counting every split is quick up to this many (9 + 9 runs: 48,620 splits); past it the splits are sampled.
 MAX_EXACT_SPLITS = 1_000_000
+SAMPLED_SPLITS = 200_000
 
 
 @dataclass(frozen=True)
@@ -33,6 +36,7 @@ class SoonerTest:
     fast_first: float           # pairs (fast run, slow run) where the fast run gets there first; ties count 1/2
     pairs: int
     p_value: float              # one-sided: P(U <= observed) when both groups come from one distribution
+    exact: bool = True          # every split counted; False: SAMPLED_SPLITS sampled splits (more runs)
 
     @property
     def fast_median(self) -> float:
@@ -58,23 +62,22 @@ def sooner_test(fast_runs: Sequence[Sequence[float]], slow_runs: Sequence[Sequen
     never = max(len(r) for r in (*fast_runs, *slow_runs)) + 1
     fast = tuple(first_episode_at(r, level, window) or never for r in fast_runs)
     slow = tuple(first_episode_at(r, level, window) or never for r in slow_runs)
-    u_fast_later, p_value = _mann_whitney_less(fast, slow)
+    u_fast_later, p_value, exact = _mann_whitney_less(fast, slow)
     pairs = len(fast) * len(slow)
     return SoonerTest(level=level, never=never, fast=fast, slow=slow, fast_first=pairs - u_fast_later,
-                      pairs=pairs, p_value=p_value)
+                      pairs=pairs, p_value=p_value, exact=exact)
 
 
-def _mann_whitney_less(x: Sequence[float], y: Sequence[float]) -> tuple[float, float]:
-    """(U of x: pairs where x's value is larger, ties counting 1/2; P(U_x <= observed) over every split of the
-    pooled values into groups of len(x) and len(y))."""
-    splits = comb(len(x) + len(y), len(x))
-    if splits > MAX_EXACT_SPLITS:
-        raise ValueError(f"{len(x)} + {len(y)} runs give {splits:,} splits, more than the exact test counts "
-                         f"({MAX_EXACT_SPLITS:,}); compare fewer runs")
+def _mann_whitney_less(x: Sequence[float], y: Sequence[float]) -> tuple[float, float, bool]:
+    """(U of x: pairs where x's value is larger, ties counting 1/2; P(U_x <= observed) over the splits of the
+    pooled values into groups of len(x) and len(y); whether every split was counted)."""
+    exact = comb(len(x) + len(y), len(x)) <= MAX_EXACT_SPLITS
     try:
         from scipy.stats import PermutationMethod, mannwhitneyu
     except ImportError as exc:  # scipy is in the test extra
         raise RuntimeError("the seed-by-seed test needs scipy: pip install scipy") from exc
     # n_resamples=inf: scipy counts every split (exact, ties included) instead of sampling them.
-    result = mannwhitneyu(x, y, alternative="less", method=PermutationMethod(n_resamples=np.inf))
-    return float(result.statistic), float(result.pvalue)
+    method = (PermutationMethod(n_resamples=np.inf) if exact
+              else PermutationMethod(n_resamples=SAMPLED_SPLITS, random_state=0))
+    result = mannwhitneyu(x, y, alternative="less", method=method)
+    return float(result.statistic), float(result.pvalue), exact
