@@ -17,14 +17,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
 
 import numpy as np
 
 from warehouse.experiments.runners import layout_key
 
-from eval_final_policies import final_policy_rates
+from eval_final_policies import final_policy_rates, paired
 import record  # benchmarks/, the script's folder, is first on sys.path
 
 
@@ -69,12 +68,11 @@ def main() -> int:
                          f"over {len(runs)} seeds ({per_seed})")
         a_means, b_means = rates["A"].mean(1), rates["B"].mean(1)
         welch = ttest_ind(a_means, b_means, equal_var=False)
-        d = rates["A"].mean(0) - rates["B"].mean(0)   # per episode, the learners' seed-averaged pick rates
-        half = 1.96 * d.std(ddof=1) / math.sqrt(len(d))
-        base = rates["B"].mean()
+        a_episodes, b_episodes = rates["A"].mean(0), rates["B"].mean(0)   # per episode, averaged over seeds
+        gain, half = paired(a_episodes, b_episodes)
         lines.append(f"{mode:8} A - B  {100 * (a_means.mean() / b_means.mean() - 1):+.2f}% over seeds, Welch t "
-                     f"{welch.statistic:.2f}, two-sided p {welch.pvalue:.4f}; per episode {100 * d.mean() / base:+.2f}% "
-                     f"± {100 * half / base:.2f} (A above on {int((d > 0).sum())} of {len(d)})")
+                     f"{welch.statistic:.2f}, two-sided p {welch.pvalue:.4f}; per episode {gain:+.2f}% "
+                     f"± {half:.2f} (A above on {int((a_episodes > b_episodes).sum())} of {len(a_episodes)})")
     record.emit(lines, args.out, append=args.append)
     return 0
 

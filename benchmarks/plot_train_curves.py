@@ -51,7 +51,7 @@ def main() -> int:
     p.add_argument("--sooner", action="append", default=[], metavar="FAST:SLOW[@LEVEL]",
                    help="seed by seed, does FAST reach LEVEL (default: SLOW's final) in fewer episodes than SLOW? "
                         "(one-sided Mann-Whitney test on each run's first episode there, exact up to 12 + 12 runs, "
-                        "past that on 200,000 sampled splits; needs scipy)")
+                        f"past that on {SAMPLED_SPLITS:,} sampled splits; needs scipy)")
     p.add_argument("--sooner-levels", default="", metavar="L1,L2,...",
                    help="also run every --sooner test at these levels, one line each: a p-value at one level "
                         "can hinge on a single run crossing it a little earlier or later")
