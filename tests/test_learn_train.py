@@ -292,10 +292,14 @@ def test_corrupt_or_foreign_checkpoints_raise_warehouse_error(tmp_path):
     torch.save({"weights": torch.zeros(3)}, tmp_path / "foreign.pt")
     torch.save({"format": "warehouse-learn-checkpoint", "version": 99}, tmp_path / "future.pt")
     torch.save({"x": NotATensor()}, tmp_path / "pickle.pt")
-    for name in [*cases, "foreign.pt", "future.pt", "pickle.pt", "missing.pt"]:
+    reasons = {"garbage.pt": "not a torch checkpoint", "truncated.pt": "truncated or corrupt", "empty.pt": "empty",
+               "foreign.pt": "not a warehouse learner checkpoint", "future.pt": "version 99",
+               "pickle.pt": "NotATensor", "missing.pt": "no such checkpoint file"}
+    for name, reason in reasons.items():
         with pytest.raises(WarehouseError) as err:
             load_policy(tmp_path / name)
-        assert name in str(err.value)
+        assert name in str(err.value) and reason in str(err.value)
+        assert "weights_only" not in str(err.value)  # torch's advice to unpickle code is not ours to give
 
 
 def test_trained_policy_acts_through_the_policy_interface(tmp_path):
@@ -367,6 +371,15 @@ def test_cli_joint_credit_implies_plain_heads(tmp_path, capsys):
     assert (config["manager_credit"], config["manager_head_obs"]) == ("joint", False)
 
 
+def test_cli_resume_with_nothing_to_resume_says_it_starts_a_new_run(tmp_path, capsys):
+    out = tmp_path / "typo"
+    code, _, err = _cli(capsys, "train", str(GTP_TINY), "--algo", "iac", "--episodes", "2", "--envs", "2",
+                        "--out", str(out), "--resume", "--no-progress", "--no-tensorboard")
+    assert code == 0, err
+    assert f"no checkpoint in {out}; starting a new run" in err
+    assert json.loads((out / "final.json").read_text())["episodes"] == 2
+
+
 @pytest.mark.skipif(not GTP_TINY.exists(), reason="gtp_tiny layout not present")
 def test_cli_train_resume_eval_on_gtp_tiny(tmp_path, capsys):
     out = tmp_path / "run"
@@ -378,6 +391,7 @@ def test_cli_train_resume_eval_on_gtp_tiny(tmp_path, capsys):
     assert code == 1 and "--resume" in err
     code, _, err = _cli(capsys, "train", "--out", str(out), "--resume", "--episodes", "6")
     assert code == 0, err
+    assert "no checkpoint" not in err
     assert "steps/s" in err and "ETA" in err   # the progress bar
     assert json.loads((out / "final.json").read_text())["episodes"] == 6
     code, stdout, _ = _cli(capsys, "eval", str(out / "checkpoints/latest.pt"), "--episodes", "3")

@@ -41,6 +41,23 @@ def test_bad_agent_or_action():
         env.step({"robot_9": 0})
     with pytest.raises(ValueError, match="agv_2: action 999"):
         env.step({"agv_2": 999})
+    for bad in (1.5, "x", None, True, [1, 2]):  # int() would truncate 1.5 and turn True into 1
+        with pytest.raises(ValueError, match="agv_1: action must be"):
+            env.step({"agv_1": bad})
+
+
+def test_integral_actions_of_any_numeric_type_are_the_same_step():
+    env = make_parallel("gtp-small-v0")
+    first, _ = env.reset(seed=0)
+    legal = int(np.flatnonzero(first["agv_0"]["action_mask"])[1])  # a real move, not the no-op
+    steps = []
+    for action in (0, legal, np.int32(legal), float(legal), np.array([legal])):
+        env.reset(seed=0)
+        obs, *_ = env.step({"agv_0": action})
+        steps.append(obs["agv_0"]["observation"])
+    assert not np.array_equal(steps[0], steps[1])
+    for observation in steps[2:]:
+        assert np.array_equal(observation, steps[1])
 
 
 def test_render_rgb():

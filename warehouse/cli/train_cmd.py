@@ -49,6 +49,8 @@ def run(args: argparse.Namespace) -> int:
         if args.layout_arg is None:
             raise WarehouseError("LAYOUT is required (no checkpoint to resume in --out)")
         config = TrainConfig(layout=args.layout_arg, **overrides)
+        if args.resume:  # a run killed before its first checkpoint resumes by starting over; say so, a typo looks the same
+            print(f"--resume: no checkpoint in {out}; starting a new run there", file=sys.stderr)
     result = train(config, out, resume=True)
     print(json.dumps(result, indent=2, sort_keys=True))
     if result.get("status") == "interrupted":

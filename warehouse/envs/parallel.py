@@ -76,7 +76,7 @@ class ArrayParallelEnv(ParallelEnv):
         arrays = {kind: np.zeros(self.env.n_agents[kind], dtype=np.int64) for kind in self.env.kinds}
         for agent, a in actions.items():
             kind, i = self._kind(agent)
-            arrays[kind][i] = int(np.asarray(a).item()) if np.ndim(a) == 0 or np.size(a) == 1 else _bad(agent, a)
+            arrays[kind][i] = _action_index(agent, a)
         batch = self.env.step(arrays)
         self._batch = batch
         obs, infos = self._obs(batch), self._infos(batch)
@@ -109,5 +109,13 @@ class ArrayParallelEnv(ParallelEnv):
         pass
 
 
-def _bad(agent, a):
-    raise ValueError(f"{agent}: action must be a single integer, got {np.asarray(a).shape}")
+def _action_index(agent: str, a: Any) -> int:
+    """One agent's action as an int, refusing what ``int()`` would silently truncate or cannot read
+    (1.5, "x", None), as the array envs refuse non-integral arrays."""
+    value = np.asarray(a)
+    if value.size != 1:
+        raise ValueError(f"{agent}: action must be a single integer, got shape {value.shape}")
+    item = value.reshape(()).item()
+    if isinstance(item, bool) or not isinstance(item, (int, float)) or (isinstance(item, float) and not item.is_integer()):
+        raise ValueError(f"{agent}: action must be an integer, got {a!r}")
+    return int(item)

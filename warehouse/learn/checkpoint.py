@@ -58,8 +58,7 @@ def load_checkpoint(path: str | Path) -> dict[str, Any]:
     try:
         data = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # truncated, corrupt, pickled objects, not a torch file at all
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise fail(f"not a readable warehouse checkpoint ({type(exc).__name__}: {first[:200]})") from None
+        raise fail(f"not a readable warehouse checkpoint: {_load_failure_reason(path, exc)}") from None
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise fail(f"not a warehouse learner checkpoint (expected format {FORMAT!r})")
     if data.get("version") != VERSION:
@@ -71,3 +70,21 @@ def load_checkpoint(path: str | Path) -> dict[str, Any]:
         for name, value in LEGACY_CONFIG.items():
             data["config"].setdefault(name, value(data["config"]))
     return data
+
+
+
+def _load_failure_reason(path: Path, exc: Exception) -> str:
+    """What a failed torch.load means for a warehouse user, without torch's advice to load with
+    weights_only=False: that would run code from the file, and no warehouse checkpoint needs it."""
+    text = " ".join(str(exc).split())
+    if "Unsupported global" in text:
+        named = text.split("GLOBAL", 1)[1].split()[0] if "GLOBAL" in text else "an object"
+        return (f"it pickles {named}, which a warehouse checkpoint never holds (only tensors and plain values), "
+                "so it was written by another program")
+    if path.stat().st_size == 0:
+        return "the file is empty"
+    with path.open("rb") as fh:
+        zipped = fh.read(2) == b"PK"  # torch.save's archive is a zip file
+    if zipped:
+        return "the torch archive is truncated or corrupt; use an earlier checkpoint of the run or train again"
+    return f"the file is corrupt or not a torch checkpoint at all ({type(exc).__name__} while reading it)"
