@@ -99,7 +99,8 @@ def main() -> int:
         first = Path(args.out).read_text().partition("\n")[0]
         if run_set not in first.split():
             raise SystemExit(f"{args.out} holds another run set's record ({first[:160]}); give another --out")
-    folders = sorted(f for f in runs_dir.glob("*/seed_*") if (f / "final.json").exists())
+    folders = sorted((f for f in runs_dir.glob("*/seed_*") if (f / "final.json").exists()),
+                     key=lambda f: (f.parent.name, int(f.name.removeprefix("seed_"))))  # seed_3 before seed_10
     if not folders:
         raise SystemExit(f"{runs_dir}: no finished runs (ALGO/seed_S/final.json)")
     layout = json.loads((folders[0] / "config.json").read_text())["layout"]

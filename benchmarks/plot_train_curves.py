@@ -9,7 +9,8 @@ Curves: pick rate per episode, smoothed with a trailing mean over --smooth
 episodes, mean over seeds with a min-max band. Table: per algorithm, the final
 pick rate (mean of each run's last 50 episodes, then mean ± sd over seeds),
 episodes trained, and for every algorithm the first episode at which its
-smoothed mean curve reaches each other algorithm's final value ("reach").
+smoothed mean curve reaches each other algorithm's final value ("reach"), and
+with --reach-levels the first episode at which it reaches each given level.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from warehouse.experiments.curves import smooth
-from warehouse.experiments.sooner import SAMPLED_SPLITS, SoonerTest, sooner_test
+from warehouse.experiments.sooner import SAMPLED_SPLITS, SoonerTest, first_crossing, sooner_test
 from warehouse.experiments.table import ALGO_ORDER, algo_label, ordered, variant_of
 
 import record  # benchmarks/, the script's folder, is first on sys.path
@@ -55,6 +56,9 @@ def main() -> int:
     p.add_argument("--sooner-levels", default="", metavar="L1,L2,...",
                    help="also run every --sooner test at these levels, one line each: a p-value at one level "
                         "can hinge on a single run crossing it a little earlier or later")
+    p.add_argument("--reach-levels", default="", metavar="L1,L2,...",
+                   help="also list the first episode where each algorithm's smoothed mean curve reaches these "
+                        "pick rates (e.g. how many episodes each learner needs to get to 60 lines/h)")
     args = p.parse_args()
 
     runs: dict[str, list[tuple[int, np.ndarray, bool]]] = defaultdict(list)
@@ -95,13 +99,14 @@ def main() -> int:
     lines.append("# reach: first episode where the row's smoothed mean curve reaches the column's final value")
     lines.append(f"{'reach':{w}} " + " ".join(f"{a:>{w}}" for a in order))
     for a in order:
-        mean_curve = curves[a].mean(0)
-        cells = []
-        for b in order:
-            hit = np.flatnonzero(mean_curve >= finals[b].mean())
-            cells.append(f"{int(hit[0]) + 1:>{w}}" if hit.size else f"{'never':>{w}}")
-        lines.append(f"{a:{w}} " + " ".join(cells))
+        lines.append(f"{a:{w}} " + " ".join(reach_cell(curves[a].mean(0), finals[b].mean(), w) for b in order))
     lines.append("# (* = run not finished: its budget was cut)")
+    reach_levels = levels_list(args.reach_levels, "--reach-levels")
+    if reach_levels:
+        lines.append(f"# first episode where each smoothed mean curve reaches a pick rate (curves over {args.smooth})")
+        lines.append(f"{'level':{w}} " + " ".join(f"{level:>7g}" for level in reach_levels))
+        for a in order:
+            lines.append(f"{a:{w}} " + " ".join(reach_cell(curves[a].mean(0), level, 7) for level in reach_levels))
     scan = levels_list(args.sooner_levels, "--sooner-levels")
     for spec in args.sooner:
         lines.extend(sooner_lines(spec, runs, finals, args.smooth, scan))
@@ -133,6 +138,11 @@ def main() -> int:
         fig.tight_layout()
         fig.savefig(args.png, dpi=110)
     return 0
+
+
+def reach_cell(mean_curve: np.ndarray, level: float, width: int) -> str:
+    hit = first_crossing(mean_curve, level)
+    return f"{hit:>{width}}" if hit is not None else f"{'never':>{width}}"
 
 
 def levels_list(text: str, option: str) -> list[float]:

@@ -51,3 +51,13 @@ def test_sooner_refuses_what_it_cannot_test(tmp_path):
     assert unknown.returncode != 0 and "no runs of 'snac'; the runs hold hseac, iac" in unknown.stderr
     bad = plot(tmp_path / "b", "--sooner", "hseac:iac@6x5")
     assert bad.returncode != 0 and "give pick rates separated by commas" in bad.stderr
+
+
+def test_reach_levels_list_each_mean_curves_first_episode_at_each_level(tmp_path):
+    done = plot(tmp_path, "--reach-levels", "0.3,0.5,2")
+    assert done.returncode == 0, done.stderr
+    rows = {line.split()[0]: line.split()[1:] for line in done.stdout.splitlines()[-3:]}
+    # mean over seeds of 0/1 steps: hseac is 1/3 at episode 2, 2/3 at 3; iac 1/3 at 5, 2/3 at 6; neither reaches 2
+    assert rows == {"level": ["0.3", "0.5", "2"], "iac": ["5", "6", "never"], "hseac": ["2", "3", "never"]}
+    bad = plot(tmp_path / "b", "--reach-levels", "60;62")
+    assert bad.returncode != 0 and "--reach-levels" in bad.stderr

@@ -49,7 +49,12 @@ class SoonerTest:
 
 def first_episode_at(pick_rates: Sequence[float], level: float, window: int) -> int | None:
     """The first episode (1-based) whose trailing mean over ``window`` episodes is at least ``level``."""
-    hits = np.flatnonzero(smooth(np.asarray(pick_rates, dtype=np.float64), window) >= level)
+    return first_crossing(smooth(np.asarray(pick_rates, dtype=np.float64), window), level)
+
+
+def first_crossing(curve: Sequence[float], level: float) -> int | None:
+    """The first episode (1-based) at which an already smoothed curve is at least ``level``; None if never."""
+    hits = np.flatnonzero(np.asarray(curve) >= level)
     return int(hits[0]) + 1 if hits.size else None
 
 
