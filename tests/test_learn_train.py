@@ -428,6 +428,19 @@ def test_env_worker_processes_give_the_same_run(tmp_path):
     assert pick_rates(tmp_path / "inproc") == pick_rates(tmp_path / "workers")
 
 
+def test_resuming_a_finished_run_with_env_workers_leaves_no_worker_behind(tmp_path):
+    import multiprocessing
+
+    cfg = toy_config("iac", episodes=2, envs=2, env_workers=2)
+    first = run_toy(cfg, tmp_path)
+    again = run_toy(cfg, tmp_path)   # nothing left to train: it returns final.json
+    assert again == first
+    left = multiprocessing.active_children()
+    for proc in left:   # so that a regression fails here instead of hanging pytest's exit
+        proc.kill()
+    assert left == []
+
+
 def test_greedy_policy_that_prefers_waiting_still_finishes_ptg_episodes():
     # Every worker's no-op logit is raised far above the rest. Taken greedily on every step, the
     # waits repeat (nothing is pending, 5 s pass, the same state comes back) until the time cap;

@@ -55,7 +55,16 @@ def _step_one(env, actions, autoreset: bool):
     return batch
 
 
-def _worker(conn, make_fn, autoreset: bool) -> None:
+def close_inherited(parent_ends: list) -> None:
+    """In a forked worker: close the parent's ends of this worker's pipe and of the pipes of the workers
+    forked before it. Held open here, they would keep a worker's recv() from ever seeing EOF when the
+    parent dies (a SIGKILL, an out-of-memory kill), and the orphaned workers would wait forever."""
+    for end in parent_ends:
+        end.close()
+
+
+def _worker(conn, make_fn, autoreset: bool, parent_ends: list) -> None:
+    close_inherited(parent_ends)
     env = None
     try:
         env = make_fn()
@@ -97,6 +106,10 @@ def close_workers(conns: list, procs: list) -> None:
         proc.join(timeout=5)
         if proc.is_alive():
             proc.terminate()
+            proc.join(timeout=1)
+        if proc.is_alive():  # a worker that ignores SIGTERM (the trainer's do) and hangs
+            proc.kill()
+            proc.join()
 
 
 class VectorEnv:
@@ -118,7 +131,8 @@ class VectorEnv:
             self._conns, self._procs = [], []
             for _ in range(num_envs):
                 parent, child = ctx.Pipe()
-                proc = ctx.Process(target=_worker, args=(child, make_fn, autoreset), daemon=True)
+                proc = ctx.Process(target=_worker, args=(child, make_fn, autoreset, [parent, *self._conns]),
+                                   daemon=True)
                 proc.start()
                 child.close()
                 self._conns.append(parent)

@@ -16,12 +16,13 @@ import mmap
 import multiprocessing as mp
 import signal
 import traceback
+import weakref
 from typing import Any, Callable
 
 import numpy as np
 
 from warehouse.envs.gtp.batch import GtpEnvBatch
-from warehouse.envs.vector import close_workers
+from warehouse.envs.vector import close_inherited, close_workers
 from warehouse.errors import WarehouseError
 
 
@@ -91,9 +92,10 @@ class _Chunk:
                 self._after(e, env, env.step({k: actions[k][e] for k in self.kinds}))
 
 
-def _worker(conn, chunk_fn: Callable[[], _Chunk]) -> None:
+def _worker(conn, chunk_fn: Callable[[], _Chunk], parent_ends: list) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)    # the parent handles signals and closes us
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    close_inherited(parent_ends)
     try:
         chunk = chunk_fn()
         conn.send(("ok", None))
@@ -144,12 +146,20 @@ class EnvPool:
                 return _Chunk([factory() for _ in range(lo, hi)], lo, self.arrays, kinds, manager_obs)
 
             parent, child = ctx.Pipe()
-            proc = ctx.Process(target=_worker, args=(child, chunk_fn), daemon=True)
+            proc = ctx.Process(target=_worker, args=(child, chunk_fn, [parent, *self._conns]), daemon=True)
             proc.start()
             child.close()
             self._conns.append(parent)
             self._procs.append(proc)
-        self._wait()
+        # The workers ignore SIGTERM (the parent handles signals), so multiprocessing's exit hook, which
+        # terminates daemonic children and then joins them, would wait forever for a pool nobody closed.
+        # A finalizer runs before that hook and sends them "close".
+        self._finalizer = weakref.finalize(self, close_workers, list(self._conns), list(self._procs))
+        try:
+            self._wait()
+        except BaseException:
+            self.close()
+            raise
 
     def _wait(self) -> None:
         for i, conn in enumerate(self._conns):
@@ -186,5 +196,6 @@ class EnvPool:
         return self._chunks[0].envs
 
     def close(self) -> None:
-        close_workers(self._conns, self._procs)
+        if self._conns:
+            self._finalizer()   # runs close_workers once, however often close is called
         self._conns, self._procs = [], []

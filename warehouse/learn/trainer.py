@@ -176,6 +176,7 @@ class Trainer:
         cfg = self.cfg
         final_path = self.out / "final.json"
         if self.episodes >= cfg.episodes and final_path.exists():
+            self.close()   # nothing to train: the env workers started by __init__ must not outlive the call
             return json.loads(final_path.read_text())
         self.out.mkdir(parents=True, exist_ok=True)
         atomic_write_json(self.out / "config.json", self._config_record(), default=str)
