@@ -132,6 +132,20 @@ def test_render_png(tmp_path, capsys):
     assert (tmp_path / "tiny.svg").read_text().lstrip().startswith("<?xml")
 
 
+def test_render_refuses_a_format_it_cannot_write_before_drawing(tmp_path, capsys):
+    out = tmp_path / "layout.txt"
+    assert main(["render", str(REPO / "layouts/ptg/disjoint.json"), "-o", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "cannot write .txt images" in err and "png" in err and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_unknown_layout_name_lists_the_shipped_ones(capsys):
+    assert main(["render", "ptg/mediun", "-o", "x.png"]) == 1
+    err = capsys.readouterr().err
+    assert "ptg/mediun" in err and "nor a shipped layout" in err and "ptg/medium" in err and "gtp/small" in err
+
+
 def test_usage_errors_exit_2(capsys):
     for argv in (["validate"], ["compile"], ["render", "x.json"], ["compile", "a.json", "--bogus"]):
         with pytest.raises(SystemExit) as info:

@@ -313,6 +313,18 @@ def test_bad_options_on_a_name_fail_before_any_run(tmp_path, algos, words):
     assert all(w in str(err.value) for w in words), str(err.value)
 
 
+@pytest.mark.parametrize("layouts, algos, options, words", [
+    (("ptg/nosuch",), ("fm",), {}, ["--layouts ptg/nosuch", "nor a shipped layout"]),
+    ((GTP_TINY,), ("cta", "fm"), {}, ["fm on", "does not support 'gtp'"]),
+    ((GTP_TINY,), ("iac",), {"lr": "abc"}, ["iac on", "lr must be a number", "'abc'"]),
+    ((GTP_TINY,), ("hiac",), {"envs": 0}, ["hiac on", "envs must be >= 1"]),
+])
+def test_a_cell_that_would_fail_every_seed_fails_before_any_run(tmp_path, layouts, algos, options, words):
+    with pytest.raises(WarehouseError) as err:
+        Grid(algos=algos, layouts=layouts, seeds=(0, 1), episodes=1, options=options)
+    assert all(w in str(err.value) for w in words), str(err.value)
+
+
 def test_two_algos_that_would_share_a_folder_are_refused():
     with pytest.raises(WarehouseError, match="share the run folder"):
         synthetic_grid(algos=("fm:w=a b", "fm:w=a_b"))

@@ -237,6 +237,27 @@ def test_linear_schedules_fall_to_zero_over_the_run_and_resume_exactly(tmp_path,
         toy_config("iac", lr_schedule="cosine")
 
 
+@pytest.mark.parametrize("field, value, words", [
+    ("lr", "abc", "lr must be a number, got 'abc' (str)"),
+    ("episodes", 2.5, "episodes must be an integer"),
+    ("episodes", True, "episodes must be an integer"),
+    ("distance_features", 1, "distance_features must be true or false"),
+    ("worker_hidden", "64", "worker_hidden must be a list of layer widths"),
+    ("layout", 3, "layout must be a string"),
+])
+def test_config_fields_of_the_wrong_type_are_refused_by_name(field, value, words):
+    # a sweep's --set KEY=VALUE and a hand-edited config.json arrive as JSON values, not argparse types
+    with pytest.raises(WarehouseError) as err:
+        TrainConfig.from_dict({"layout": "x", field: value})
+    assert words in str(err.value)
+
+
+def test_config_takes_integral_numbers_and_paths_as_their_fields_types(tmp_path):
+    cfg = TrainConfig(layout=tmp_path / "x.json", episodes=3.0, lr=1, worker_hidden=[32, 32.0])
+    assert (cfg.layout, cfg.episodes, cfg.lr, cfg.worker_hidden) == (str(tmp_path / "x.json"), 3, 1.0, (32, 32))
+    assert type(cfg.episodes) is int and type(cfg.lr) is float
+
+
 def test_progress_rows_after_the_checkpoint_are_replayed_not_duplicated(tmp_path):
     run_toy(toy_config("iac", episodes=4, checkpoint_every=1000), tmp_path)
     # simulate a crash after the checkpoint: extra rows exist that the checkpoint does not know

@@ -7,6 +7,9 @@ policy on the layout's env as an animated GIF instead.
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
+
+from warehouse.errors import WarehouseError
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -31,7 +34,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from warehouse.compile import load_layout
-    from warehouse.render.layout import save_layout_image
+    from warehouse.render.layout import image_formats, save_layout_image
+    suffix = Path(args.output).suffix.lstrip(".").lower()
+    if suffix and suffix != "gif" and suffix not in image_formats():   # before the layout is compiled and drawn
+        raise WarehouseError(f"-o {args.output}: cannot write .{suffix} images; use .png, .svg, .pdf (a drawing) or "
+                             f".gif (an episode); every format: {', '.join(sorted(image_formats() | {'gif'}))}")
     layout = load_layout(args.file)
     if str(args.output).lower().endswith(".gif"):
         return _record(layout, args)
@@ -42,7 +49,6 @@ def run(args: argparse.Namespace) -> int:
 
 def _record(layout, args: argparse.Namespace) -> int:
     from warehouse.envs.registry import make_env
-    from warehouse.errors import WarehouseError
     from warehouse.heuristics import make_policy
     from warehouse.render.episode import record_episode
     name = args.policy or {"ptg": "fm", "gtp": "cta"}.get(layout.paradigm, "random")

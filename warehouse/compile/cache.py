@@ -11,7 +11,7 @@ from warehouse.compile.build import compile_spec
 from warehouse.compile.compiled import FORMAT_VERSION, CompiledLayout
 from warehouse.compile.npz import load_compiled, save_compiled
 from warehouse.data_files import data_file
-from warehouse.errors import WarehouseError
+from warehouse.errors import Problem, WarehouseError
 from warehouse.spec import load_spec
 
 
@@ -59,6 +59,13 @@ def resolve_layout_path(name: str | Path) -> Path:
     return path
 
 
+def shipped_layouts() -> list[str]:
+    """The names ``resolve_layout_path`` takes for the shipped layouts: ``gtp/small``, ``examples/...``."""
+    root = data_file("layouts", "gtp/small.json").parents[1]
+    return sorted(p.relative_to(root).with_suffix("").as_posix() for p in root.glob("*/*.json")
+                  if p.parent.name != "orders")
+
+
 def is_npz(path: Path) -> bool:
     if path.suffix.lower() == ".npz":
         return True
@@ -84,6 +91,9 @@ def load_layout(layout: str | Path | CompiledLayout, *, use_cache: bool = True) 
     if isinstance(layout, CompiledLayout):
         return layout
     path = resolve_layout_path(layout)
+    if not path.exists():
+        raise WarehouseError([Problem(str(layout), "", "no such file, nor a shipped layout (shipped: "
+                                      f"{', '.join(shipped_layouts())})", "file-not-found")])
     if is_npz(path):
         return load_compiled(path)
     spec = load_spec(path)

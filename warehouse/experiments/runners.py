@@ -389,13 +389,19 @@ def learner_runner(spec: RunSpec, run_dir: Path) -> dict:
     The trainer resumes from ``checkpoints/latest.pt`` itself; on SIGINT/SIGTERM it
     checkpoints and returns ``status: interrupted`` without final.json.
     """
-    from warehouse.learn.config import TrainConfig
     from warehouse.learn.trainer import train
+
+    return train(learner_config(spec), Path(run_dir), resume=True)
+
+
+def learner_config(spec: RunSpec):
+    """The TrainConfig a learner run trains with (a WarehouseError names a bad option value)."""
+    from warehouse.learn.config import TrainConfig
 
     known = set(learner_options())
     config = {**LEARNER_SWEEP_DEFAULTS, **{k: v for k, v in spec.options.items() if k in known},
               "layout": spec.layout, "algo": spec.algo, "episodes": spec.episodes, "seed": spec.seed}
-    return train(TrainConfig.from_dict(config), Path(run_dir), resume=True)
+    return TrainConfig.from_dict(config)
 
 
 SYNTHETIC_OPTIONS = ("sleep_s", "fail_seeds", "crash_seeds", "scale")

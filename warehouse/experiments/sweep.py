@@ -47,6 +47,7 @@ from warehouse.experiments.runners import (
     algo_name,
     check_options,
     is_finished,
+    learner_config,
     read_json,
     resolve_runner,
     write_json_atomic,
@@ -90,6 +91,8 @@ class Grid:
             check_options(self.options, self.algos, self.runner)
         except ValueError as exc:
             raise WarehouseError(str(exc)) from None
+        if self.runner in (None, "heuristic", "learner"):
+            _check_cells(self)
 
     def specs(self) -> list[RunSpec]:
         """Runs in execution order: seed-major (every cell's first seed, then every cell's
@@ -119,6 +122,29 @@ def _check_policy_options(algos: tuple[str, ...]) -> None:
             make_policy(a)
         except ValueError as exc:
             raise WarehouseError(str(exc)) from None
+
+
+def _check_cells(grid: Grid) -> None:
+    """What would fail every seed of a cell fails before the sweep starts: a layout that is missing or
+    invalid, a heuristic for the other paradigm, a learner option of the wrong type or out of range."""
+    from warehouse.compile.cache import load_layout
+    from warehouse.heuristics import make_policy
+
+    for layout in grid.layouts:
+        try:
+            paradigm = load_layout(layout).paradigm   # compiled once into the cache, which the runs then read
+        except WarehouseError as exc:
+            raise WarehouseError(f"--layouts {layout}: {exc}") from None
+        for algo in grid.algos:
+            spec = RunSpec(algo=algo, layout=layout, seed=grid.seeds[0], episodes=grid.episodes,
+                           options=dict(grid.options), runner=grid.runner)
+            try:
+                if algo_name(algo) in LEARNERS:
+                    learner_config(spec)
+                else:
+                    make_policy(algo, paradigm=paradigm, **grid.options.get("policy_kwargs", {}))
+            except (WarehouseError, ValueError, TypeError) as exc:
+                raise WarehouseError(f"{algo} on {layout}: {exc}") from None
 
 
 def parse_seeds(text: str) -> tuple[int, ...]:

@@ -9,8 +9,11 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 from dataclasses import dataclass, field
 from typing import Any
+
+import numpy as np
 
 from warehouse.errors import WarehouseError
 
@@ -25,6 +28,37 @@ SHARING = {"iac": "independent", "snac": "shared", "seac": "seac"}
 
 def _f(default: Any, help: str) -> Any:
     return field(default=default, metadata={"help": help})
+
+
+def _typed(name: str, kind: str, value: Any) -> Any:
+    """``value`` as the field's type (an integral 3.0 is the int 3, an int is a float, a path is a str), or a
+    WarehouseError naming the field; a bool is never taken for a number."""
+    def wrong(expected: str) -> WarehouseError:
+        return WarehouseError(f"{name} must be {expected}, got {value!r} ({type(value).__name__})")
+
+    if kind == "str":
+        if isinstance(value, os.PathLike):
+            return os.fspath(value)
+        if not isinstance(value, str):
+            raise wrong("a string")
+        return value
+    if kind in ("bool", "bool | None"):
+        if value is None and kind == "bool | None":
+            return None
+        if not isinstance(value, (bool, np.bool_)):
+            raise wrong("true or false")
+        return bool(value)
+    if kind == "tuple[int, ...]":
+        if isinstance(value, (str, bytes)) or not isinstance(value, (list, tuple)):
+            raise wrong("a list of layer widths")
+        return tuple(_typed(name, "int", v) for v in value)
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise wrong("an integer" if kind == "int" else "a number")
+    if kind == "int":
+        if not float(value).is_integer():
+            raise wrong("an integer")
+        return int(value)
+    return float(value)
 
 
 @dataclass
@@ -116,8 +150,8 @@ class TrainConfig:
     progress: bool = _f(True, "progress bar on stderr")
 
     def __post_init__(self) -> None:
-        self.worker_hidden = tuple(int(h) for h in self.worker_hidden)
-        self.manager_hidden = tuple(int(h) for h in self.manager_hidden)
+        for f in dataclasses.fields(self):   # sweeps' --set and hand-edited config.json reach here unchecked
+            setattr(self, f.name, _typed(f.name, f.type, getattr(self, f.name)))
         if self.algo not in ALGOS:
             raise WarehouseError(f"unknown algo {self.algo!r}; choose one of {', '.join(ALGOS)}")
         for name in ("episodes", "envs", "threads", "checkpoint_every", "final_window"):

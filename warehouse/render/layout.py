@@ -86,6 +86,12 @@ def render_layout(layout: CompiledLayout, *, labels: bool = True):
     return fig
 
 
+def image_formats() -> set[str]:
+    """The file suffixes matplotlib can save a drawing as (png, svg, pdf, ...)."""
+    from matplotlib.backend_bases import FigureCanvasBase
+    return set(FigureCanvasBase.get_supported_filetypes())
+
+
 def save_layout_image(layout: CompiledLayout, path: str | Path, *, dpi: int = 150, labels: bool = True) -> None:
     from warehouse.atomic import atomic_write
     fig = render_layout(layout, labels=labels)
