@@ -339,7 +339,7 @@ def test_trained_policy_acts_through_the_policy_interface(tmp_path):
             b = env.step(actions)
         rates.append(env.pick_rate())
     assert rates[0] == rates[1]  # seeded: the same episode twice
-    with pytest.raises(WarehouseError, match="different env"):
+    with pytest.raises(WarehouseError, match="different env, toy "):   # names the layout it was trained on
         policy.reset(ToyEnv(n_agv=4), seed=0)
 
 

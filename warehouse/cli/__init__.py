@@ -2,13 +2,15 @@
 
 Each subcommand lives in its own module with ``add_parser(subparsers)`` and
 ``run(args) -> int``. Exit codes: 0 ok, 1 bad input (printed as
-``file::/pointer: message`` lines), 2 usage error.
+``file::/pointer: message`` lines, or ``path: reason`` for a path that cannot be
+created or opened), 2 usage error.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from warehouse.errors import WarehouseError
@@ -45,6 +47,15 @@ def main(argv: list[str] | None = None) -> int:
         hidden = len(err.problems) - len(problems)
         if hidden > 0:
             print(f"({hidden} more problem(s); run with --verbose to see all)", file=sys.stderr)
+        return 1
+    except OSError as err:
+        if err.filename is None:   # not about a path the user gave: a bug's traceback is worth more
+            raise
+        target = f"{err.filename} -> {err.filename2}" if err.filename2 else err.filename
+        if isinstance(err, (FileExistsError, NotADirectoryError)) and os.path.isfile(err.filename):
+            print(f"{target}: is a file where a folder is needed (give another path)", file=sys.stderr)
+        else:
+            print(f"{target}: {err.strerror or err} (check the path and its permissions)", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)

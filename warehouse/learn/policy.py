@@ -53,7 +53,7 @@ class TrainedPolicy:
         spec = EnvSpec.of(env)
         if not spec.same_env_for(self.model.spec, distances=self.model.distances is not None,
                                  coordination=self.model.coordination is not None):
-            raise WarehouseError(f"{self.source or 'policy'}: trained on a different env "
+            raise WarehouseError(f"{self.source or 'policy'}: trained on a different env, {self.config.layout} "
                                  f"(agents {self.model.spec.n_agents}, obs {self.model.spec.obs_dim}, "
                                  f"actions {self.model.spec.n_actions}); got agents {spec.n_agents}, "
                                  f"obs {spec.obs_dim}, actions {spec.n_actions}")

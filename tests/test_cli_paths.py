@@ -1,0 +1,39 @@
+"""A path the CLI cannot create or open is exit status 1 with the path named, not a traceback."""
+from pathlib import Path
+
+import pytest
+
+from warehouse.cli import main
+
+GTP_TINY = str(Path(__file__).parent / "data" / "layouts" / "valid" / "gtp_tiny.json")
+
+
+@pytest.mark.parametrize("command", [
+    ["train", GTP_TINY, "--algo", "iac", "--episodes", "1", "--no-progress", "--no-tensorboard", "--out"],
+    ["sweep", "--algos", "cta", "--layouts", GTP_TINY, "--seeds", "0", "--episodes", "1", "--workers", "1", "--out"],
+])
+def test_an_out_folder_that_is_a_file_is_named(tmp_path, capsys, command):
+    taken = tmp_path / "taken"
+    taken.write_text("someone's notes")
+    assert main([*command, str(taken)]) == 1
+    err = capsys.readouterr().err
+    assert f"{taken}: is a file where a folder is needed" in err and "Traceback" not in err
+    assert taken.read_text() == "someone's notes"
+
+
+def test_an_out_folder_under_a_file_is_named(tmp_path, capsys):
+    (tmp_path / "taken").write_text("")
+    out = tmp_path / "taken" / "run"
+    assert main(["train", GTP_TINY, "--algo", "iac", "--episodes", "1", "--no-progress", "--out", str(out)]) == 1
+    assert str(out) in capsys.readouterr().err
+
+
+def test_an_os_error_without_a_path_keeps_its_traceback(monkeypatch):
+    import warehouse.cli.validate_cmd as validate_cmd
+
+    def broken(args):
+        raise OSError("a bug, not a path")
+
+    monkeypatch.setattr(validate_cmd, "run", broken)
+    with pytest.raises(OSError, match="a bug"):
+        main(["validate", GTP_TINY])
