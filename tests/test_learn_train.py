@@ -237,6 +237,31 @@ def test_linear_schedules_fall_to_zero_over_the_run_and_resume_exactly(tmp_path,
         toy_config("iac", lr_schedule="cosine")
 
 
+def test_a_second_trainer_on_a_busy_folder_is_refused_until_the_first_is_gone(tmp_path):
+    (tmp_path / "run").mkdir()   # an existing folder is locked before its checkpoint is read, a new one by run()
+    first = Trainer(toy_config("iac", episodes=2), tmp_path / "run", env_factory=ToyEnv)
+    with pytest.raises(WarehouseError, match="another trainer is running in this folder"):
+        Trainer(toy_config("iac", episodes=2), tmp_path / "run", env_factory=ToyEnv).run()
+    first.run()   # its lock outlived the refusal; run() frees it at the end
+    assert run_toy(toy_config("iac", episodes=4), tmp_path / "run")["episodes"] == 4
+    # a killed trainer frees the folder with its process (the lock is an flock on an open file)
+    config = json.dumps(toy_config("iac", episodes=8).to_dict())
+    code = ("import json, sys, time; sys.path.insert(0, 'tests'); from toy_env import ToyEnv; "
+            "from warehouse.learn.config import TrainConfig; from warehouse.learn.trainer import Trainer; "
+            f"t = Trainer(TrainConfig.from_dict(json.loads({config!r})), {str(tmp_path / 'run')!r}, "
+            "env_factory=ToyEnv); print('locked', flush=True); time.sleep(60)")
+    env = {**os.environ, "PYTHONPATH": str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    holder = subprocess.Popen([sys.executable, "-c", code], cwd=REPO, env=env, stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        with pytest.raises(WarehouseError, match=rf"another trainer .* \(pid {holder.pid}\)"):
+            Trainer(toy_config("iac", episodes=8), tmp_path / "run", env_factory=ToyEnv)
+    finally:
+        holder.kill()
+        holder.wait()
+    assert run_toy(toy_config("iac", episodes=6), tmp_path / "run")["episodes"] == 6
+
+
 @pytest.mark.parametrize("field, value, words", [
     ("lr", "abc", "lr must be a number, got 'abc' (str)"),
     ("episodes", 2.5, "episodes must be an integer"),

@@ -22,7 +22,6 @@ from __future__ import annotations
 import concurrent.futures as cf
 import contextlib
 import datetime as _dt
-import fcntl
 import multiprocessing
 import os
 import platform
@@ -38,6 +37,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from warehouse import folder_lock
 from warehouse.errors import WarehouseError
 from warehouse.experiments.runners import (
     ALGOS,
@@ -410,7 +410,7 @@ def run_sweep(grid: Grid, out_dir: str | os.PathLike, *, backend: str = "local",
     specs = grid.specs()
     jobs = [(spec, out / spec.key) for spec in specs]
     workers = workers or max(1, min(len(jobs), os.cpu_count() or 1))
-    with _sweep_lock(out):
+    with folder_lock.held(out, ".sweep.lock", "another sweep is running on this folder"):
         invocation = {
             "command": command if command is not None else list(sys.argv),
             "cwd": os.getcwd(), "host": socket.gethostname(), "started": _now(), "backend": backend,
@@ -484,20 +484,6 @@ def _terminate_as_interrupt() -> Iterator[None]:
         yield
     finally:
         signal.signal(signal.SIGTERM, old)
-
-
-@contextlib.contextmanager
-def _sweep_lock(out: Path) -> Iterator[None]:
-    """One sweep per folder at a time (the lock dies with its process, so a killed sweep frees it)."""
-    with open(out / ".sweep.lock", "w") as fh:
-        try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            raise WarehouseError(f"{out}: another sweep is running on this folder") from None
-        try:
-            yield
-        finally:
-            fcntl.flock(fh, fcntl.LOCK_UN)
 
 
 def _git_commit() -> str | None:

@@ -44,6 +44,7 @@ from typing import Any, Callable
 import numpy as np
 import torch
 
+from warehouse import folder_lock
 from warehouse.atomic import atomic_write_json, atomic_write_text
 from warehouse.errors import WarehouseError
 from warehouse.learn.buffers import KindBuffer
@@ -109,6 +110,22 @@ class Trainer:
                  on_episodes: Callable[["Trainer"], None] | None = None):
         self.out = Path(out_dir)
         self.ckpt_path = self.out / "checkpoints" / "latest.pt"
+        self._lock = None
+        if self.out.is_dir():   # before its checkpoint is read; a new folder is locked once run() makes it
+            self._lock_folder()
+        try:
+            self._build(cfg, resume, env_factory, on_episodes)
+        except BaseException:
+            self.close()
+            raise
+
+    def _lock_folder(self) -> None:
+        # two trainers on one folder would interleave progress.csv rows and overwrite each other's checkpoints
+        self._lock = folder_lock.acquire(self.out, ".train.lock",
+                                         "another trainer is running in this folder; wait for it or choose another --out")
+
+    def _build(self, cfg: TrainConfig, resume: bool, env_factory: Callable[[], Any] | None,
+               on_episodes: Callable[["Trainer"], None] | None) -> None:
         ckpt = None
         if self.ckpt_path.exists():
             if not resume:
@@ -179,6 +196,12 @@ class Trainer:
             self.close()   # nothing to train: the env workers started by __init__ must not outlive the call
             return json.loads(final_path.read_text())
         self.out.mkdir(parents=True, exist_ok=True)
+        if self._lock is None:
+            try:
+                self._lock_folder()
+            except BaseException:
+                self.close()
+                raise
         atomic_write_json(self.out / "config.json", self._config_record(), default=str)
         csv_file, writer = self._open_progress()
         tb = self._open_tensorboard()
@@ -481,8 +504,12 @@ class Trainer:
                                  entropy_coef, cfg.value_coef)
 
     def close(self) -> None:
-        """Stop env worker processes (if any)."""
-        self.pool.close()
+        """Stop env worker processes (if any) and free the run folder."""
+        if getattr(self, "pool", None) is not None:   # None when __init__ failed before making it
+            self.pool.close()
+        if self._lock is not None:
+            self._lock.close()
+            self._lock = None
 
     # ---- checkpoints, resume ---------------------------------------------------------------
     def state(self) -> dict[str, Any]:
