@@ -196,6 +196,21 @@ def test_cli_prints_the_table_and_writes_the_folder(tmp_path, capsys):
     assert main(["report", str(tmp_path / "nothing")]) == 1
 
 
+def test_cli_names_every_run_the_table_leaves_out_and_why(tmp_path, capsys):
+    results = tmp_path / "results"
+    shutil.copytree(TINY, results)
+    (results / "gtp_small/cta/seed_0/final.json").write_text("{torn")   # a killed writer, a bad copy
+    (results / "gtp_small/cta/seed_1/final.json").unlink()             # unfinished
+    assert main(["report", str(results), "--reps", "100", "--format", "csv"]) == 0
+    captured = capsys.readouterr()
+    assert "left out" not in captured.out   # stdout stays the table alone
+    lines = captured.err.splitlines()
+    assert lines[0] == "left out of the table (3 run(s)):"
+    assert f"  {results}/gtp_small/cta/seed_0: final.json is not readable JSON" in lines
+    assert f"  {results}/gtp_small/cta/seed_1: not finished (--include-partial scores it on its progress so far)" in lines
+    assert any(line.startswith(f"  {results}/gtp_small/snac/seed_0: failed: ") for line in lines)
+
+
 def test_smoothing_and_binning():
     np.testing.assert_allclose(curves.smooth(np.array([1.0, 3.0, 5.0, 7.0]), 2), [1.0, 2.0, 4.0, 6.0])
     b = curves.binned(np.array([1.0, 2.0, 3.0, 4.0]), np.array([1.0, 2.0, 3.0, 4.0]), np.array([0.0, 2.0, 4.0, 6.0]))

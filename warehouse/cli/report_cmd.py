@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 from warehouse.errors import WarehouseError
 
@@ -58,4 +59,8 @@ def run(args: argparse.Namespace) -> int:
            "json": lambda: json.dumps(table.to_json(t), indent=2) + "\n"}[fmt](), end="")
     if args.out and fmt == "terminal":
         print(f"wrote {len(rep.files)} files to {args.out} (report.md, tables, curves)")
+    missing = report.left_out(rep.records)
+    if missing:   # on stderr: --format csv/json output stays machine-readable
+        print(f"left out of the table ({len(missing)} run(s)):", *[f"  {line}" for line in missing[:10]],
+              *([f"  ... and {len(missing) - 10} more"] if len(missing) > 10 else []), sep="\n", file=sys.stderr)
     return 0

@@ -99,12 +99,24 @@ def load_run(folder: Path, *, last: int | None = None, include_partial: bool = F
     if (folder / "error.txt").exists() and not done:
         lines = (folder / "error.txt").read_text().strip().splitlines()
         rec.error = lines[-1] if lines else "error"
+    elif (folder / "final.json").exists() and not final:
+        rec.error = "final.json is not readable JSON"
     window = last or FINAL_WINDOW
     if done and last is None and "pick_rate_final" in final:
         rec.score = float(final["pick_rate_final"])
     elif (done or include_partial) and rates.size:
         rec.score = float(np.mean(rates[-window:]))
     return rec
+
+
+def left_out(records: Sequence[RunRecord]) -> list[str]:
+    """One line per run the table does not score, saying why, so that no run drops out unseen."""
+    def why(r: RunRecord) -> str:
+        if r.status == "failed":
+            return f"failed: {r.error}"
+        return r.error or "not finished (--include-partial scores it on its progress so far)"
+
+    return [f"{r.path}: {why(r)}" for r in records if r.score is None]
 
 
 def load_results(roots: Sequence[str | Path], *, last: int | None = None,
