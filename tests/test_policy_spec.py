@@ -26,11 +26,22 @@ def test_options_reach_the_factory_and_keyword_arguments_win():
     assert make_policy("rollout:candidates=2", paradigm="ptg", candidates=4).candidates == 4
 
 
+def test_options_take_their_parameters_types():
+    policy = make_policy("rollout:candidates=2.0,horizon_s=300,weight=3", paradigm="ptg")
+    assert type(policy.candidates) is int and type(policy.horizon_s) is float and type(policy.weight) is float
+    assert make_policy("rollout:horizon_s=null", paradigm="ptg").horizon_s is None
+
+
 @pytest.mark.parametrize("spec, words", [
     ("rollout:cand=2", ["'cand'", "candidates, weight, horizon_s"]),
     ("rollout:candidates", ["KEY=VALUE", "'candidates'"]),
     ("fm:x=1", ["'x'", "routing"]),
     ("rollout:candidates=0", ["candidates", ">= 1"]),
+    ("rollout:candidates=two", ["option candidates must be an integer, got 'two'"]),
+    ("rollout:candidates=2.5", ["option candidates must be an integer, got 2.5"]),
+    ("rollout:horizon_s=soon", ["option horizon_s must be a number"]),
+    ("coordinated:soonest_pick=1", ["option soonest_pick must be true or false, got 1"]),
+    ("fm:routing=3", ["option routing must be a string, got 3"]),
 ])
 def test_bad_options_name_what_to_fix(spec, words):
     with pytest.raises(ValueError) as err:

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import importlib
 import inspect
+import types
+import typing
 from collections.abc import Callable
 from typing import Any
 
@@ -72,7 +74,37 @@ def make_policy(name: str, *, paradigm: str | None = None, **kwargs: Any):
         unknown = sorted(set(kwargs) - set(known))
         raise ValueError(f"policy {name!r} has no option {', '.join(map(repr, unknown)) or repr(sorted(kwargs))}; "
                          f"its options: {', '.join(known) or 'none'}") from None
+    bound.arguments.update(_typed_options(name, factory, dict(bound.arguments)))
     return factory(*bound.args, **bound.kwargs)
+
+
+_CHECKED = {int: "an integer", float: "a number", bool: "true or false", str: "a string"}
+
+
+def _typed_options(name: str, factory: Callable[..., Any], options: dict[str, Any]) -> dict[str, Any]:
+    """Options as the types the factory's signature names, so that ``rollout:candidates=two`` is refused by
+    its option's name instead of by an ``int()`` deep inside; an integral 3.0 is the int 3, an int a float."""
+    try:
+        hints = typing.get_type_hints(factory.__init__ if inspect.isclass(factory) else factory)
+    except Exception:  # noqa: BLE001 - a hint that does not resolve: leave the checks to the factory
+        return options
+    typed = dict(options)
+    for key, value in options.items():
+        allowed = typing.get_args(hints[key]) if typing.get_origin(hints.get(key)) in (types.UnionType, typing.Union) \
+            else (hints.get(key),)
+        if value is None and type(None) in allowed:
+            continue
+        kind = next((t for t in allowed if t in _CHECKED), None)
+        if kind is None:
+            continue
+        number = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if kind is int and number and float(value).is_integer():
+            typed[key] = int(value)
+        elif kind is float and number:
+            typed[key] = float(value)
+        elif not (kind in (bool, str) and isinstance(value, kind)):
+            raise ValueError(f"policy {name!r}: option {key} must be {_CHECKED[kind]}, got {value!r}")
+    return typed
 
 
 __all__ = ["make_policy", "policy_names", "register_policy", "split_policy_spec"]
