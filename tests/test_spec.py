@@ -79,3 +79,12 @@ def test_invalid_layout_reports_pointer_and_rule(name):
     assert (first.pointer, first.rule) == (EXPECTED[name]["pointer"], EXPECTED[name]["rule"]), first.message
     assert first.message
     assert str(first).startswith(str(INVALID / name) + "::")
+
+
+def test_a_missing_order_profile_names_the_absolute_path_it_looked_for():
+    bad = INVALID / "orders_file_missing.json"
+    with pytest.raises(WarehouseError) as err:
+        load_spec(bad)
+    ref = json.loads(bad.read_text())["orders"]
+    message = str(err.value)
+    assert str((bad.parent / ref).resolve()) in message and "relative to the layout file's folder" in message

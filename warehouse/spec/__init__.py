@@ -76,7 +76,8 @@ def _resolve_orders(doc: dict, path: Path | None, label: str) -> tuple[dict, dic
     orders_label = str(orders_path)
     if not orders_path.is_file():
         raise WarehouseError([Problem(label, "/orders", f"order profile file {ref!r} not found (looked for "
-                                                        f"{orders_label})", "orders-file-missing")])
+                                                        f"{orders_path.resolve()}: the path is relative to the "
+                                                        "layout file's folder)", "orders-file-missing")])
     raw_orders = read_json(orders_path)
     problems = schema_problems(raw_orders, ORDERS_SCHEMA, orders_label)
     if problems:
