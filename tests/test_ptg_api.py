@@ -87,3 +87,21 @@ def test_action_zone_covers_every_action():
         z = env.action_zone[k]
         assert z.shape == (env.n_actions[k],) and z[0] == -1
         assert set(np.unique(z[1:]).tolist()) <= set(range(env.n_zones + 1))
+
+
+def test_parallel_face_terminates_a_finished_episode_and_truncates_a_capped_one():
+    from warehouse.envs.parallel import ArrayParallelEnv
+    from warehouse.heuristics import make_policy
+
+    for cap, terminated in ((None, True), (5, False)):
+        env = small_env(max_steps=cap)
+        face = ArrayParallelEnv(env)
+        face.reset(seed=0)
+        policy = make_policy("fm", paradigm="ptg")
+        policy.reset(env, seed=0)
+        while face.agents:
+            acts = policy.act(face._batch.obs, face._batch.mask)   # FM plays the array env's last batch
+            _, _, terms, truncs, infos = face.step({f"{k}_{i}": acts[k][i] for k in env.kinds
+                                                    for i in range(env.n_agents[k])})
+        assert set(terms.values()) == {terminated} and set(truncs.values()) == {not terminated}
+        assert infos["agv_0"]["episode"]["truncated"] is (not terminated)

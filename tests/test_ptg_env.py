@@ -151,6 +151,22 @@ def test_masked_and_out_of_range_actions_raise():
         act(env, picker={0: 5})        # no AGV heading there
 
 
+def test_a_refused_step_changes_nothing():
+    # the AGV's move is legal, the picker's is masked out (or out of range): the step is refused whole and
+    # the AGV does not start moving (it did, and the next step's clock ran on from there)
+    env = make(n_agvs=1, n_pickers=1)
+    env.reset(seed=0, orders=([[1, 5]], [[1, 1]]))
+    twin = env.clone()
+    for bad in (5, 99):
+        with pytest.raises(ValueError, match="picker_0"):
+            act(env, agv={0: 1}, picker={0: bad})
+    for _ in range(6):
+        mine, theirs = act(env, agv={0: 1}), act(twin, agv={0: 1})
+        assert mine.info["time_s"] == theirs.info["time_s"]
+        assert all(np.array_equal(mine.obs[k], theirs.obs[k]) for k in env.kinds)
+    assert env.steps == twin.steps
+
+
 def test_gtp_layout_is_rejected():
     from warehouse.envs.gtp.testing import layout_from_ascii
     gtp = layout_from_ascii(["..x..", "..x..", "ggggg"], n_agvs=1, n_pickers=1, request_queue=1)

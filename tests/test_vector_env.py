@@ -82,3 +82,22 @@ def test_make_vector_from_id():
         zero = {k: np.zeros((2, venv.n_agents[k]), dtype=np.int64) for k in venv.kinds}
         b = venv.step(zero)
         assert b.reward["agv"].shape == (2, 8) and not b.done.any()
+
+
+def test_a_refused_action_names_its_env_and_leaves_the_vector_env_usable_after_reset():
+    import pytest
+
+    for workers in ("inproc", "subprocess"):
+        with VectorEnv(make_tiny, 3, workers=workers) as venv:
+            first = venv.reset(seed=4)
+            zero = {k: np.zeros((3, venv.n_agents[k]), dtype=np.int64) for k in venv.kinds}
+            bad = {k: a.copy() for k, a in zero.items()}
+            bad["agv"][1, 0] = 10**6
+            with pytest.raises(ValueError, match=r"^env 1: agv_0: action 1000000 out of range"):
+                venv.step(bad)
+            # env 0 stepped, env 1 did not: stepping on would pair steps of different times
+            with pytest.raises(RuntimeError, match="out of step; call reset"):
+                venv.step(zero)
+            again = venv.reset(seed=4)   # the worker that refused is alive and answers
+            assert all(np.array_equal(first.obs[k], again.obs[k]) for k in venv.kinds)
+            assert venv.step(zero).reward["agv"].shape == (3, venv.n_agents["agv"])

@@ -6,7 +6,7 @@
 | observation space | ``Dict(observation=Box(-inf, inf, (obs_dim[kind],), float32), action_mask=Box(0, 1, (n_actions[kind],), int8))`` |
 | action space | ``Discrete(n_actions[kind])``; 0 = no-op, always legal |
 | rewards | the array env's per-agent rewards of the step |
-| termination / truncation | all agents truncate together when the episode ends (fixed length) |
+| termination / truncation | all agents end together: a PTG episode whose last order is picked terminates; one stopped by its time or step cap, and every (fixed-length) GTP episode, truncates |
 | info | per agent: ``deciding`` (idle, will take a new target) plus the step's counters; at the end also ``episode`` stats and ``pick_rate`` |
 | state() | the array env's global state vector |
 
@@ -81,8 +81,11 @@ class ArrayParallelEnv(ParallelEnv):
         self._batch = batch
         obs, infos = self._obs(batch), self._infos(batch)
         rewards = {a: float(batch.reward[k][i]) for a, k, i in self._slots}
-        terminations = dict.fromkeys(self.possible_agents, False)
-        truncations = dict.fromkeys(self.possible_agents, bool(batch.done))
+        # A PTG episode that picks its last order terminates; one stopped by the clock or the step cap (and every
+        # fixed-length GTP episode, which has no "truncated" flag) is truncated: a learner bootstraps only there.
+        cut = bool(batch.done) and bool(batch.info.get("episode", {}).get("truncated", True))
+        terminations = dict.fromkeys(self.possible_agents, bool(batch.done) and not cut)
+        truncations = dict.fromkeys(self.possible_agents, cut)
         if batch.done:
             self.agents = []
         return obs, rewards, terminations, truncations, infos

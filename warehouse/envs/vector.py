@@ -70,26 +70,42 @@ def _worker(conn, make_fn, autoreset: bool, parent_ends: list) -> None:
         env = make_fn()
         while True:
             cmd, arg = conn.recv()
-            if cmd == "step":
-                conn.send(("ok", _step_one(env, arg, autoreset)))
-            elif cmd == "reset":
-                conn.send(("ok", env.reset(arg)))
-            elif cmd == "call":
-                conn.send(("ok", getattr(env, arg)()))
-            elif cmd == "spec":
-                conn.send(("ok", _spec(env)))
-            elif cmd == "close":
+            if cmd == "close":
                 conn.send(("ok", None))
                 break
-    except (EOFError, KeyboardInterrupt):
+            try:
+                conn.send(("ok", _answer(env, cmd, arg, autoreset)))
+            except (EOFError, OSError, KeyboardInterrupt):
+                raise
+            except Exception as exc:  # noqa: BLE001 - a refused action: report it and keep serving
+                _send_error(conn, exc)
+    except (EOFError, OSError, KeyboardInterrupt):
         pass
-    except Exception as exc:  # noqa: BLE001 - report any failure to the parent instead of dying silently
-        try:
-            conn.send(("error", exc))
-        except (OSError, EOFError, TypeError):  # pipe gone, or the exception does not pickle
-            pass
+    except Exception as exc:  # noqa: BLE001 - make_fn failed: report it instead of dying silently
+        _send_error(conn, exc)
     finally:
         conn.close()
+
+
+def _answer(env, cmd: str, arg: Any, autoreset: bool) -> Any:
+    if cmd == "step":
+        return _step_one(env, arg, autoreset)
+    if cmd == "reset":
+        return env.reset(arg)
+    if cmd == "call":
+        return getattr(env, arg)()
+    if cmd == "spec":
+        return _spec(env)
+    raise ValueError(f"unknown vector env command {cmd!r}")
+
+
+def _send_error(conn, exc: Exception) -> None:
+    try:
+        conn.send(("error", exc))
+    except TypeError:   # the exception does not pickle: its text still tells what went wrong
+        conn.send(("error", RuntimeError(f"{type(exc).__name__}: {exc}")))
+    except (OSError, EOFError):  # the parent is gone
+        pass
 
 
 def close_workers(conns: list, procs: list) -> None:
@@ -112,6 +128,13 @@ def close_workers(conns: list, procs: list) -> None:
             proc.join()
 
 
+def _in_env(index: int, exc: Exception) -> Exception:
+    """``exc`` with the env it came from: a ValueError (a refused action) gets ``env I:`` in front."""
+    named = ValueError(f"env {index}: {exc}") if type(exc) is ValueError else exc
+    named.env_index = index
+    return named
+
+
 class VectorEnv:
     def __init__(self, make_fn: Callable[[], Any], num_envs: int, *, workers: str = "inproc",
                  autoreset: bool = True, start_method: str | None = None):
@@ -123,6 +146,7 @@ class VectorEnv:
         self.workers = workers
         self.autoreset = autoreset
         self._closed = False
+        self._out_of_step: int | str | None = None   # the env whose step failed while the others stepped
         if workers == "inproc":
             self._envs = [make_fn() for _ in range(num_envs)]
             spec = _spec(self._envs[0])
@@ -145,32 +169,46 @@ class VectorEnv:
     def _ask_all(self, msgs: list[tuple[str, Any]]) -> list[Any]:
         for conn, msg in zip(self._conns, msgs):
             conn.send(msg)
-        out = []
-        for i, conn in enumerate(self._conns):
+        out, failed = [], None
+        for i, conn in enumerate(self._conns):   # every reply is read, so the pipes stay in step after an error
             try:
                 status, value = conn.recv()
             except EOFError:
                 raise RuntimeError(f"vector env worker {i} died") from None
-            if status == "error":
-                raise value
+            if status == "error" and failed is None:
+                failed = (i, value)
             out.append(value)
+        if failed is not None:
+            raise _in_env(*failed)
         return out
 
     def _run(self, cmd: str, args: list[Any]) -> list[Any]:
         if self._closed:
             raise RuntimeError("vector env is closed")
-        if self.workers == "subprocess":
-            return self._ask_all([(cmd, a) for a in args])
-        if cmd == "step":
-            return [_step_one(env, a, self.autoreset) for env, a in zip(self._envs, args)]
-        if cmd == "reset":
-            return [env.reset(a) for env, a in zip(self._envs, args)]
-        return [getattr(env, a)() for env, a in zip(self._envs, args)]
+        if cmd == "step" and self._out_of_step is not None:
+            raise RuntimeError(f"an earlier step failed in env {self._out_of_step} after other envs had stepped, "
+                               "so the envs are out of step; call reset()")
+        try:
+            if self.workers == "subprocess":
+                return self._ask_all([(cmd, a) for a in args])
+            out = []
+            for i, (env, a) in enumerate(zip(self._envs, args)):
+                try:
+                    out.append(_answer(env, cmd, a, self.autoreset))
+                except Exception as exc:  # noqa: BLE001 - named by env, like the workers' errors
+                    raise _in_env(i, exc) from exc
+            return out
+        except Exception as exc:
+            if cmd == "step":
+                self._out_of_step = getattr(exc, "env_index", "?")
+            raise
 
     # -- API ------------------------------------------------------------------------------------
     def reset(self, seed: int | None = None) -> VecBatch:
         seeds = [None if seed is None else int(seed) + i for i in range(self.num_envs)]
-        return self._stack(self._run("reset", seeds))
+        batch = self._stack(self._run("reset", seeds))
+        self._out_of_step = None
+        return batch
 
     def step(self, actions: dict[str, np.ndarray]) -> VecBatch:
         per_env = []

@@ -366,7 +366,8 @@ class GtpEnv:
             a = np.asarray(a)
             if a.shape != (n,):
                 raise ValueError(f"actions[{kind!r}] must have shape ({n},), got {a.shape}")
-            if a.dtype.kind not in "iu" and a.size and (a.dtype.kind not in "fb" or not np.all(np.mod(a, 1) == 0)):
+            # integral floats are taken; booleans are not (True would silently be action 1), as on PTG
+            if a.dtype.kind not in "iu" and a.size and (a.dtype.kind != "f" or not np.all(np.mod(a, 1) == 0)):
                 raise ValueError(f"actions[{kind!r}] must be integers, got dtype {a.dtype}")
             parts.append(a)
         flat = np.concatenate(parts).astype(np.int64)

@@ -6,8 +6,11 @@ Everything tunable lives in :class:`GtpParams`, read from a CompiledLayout by
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
+
+import numpy as np
 
 from warehouse.compile.compiled import CompiledLayout
 
@@ -85,16 +88,29 @@ def gtp_params(layout: CompiledLayout, **overrides: Any) -> GtpParams:
                              "geometry.column_height"),
     }
     values = {k: v for k, v in values.items() if v is not None and not isinstance(v, dict)}
+    known = {f.name for f in dataclasses.fields(GtpParams)}
+    unknown = sorted(set(overrides) - known)
+    if unknown:
+        raise TypeError(f"unknown GTP parameter(s): {unknown}; known: {sorted(known)}")
     values.update(overrides)
     missing = [k for k in ("n_agvs", "n_pickers", "request_queue") if k not in values]
     if missing:
         raise ValueError(f"layout {layout.name!r} lacks GTP parameters {missing}")
     ints = {"n_agvs", "n_pickers", "request_queue", "max_steps", "column_length",
             "stuck_threshold", "fixing_clash_steps"}
+    for k, v in values.items():   # int() would truncate 2.7 steps and bool() take "no" for true
+        if k == "delivery_lag" and not isinstance(v, bool):
+            raise ValueError(f"delivery_lag must be true or false, got {v!r}")
+        if k != "delivery_lag" and (isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating))):
+            raise ValueError(f"{k} must be a number, got {v!r}")
+        if k in ints and not float(v).is_integer():
+            raise ValueError(f"{k} must be an integer, got {v!r}")
     values = {k: (int(v) if k in ints else bool(v) if k == "delivery_lag" else float(v)) for k, v in values.items()}
     p = GtpParams(**values)
     if p.n_agvs < 1 or p.n_pickers < 0 or p.request_queue < 1 or p.max_steps < 1:
         raise ValueError(f"layout {layout.name!r}: bad GTP parameters {p}")
+    if not p.step_seconds > 0:
+        raise ValueError(f"step_seconds must be > 0, got {p.step_seconds}")
     if p.request_queue > layout.n_items:
         raise ValueError(f"layout {layout.name!r}: request_queue {p.request_queue} > {layout.n_items} shelves")
     return p

@@ -90,6 +90,8 @@ class PTGEnv:
         self.layout = layout
         self.params: PTGParams = params_from_layout(layout, **param_overrides)
         if n_orders is not None:
+            if isinstance(n_orders, bool) or not float(n_orders).is_integer() or int(n_orders) < 1:
+                raise ValueError(f"n_orders must be an integer >= 1, got {n_orders!r}")
             self.params = PTGParams(**{**self.params.__dict__, "episode_orders": int(n_orders)})
         if max_steps is not None and int(max_steps) < 1:
             raise ValueError(f"max_steps must be >= 1, got {max_steps}")
@@ -152,6 +154,13 @@ class PTGEnv:
             locs, units = self.sampler.sample_given(self.item_weights, p.episode_orders, rng)
         else:
             self.item_weights = None   # scripted orders: no storage assignment was drawn
+            if len(orders) != 2 or len(orders[0]) != len(orders[1]) or not len(orders[0]):
+                raise ValueError("orders must be (locations, units): two lists of the same length, one entry "
+                                 "(an array) per order, at least one order")
+            for o, u in zip(*orders):
+                if np.shape(o) != np.shape(u) or np.any(np.asarray(u) < 1):
+                    raise ValueError(f"scripted order {list(o)} with units {list(u)}: one unit count >= 1 per "
+                                     "location")
             raw = [np.asarray(o, dtype=np.int32) for o in orders[0]]
             srt = [np.argsort(o, kind="stable") for o in raw]
             locs = [o[k] for o, k in zip(raw, srt)]
@@ -180,34 +189,25 @@ class PTGEnv:
         sim = self.sim
         a_agv = self._check_actions(actions, "agv")
         a_pk = self._check_actions(actions, "picker")
-        pk_row0 = sim.pk_row.copy()  # picker actions are checked against the returned mask
+        self._refuse_bad_moves(a_agv, a_pk)   # all of them before any move: a refused step changes nothing
         sim.rew_agv[:] = 0.0
         sim.rew_pk[:] = 0.0
         sim.fresh = False
         t0 = sim.t
         new_option = False
         n_del = sim.n_delivery
-        n_act = self.n_actions["agv"]
         for v in a_agv.nonzero()[0].tolist():
             a = int(a_agv[v])
-            if not 0 < a < n_act:
-                self._bad_action("agv", v, a)
             if sim.agv_state[v] != A_IDLE:
                 continue  # busy: ignored
-            if not sim.agv_mask[v, a]:
-                raise ValueError(f"agv_{v}: action {a} (location {a - 1}) is masked out")
             loc = a - 1
             if loc >= n_del and sim.loc_agv_count[loc] == 0 and sim.loc_picker[loc] < 0:
                 new_option = True
             sim.agv_go(v, loc)
         for p in a_pk.nonzero()[0].tolist():
             a = int(a_pk[p])
-            if not 0 < a < n_act:
-                self._bad_action("picker", p, a)
             if sim.pk_state[p] != P_IDLE:
                 continue
-            if a == 0 or not pk_row0[a]:
-                raise ValueError(f"picker_{p}: action {a} (location {a - 1}) is masked out")
             loc = a - 1
             if sim.loc_picker[loc] >= 0:
                 continue  # taken this step by a lower-index picker
@@ -241,9 +241,24 @@ class PTGEnv:
                                  f"got dtype {a.dtype} shape {a.shape}")
         return a
 
-    def _bad_action(self, kind: str, i: int, a: int) -> None:
-        if not 0 <= a < self.n_actions[kind]:
-            raise ValueError(f"{kind}_{i}: action {a} out of range [0, {self.n_actions[kind]})")
+    def _refuse_bad_moves(self, a_agv: np.ndarray, a_pk: np.ndarray) -> None:
+        """Out-of-range actions of any agent, and masked-out ones of idle agents (busy agents' are ignored)."""
+        sim = self.sim
+        for kind, a in (("agv", a_agv), ("picker", a_pk)):
+            out = (a < 0) | (a >= self.n_actions[kind])
+            if out.any():
+                i = int(np.flatnonzero(out)[0])
+                raise ValueError(f"{kind}_{i}: action {int(a[i])} out of range [0, {self.n_actions[kind]})")
+        moving = np.flatnonzero((a_agv > 0) & (sim.agv_state == A_IDLE))
+        masked = moving[~sim.agv_mask[moving, a_agv[moving]].astype(bool)]
+        if masked.size:
+            v = int(masked[0])
+            raise ValueError(f"agv_{v}: action {int(a_agv[v])} (location {int(a_agv[v]) - 1}) is masked out")
+        moving = np.flatnonzero((a_pk > 0) & (sim.pk_state == P_IDLE))
+        masked = moving[~sim.pk_row[a_pk[moving]].astype(bool)]
+        if masked.size:
+            p = int(masked[0])
+            raise ValueError(f"picker_{p}: action {int(a_pk[p])} (location {int(a_pk[p]) - 1}) is masked out")
 
     def clone(self, *, observing: bool = True) -> "PTGEnv":
         """An independent copy of the env mid-episode: stepping either one leaves the other as it was.

@@ -11,6 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from warehouse.compile.compiled import CompiledLayout
 from warehouse.spec.types import noise_problem
 
@@ -54,6 +56,20 @@ def _get(block: Any, key: str, default=None):
     return default if v is None else v
 
 
+def _as_type_of(key: str, current: Any, value: Any) -> Any:
+    """``value`` as ``current``'s type (int, float or str), refusing what would not be that type."""
+    kind = type(current)
+    if kind is str:
+        if not isinstance(value, str):
+            raise ValueError(f"{key} must be a string, got {value!r}")
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{key} must be a number, got {value!r}")
+    if kind is int and not float(value).is_integer():
+        raise ValueError(f"{key} must be an integer, got {value!r}")
+    return kind(value)
+
+
 def params_from_layout(layout: CompiledLayout, **overrides) -> PTGParams:
     """Resolve a PTG episode's parameters; keyword overrides win (tests, calibration)."""
     w = layout.workers or {}
@@ -80,12 +96,25 @@ def params_from_layout(layout: CompiledLayout, **overrides) -> PTGParams:
     unknown = set(overrides) - set(values)
     if unknown:
         raise TypeError(f"unknown PTG parameter(s): {sorted(unknown)}")
-    values.update({k: v for k, v in overrides.items() if v is not None})
+    for key, value in overrides.items():   # an override arrives as the caller typed it: take it as the layout's type
+        if value is not None:
+            values[key] = _as_type_of(key, values[key], value)
     if values["n_agvs"] < 1 or values["n_pickers"] < 1:
         raise ValueError(f"a PTG layout needs at least one AGV and one picker, got "
                          f"{values['n_agvs']} AGVs and {values['n_pickers']} pickers")
     if values["noise"] not in ("none", "normal", "lognormal", "uniform"):
         raise ValueError(f"unknown pick-time noise {values['noise']!r}")
+    for key in ("agv_speed", "picker_speed", "max_time_s"):
+        if not values[key] > 0:
+            raise ValueError(f"{key} must be > 0, got {values[key]}")
+    for key in ("pick_s", "pick_unit_s", "depot_s", "noise_cv"):
+        if not values[key] >= 0:
+            raise ValueError(f"{key} must be >= 0, got {values[key]}")
+    if values["episode_orders"] < 1:
+        raise ValueError(f"episode_orders must be >= 1, got {values['episode_orders']}")
+    for key in ("agv_start", "picker_start"):
+        if values[key] not in ("depot", "random"):
+            raise ValueError(f"{key} must be 'depot' or 'random', got {values[key]!r}")
     problem = noise_problem(values["noise"], values["noise_cv"])
     if problem:   # the layout's own noise passed the spec's check; this is an override's
         raise ValueError(problem)

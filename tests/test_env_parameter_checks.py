@@ -1,0 +1,57 @@
+"""Env parameters and actions a user gets wrong are refused by name, before an episode runs on them."""
+import numpy as np
+import pytest
+
+from warehouse.envs.registry import make
+
+
+@pytest.mark.parametrize("env_id, overrides, words", [
+    ("ptg-small-v0", {"agv_speed": 0}, "agv_speed must be > 0"),   # was a ZeroDivisionError on the first step
+    ("ptg-small-v0", {"agv_speed": -1}, "agv_speed must be > 0"),  # was a clock running backwards
+    ("ptg-small-v0", {"pick_s": -5}, "pick_s must be >= 0"),
+    ("ptg-small-v0", {"max_time_s": 0}, "max_time_s must be > 0"),
+    ("ptg-small-v0", {"episode_orders": 0}, "episode_orders must be >= 1"),
+    ("ptg-small-v0", {"n_orders": 0}, "n_orders must be an integer >= 1"),
+    ("ptg-small-v0", {"agv_start": "anywhere"}, "agv_start must be 'depot' or 'random'"),
+    ("ptg-small-v0", {"n_agvs": "3"}, "n_agvs must be a number"),
+    ("ptg-small-v0", {"episode_orders": 2.5}, "episode_orders must be an integer"),
+    ("gtp-small-v0", {"step_seconds": 0}, "step_seconds must be > 0"),
+    ("gtp-small-v0", {"max_steps": 2.7}, "max_steps must be an integer"),   # int() made it 2
+    ("gtp-small-v0", {"max_steps": "10"}, "max_steps must be a number"),
+    ("gtp-small-v0", {"delivery_lag": "no"}, "delivery_lag must be true or false"),
+])
+def test_bad_parameters_are_refused_by_name(env_id, overrides, words):
+    with pytest.raises(ValueError, match=words):
+        make(env_id, **overrides)
+
+
+def test_an_unknown_gtp_parameter_lists_the_known_ones():
+    with pytest.raises(TypeError, match=r"unknown GTP parameter\(s\): \['bogus'\]; known: .*max_steps"):
+        make("gtp-small-v0", bogus=1)
+
+
+def test_integral_numbers_are_taken_as_their_parameters_types():
+    env = make("ptg-small-v0", n_agvs=3.0, agv_speed=2)
+    assert (env.params.n_agvs, type(env.params.n_agvs), type(env.params.agv_speed)) == (3, int, float)
+
+
+@pytest.mark.parametrize("orders, words", [
+    (([], []), "at least one order"),
+    (([[10, 11]], []), "two lists of the same length"),
+    (([[10, 11]], [[1]]), "one unit count >= 1 per location"),
+    (([[10, 11]], [[1, 0]]), "one unit count >= 1 per location"),
+])
+def test_bad_scripted_orders_are_refused(orders, words):
+    env = make("ptg-small-v0")
+    with pytest.raises(ValueError, match=words):
+        env.reset(seed=0, orders=orders)
+
+
+def test_boolean_actions_are_refused_on_gtp_as_on_ptg():
+    for env_id in ("gtp-small-v0", "ptg-small-v0"):
+        env = make(env_id)
+        env.reset(seed=0)
+        actions = {k: np.zeros(env.n_agents[k], dtype=bool) for k in env.kinds}
+        actions["agv"][0] = True
+        with pytest.raises(ValueError, match="int"):
+            env.step(actions)
