@@ -55,3 +55,16 @@ def test_boolean_actions_are_refused_on_gtp_as_on_ptg():
         actions["agv"][0] = True
         with pytest.raises(ValueError, match="int"):
             env.step(actions)
+
+
+@pytest.mark.parametrize("env_id, read_outs", [
+    ("ptg-small-v0", ("state", "pick_rate", "episode_summary", "manager_obs", "render")),
+    ("gtp-small-v0", ("state", "pick_rate", "empty_racks", "manager_obs", "render")),
+])
+def test_read_outs_before_the_first_reset_say_to_reset(env_id, read_outs):
+    env = make(env_id)
+    for name in read_outs:   # AttributeErrors, TypeErrors and IndexErrors on arrays not built yet
+        with pytest.raises(RuntimeError, match=r"no episode yet; call reset\(\) first"):
+            getattr(env, name)()
+    env.reset(seed=0)
+    assert env.pick_rate() == 0.0 and env.state().ndim == 1

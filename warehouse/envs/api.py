@@ -74,3 +74,10 @@ def policy_actions(policy: Policy, batch: StepBatch) -> dict[str, np.ndarray]:
     if act_batch is not None:
         return act_batch(batch)
     return policy.act(batch.obs, batch.mask)
+
+
+def require_episode(env: Any) -> None:
+    """For the read-outs of an array env (state, pick rate, render, ...): refuse them before the first reset,
+    where they would fail on arrays that do not exist yet, with the call that fixes it."""
+    if getattr(env, "_rng", None) is None:
+        raise RuntimeError(f"{type(env).__name__}: no episode yet; call reset() first")

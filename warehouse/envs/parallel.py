@@ -72,7 +72,7 @@ class ArrayParallelEnv(ParallelEnv):
 
     def step(self, actions: dict[str, Any]):
         if not self.agents:
-            raise RuntimeError("episode is over; call reset()")
+            raise RuntimeError("no episode running (not reset yet, or the last one ended); call reset()")
         arrays = {kind: np.zeros(self.env.n_agents[kind], dtype=np.int64) for kind in self.env.kinds}
         for agent, a in actions.items():
             kind, i = self._kind(agent)

@@ -55,7 +55,7 @@ from typing import Any
 import numpy as np
 
 from warehouse.compile.compiled import CellType, CompiledLayout
-from warehouse.envs.api import KINDS, StepBatch
+from warehouse.envs.api import KINDS, StepBatch, require_episode
 from warehouse.envs.distances import ActionDistances, normalised
 from warehouse.envs.gtp import fast
 from warehouse.envs.gtp.dynamics import GtpCore
@@ -295,12 +295,15 @@ class GtpEnv:
         return self._action_distances
 
     def manager_obs(self) -> np.ndarray:
+        require_episode(self)
         return self._source[self._obs.manager_idx]
 
     def state(self) -> np.ndarray:
+        require_episode(self)
         return self._source[self._obs.state_idx]
 
     def pick_rate(self) -> float:
+        require_episode(self)
         if self._steps == 0:
             return 0.0
         return int(self._totals[_DELIVERIES]) * 3600.0 / (self.params.step_seconds * self._steps)
@@ -331,6 +334,7 @@ class GtpEnv:
 
     def empty_racks(self) -> np.ndarray:
         """bool [n_items]: rack locations an AGV may return a shelf to (TA-RWARE's rule)."""
+        require_episode(self)
         if self._empty is None:
             self._empty = self._empty_buf.astype(bool)
         return self._empty
@@ -342,6 +346,7 @@ class GtpEnv:
         return t
 
     def render(self, mode: str | None = None):
+        require_episode(self)
         from warehouse.envs.gtp.render import render_ansi, render_rgb
         mode = mode or self.render_mode or "rgb_array"
         if mode == "rgb_array":

@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from warehouse.compile.compiled import CompiledLayout
-from warehouse.envs.api import KINDS, StepBatch
+from warehouse.envs.api import KINDS, StepBatch, require_episode
 from warehouse.envs.distances import ActionDistances, normalised
 from warehouse.envs.ptg import observations as O
 from warehouse.envs.ptg.coordination import Coordination
@@ -336,12 +336,14 @@ class PTGEnv:
         return self._coordination
 
     def manager_obs(self) -> np.ndarray:
+        require_episode(self)
         blk = self._agent_blocks()
         orders = self._order_blocks()
         left = (self.sim.n_orders - self.sim.orders_done) / max(self.sim.n_orders, 1)
         return np.concatenate((blk.reshape(-1), orders.reshape(-1), [left])).astype(np.float32)
 
     def state(self) -> np.ndarray:
+        require_episode(self)
         return self.manager_obs()
 
     # ------------------------------------------------------------------ masks
@@ -381,11 +383,13 @@ class PTGEnv:
 
     # ---------------------------------------------------------------- metrics
     def pick_rate(self) -> float:
+        require_episode(self)
         t = self.sim.t
         return 3600.0 * self.sim.lines_done / t if t > 0 else 0.0
 
     def episode_summary(self) -> dict[str, Any]:
         """Per-episode metrics (what `warehouse run` reports)."""
+        require_episode(self)
         sim = self.sim
         T = max(sim.t, 1e-9)
         return {
@@ -409,6 +413,7 @@ class PTGEnv:
 
     # ------------------------------------------------------------ rendering
     def render(self, mode: str = "rgb_array"):
+        require_episode(self)
         from warehouse.envs.ptg import render as R
         if mode == "ansi":
             return R.render_ansi(self)
