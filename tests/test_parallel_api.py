@@ -65,3 +65,15 @@ def test_render_rgb():
     env.reset(seed=0)
     frame = env.render()
     assert isinstance(frame, np.ndarray) and frame.ndim == 3
+
+
+def test_reset_options_the_array_env_takes_reach_it():
+    from warehouse.envs.parallel import ArrayParallelEnv
+    from warehouse.envs.registry import make
+
+    ptg = make("ptg-small-v0")
+    face = ArrayParallelEnv(ptg)
+    face.reset(seed=0, options={"orders": ([[10, 11]], [[1, 2]]), "other": 1})
+    assert ptg.sim.n_orders == 1   # the scripted order, not the layout's sampled ones
+    face.reset(seed=0)
+    assert ptg.sim.n_orders > 1

@@ -11,11 +11,13 @@
 | state() | the array env's global state vector |
 
 Actions left out of the dict default to the no-op. Unknown agent names or
-out-of-range actions raise ValueError.
+out-of-range actions raise ValueError. ``reset(options=...)`` passes the keys
+the array env's reset takes (PTG: ``orders`` for scripted orders) and ignores others.
 """
 
 from __future__ import annotations
 
+import inspect
 from typing import Any, ClassVar
 
 import numpy as np
@@ -65,7 +67,10 @@ class ArrayParallelEnv(ParallelEnv):
             raise ValueError(f"unknown agent {agent!r}; agents are {self.possible_agents[0]}..") from None
 
     def reset(self, seed: int | None = None, options: dict | None = None):
-        batch = self.env.reset(seed=seed)
+        # the options the array env's reset takes reach it (PTG: orders=(locations, units)); others are ignored,
+        # as PettingZoo's API test expects of any env
+        takes = inspect.signature(self.env.reset).parameters
+        batch = self.env.reset(seed=seed, **{k: v for k, v in (options or {}).items() if k in takes and k != "seed"})
         self.agents = list(self.possible_agents)
         self._batch = batch
         return self._obs(batch), self._infos(batch)
