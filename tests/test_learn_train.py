@@ -269,6 +269,9 @@ def test_a_second_trainer_on_a_busy_folder_is_refused_until_the_first_is_gone(tm
     ("distance_features", 1, "distance_features must be true or false"),
     ("worker_hidden", "64", "worker_hidden must be a list of layer widths"),
     ("layout", 3, "layout must be a string"),
+    ("seed", -1, "seed must be >= 0"),          # numpy's error, deep in the first reset, did not name --seed
+    ("lr", -1, "lr must be > 0"),               # torch's "Invalid learning rate" at the optimiser
+    ("worker_hidden", [0], "worker_hidden must list one or more layer widths >= 1"),   # built 0-wide layers
 ])
 def test_config_fields_of_the_wrong_type_are_refused_by_name(field, value, words):
     # a sweep's --set KEY=VALUE and a hand-edited config.json arrive as JSON values, not argparse types
@@ -415,6 +418,31 @@ def test_cli_joint_credit_implies_plain_heads(tmp_path, capsys):
     assert code == 0, err
     config = json.loads((out / "config.json").read_text())
     assert (config["manager_credit"], config["manager_head_obs"]) == ("joint", False)
+
+
+@pytest.mark.parametrize("algo, flags, named", [
+    ("iac", ["--seac-lambda", "5"], "--seac-lambda is shared experience's"),
+    ("iac", ["--no-goal-noop", "--manager-hidden", "8"], "--manager-hidden, --goal-noop are the zone manager's"),
+    ("hiac", ["--seac-lambda", "5"], "--seac-lambda is shared experience's"),
+    ("iac", ["--expert-passes", "3"], "--expert-passes is the expert's"),
+])
+def test_cli_refuses_flags_the_learner_would_ignore(tmp_path, capsys, algo, flags, named):
+    code, _, err = _cli(capsys, "train", str(GTP_TINY), "--algo", algo, "--episodes", "2", *flags,
+                        "--out", str(tmp_path / "run"), "--no-progress", "--no-tensorboard")
+    assert code == 1 and f"--algo {algo} would ignore flags" in err and named in err
+    assert not (tmp_path / "run").exists()
+    code, _, err = _cli(capsys, "train", str(GTP_TINY), "--algo", "iac", "--expert", "cta", "--episodes", "2",
+                        "--out", str(tmp_path / "run"), "--no-progress", "--no-tensorboard")
+    assert code == 1 and "plays no episode" in err
+
+
+def test_cli_resume_of_a_finished_run_says_there_is_nothing_to_train(tmp_path, capsys):
+    out = tmp_path / "run"
+    args = ("--algo", "iac", "--envs", "2", "--out", str(out), "--no-progress", "--no-tensorboard")
+    assert _cli(capsys, "train", str(GTP_TINY), "--episodes", "4", *args)[0] == 0
+    code, stdout, err = _cli(capsys, "train", str(GTP_TINY), "--episodes", "2", "--resume", *args)
+    assert code == 0 and json.loads(stdout)["episodes"] == 4
+    assert "is finished (4 episodes); nothing to train (extend it with --episodes above 4)" in err
 
 
 def test_cli_resume_with_nothing_to_resume_says_it_starts_a_new_run(tmp_path, capsys):

@@ -34,6 +34,10 @@ def run(args: argparse.Namespace) -> int:
     from warehouse.learn.policy import load_policy
     from warehouse.learn.trainer import make_env_from_layout
 
+    if args.threads < 1:
+        raise WarehouseError(f"--threads must be >= 1, got {args.threads}")
+    if args.seed < 0:
+        raise WarehouseError(f"--seed must be >= 0 (numpy's seeds are non-negative), got {args.seed}")
     if args.episodes < 1:
         raise WarehouseError("--episodes must be >= 1")
     policy = load_policy(args.checkpoint, greedy=args.greedy, threads=args.threads)

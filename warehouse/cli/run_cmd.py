@@ -76,6 +76,8 @@ def run(args: argparse.Namespace) -> int:
     from warehouse.errors import WarehouseError
     from warehouse.experiments.evaluate import evaluate
 
+    if args.seed < 0:
+        raise WarehouseError(f"--seed must be >= 0 (numpy's seeds are non-negative), got {args.seed}")
     if args.episodes < 1:
         raise WarehouseError(f"--episodes must be >= 1, got {args.episodes}")
     layout = load_layout(args.layout)

@@ -23,8 +23,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="layout file or name (gtp/small, ptg/medium, ...); optional with --resume")
     p.add_argument("--out", required=True, help="run folder (e.g. runs/NAME)")
     p.add_argument("--resume", action="store_true",
-                   help="continue the run in OUT from checkpoints/latest.pt (flags given override "
-                        "episodes/threads/progress/tensorboard/checkpoint-every only)")
+                   help="continue the run in OUT from checkpoints/latest.pt (flags given may change "
+                        "episodes, threads, env-workers, progress, tensorboard, checkpoint-every and final-window; "
+                        "any other that differs is refused)")
     add_config_arguments(p, skip=("layout",))
     p.set_defaults(handler=run)
 
@@ -49,8 +50,13 @@ def run(args: argparse.Namespace) -> int:
         if args.layout_arg is None:
             raise WarehouseError("LAYOUT is required (no checkpoint to resume in --out)")
         config = TrainConfig(layout=args.layout_arg, **overrides)
+        refuse_unused_flags(config, overrides)
         if args.resume:  # a run killed before its first checkpoint resumes by starting over; say so, a typo looks the same
             print(f"--resume: no checkpoint in {out}; starting a new run there", file=sys.stderr)
+    finished = json.loads((out / "final.json").read_text()) if (out / "final.json").is_file() else None
+    if args.resume and finished and finished.get("episodes", 0) >= config.episodes:
+        print(f"--resume: the run in {out} is finished ({finished['episodes']} episodes); nothing to train "
+              f"(extend it with --episodes above {finished['episodes']})", file=sys.stderr)
     result = train(config, out, resume=True)
     print(json.dumps(result, indent=2, sort_keys=True))
     if result.get("status") == "interrupted":
@@ -58,3 +64,28 @@ def run(args: argparse.Namespace) -> int:
         print(f"interrupted: checkpoint saved in {ckpt}; resume with --resume", file=sys.stderr)
         return 128 + int(sig)
     return 0
+
+
+# Flags that only some learners read: given to another one they would be recorded in config.json and do nothing.
+MANAGER_ONLY = ("manager_credit", "manager_head_obs", "manager_entropy_coef", "manager_hidden", "goal_noop",
+                "zone_distance_features", "zone_coordination_features")
+SEAC_ONLY = ("seac_lambda",)
+EXPERT_ONLY = ("expert_episodes", "expert_passes")
+
+
+def refuse_unused_flags(config: TrainConfig, given: dict) -> None:
+    """A flag the chosen learner does not read is an error on a new run (typed for another algo, most likely)."""
+    groups = ((not config.hierarchical, MANAGER_ONLY, "the zone manager's (hiac, hsnac, hseac)"),
+              (config.sharing != "seac", SEAC_ONLY, "shared experience's (seac, hseac)"),
+              (not config.expert, EXPERT_ONLY, "the expert's (with --expert NAME)"))
+    reasons = []
+    for applies, names, whose in groups:
+        unused = [n for n in names if applies and n in given]
+        if unused:
+            reasons.append(f"{', '.join('--' + n.replace('_', '-') for n in unused)} {'is' if len(unused) == 1 else 'are'} "
+                           f"{whose}")
+    if reasons:
+        raise WarehouseError(f"--algo {config.algo} would ignore flags: "
+                             f"{'; '.join(reasons)}. Drop them or choose the learner that reads them")
+    if config.expert and config.expert_episodes == 0:
+        raise WarehouseError(f"--expert {config.expert} plays no episode: give --expert-episodes N (N > 0)")

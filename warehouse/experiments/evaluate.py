@@ -91,7 +91,9 @@ class EvalResult:
             vals = [e[m] for e in self.episodes if m in e]
             if vals:
                 mean, hw, sd = mean_ci(vals)
-                out[f"{m}_mean"], out[f"{m}_ci95"], out[f"{m}_std"] = mean, hw, sd
+                # one episode has no spread: null, not NaN, which strict JSON parsers refuse
+                out[f"{m}_mean"], out[f"{m}_ci95"], out[f"{m}_std"] = (
+                    v if math.isfinite(v) else None for v in (mean, hw, sd))
         return out
 
 

@@ -157,6 +157,17 @@ class TrainConfig:
         for name in ("episodes", "envs", "threads", "checkpoint_every", "final_window"):
             if getattr(self, name) < 1:
                 raise WarehouseError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.seed < 0:
+            raise WarehouseError(f"seed must be >= 0 (numpy's seeds are non-negative), got {self.seed}")
+        for name in ("lr", "adam_eps", "max_grad_norm"):
+            if not getattr(self, name) > 0:
+                raise WarehouseError(f"{name} must be > 0, got {getattr(self, name)}")
+        for name in ("entropy_coef", "value_coef", "seac_lambda", "manager_entropy_coef"):
+            if not getattr(self, name) >= 0:
+                raise WarehouseError(f"{name} must be >= 0, got {getattr(self, name)}")
+        for name in ("worker_hidden", "manager_hidden"):
+            if not getattr(self, name) or min(getattr(self, name)) < 1:
+                raise WarehouseError(f"{name} must list one or more layer widths >= 1, got {list(getattr(self, name))}")
         if self.env_workers < 0:
             raise WarehouseError(f"env_workers must be >= 0, got {self.env_workers}")
         if self.expert_episodes < 0:
