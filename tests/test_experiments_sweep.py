@@ -328,3 +328,19 @@ def test_a_cell_that_would_fail_every_seed_fails_before_any_run(tmp_path, layout
 def test_two_algos_that_would_share_a_folder_are_refused():
     with pytest.raises(WarehouseError, match="share the run folder"):
         synthetic_grid(algos=("fm:w=a b", "fm:w=a_b"))
+
+
+def test_a_rerun_with_other_options_is_refused_before_anything_is_rewritten(tmp_path):
+    out = tmp_path / "sw"
+    first = Grid(algos=("cta",), layouts=(GTP_TINY,), seeds=(0,), episodes=2)
+    assert run_sweep(first, out, workers=1, echo=None).ok
+    spec_file = out / "gtp_tiny" / "cta" / "seed_0" / "spec.json"
+    before = spec_file.read_text()
+    other = Grid(algos=("cta",), layouts=(GTP_TINY,), seeds=(0,), episodes=2,
+                 options={"env_kwargs": {"max_steps": 20}})
+    # the finished run would have been skipped and its old figures reported as the new options'
+    with pytest.raises(WarehouseError, match=r"made with other options: gtp_tiny/cta/seed_0 \(env_kwargs: None -> "):
+        run_sweep(other, out, workers=1, echo=None)
+    assert spec_file.read_text() == before
+    longer = Grid(algos=("cta",), layouts=(GTP_TINY,), seeds=(0,), episodes=3)   # more episodes extend it
+    assert run_sweep(longer, out, workers=1, echo=None).ok

@@ -411,6 +411,7 @@ def run_sweep(grid: Grid, out_dir: str | os.PathLike, *, backend: str = "local",
     jobs = [(spec, out / spec.key) for spec in specs]
     workers = workers or max(1, min(len(jobs), os.cpu_count() or 1))
     with folder_lock.held(out, ".sweep.lock", "another sweep is running on this folder"):
+        _refuse_changed_options(jobs)   # before the manifest or any spec.json is rewritten
         invocation = {
             "command": command if command is not None else list(sys.argv),
             "cwd": os.getcwd(), "host": socket.gethostname(), "started": _now(), "backend": backend,
@@ -453,6 +454,32 @@ def run_sweep(grid: Grid, out_dir: str | os.PathLike, *, backend: str = "local",
     if echo:
         echo(result.summary_text())
     return result
+
+
+# Options that change how a run goes, not what it computes: a finished run made with others is still this grid's.
+RESULT_FREE_OPTIONS = frozenset({"threads", "progress", "tensorboard", "checkpoint_every", "env_workers",
+                                 "sleep_s", "fail_seeds", "crash_seeds"})
+
+
+def _refuse_changed_options(jobs: list[Job]) -> None:
+    """A finished run folder made with other options (``--set``, ``--runner``) is not this grid's run: it would be
+    skipped and its old numbers reported as the new options'. Say so before anything is rewritten. (An unfinished
+    one is refused by its runner, which compares the configs when it resumes.)"""
+    changed = []
+    for spec, folder in jobs:
+        old = read_json(folder / "spec.json")
+        if old is None or not (folder / "final.json").exists():
+            continue
+        before = {**old.get("options", {}), "(runner)": old.get("runner")}
+        now = {**spec.options, "(runner)": spec.runner}
+        differ = [f"{k}: {before.get(k)!r} -> {now.get(k)!r}" for k in sorted(set(before) | set(now))
+                  if before.get(k) != now.get(k) and k not in RESULT_FREE_OPTIONS]
+        if differ:
+            changed.append(f"{spec.key} ({', '.join(differ)})")
+    if changed:
+        raise WarehouseError(f"{len(changed)} run folder(s) were made with other options: {'; '.join(changed[:3])}"
+                             f"{' ...' if len(changed) > 3 else ''}. Rerun with the options they were made with, "
+                             "or give another --out")
 
 
 def _update_manifest(out: Path, grid: Grid, invocation: dict) -> dict:
