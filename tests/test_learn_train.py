@@ -445,6 +445,17 @@ def test_cli_resume_of_a_finished_run_says_there_is_nothing_to_train(tmp_path, c
     assert "is finished (4 episodes); nothing to train (extend it with --episodes above 4)" in err
 
 
+def test_resume_takes_the_same_layout_under_another_name(tmp_path, monkeypatch):
+    monkeypatch.chdir(REPO)
+    cfg = TrainConfig(layout="tests/data/layouts/valid/gtp_tiny.json", algo="iac", episodes=2, envs=2,
+                      progress=False, tensorboard=False)
+    train(cfg, tmp_path / "run")
+    again = TrainConfig(**{**cfg.to_dict(), "layout": str(GTP_TINY), "episodes": 4})   # absolute path, same file
+    assert train(again, tmp_path / "run")["episodes"] == 4
+    with pytest.raises(WarehouseError, match="cannot resume with a different layout"):
+        train(TrainConfig(**{**cfg.to_dict(), "layout": "ptg/small", "episodes": 6}), tmp_path / "run")
+
+
 def test_cli_resume_with_nothing_to_resume_says_it_starts_a_new_run(tmp_path, capsys):
     out = tmp_path / "typo"
     code, _, err = _cli(capsys, "train", str(GTP_TINY), "--algo", "iac", "--episodes", "2", "--envs", "2",

@@ -104,6 +104,14 @@ def train(config: TrainConfig | dict, out_dir: str | Path, resume: bool = True,
     return trainer.run()
 
 
+def _same_layout_file(a: str, b: str) -> bool:
+    from warehouse.compile.cache import resolve_layout_path
+    try:
+        return resolve_layout_path(a).resolve() == resolve_layout_path(b).resolve()
+    except OSError:
+        return False
+
+
 class Trainer:
     def __init__(self, cfg: TrainConfig, out_dir: str | Path, *, resume: bool = True,
                  env_factory: Callable[[], Any] | None = None,
@@ -572,8 +580,8 @@ class Trainer:
     @staticmethod
     def _merge_resumed_config(saved: TrainConfig, given: TrainConfig) -> TrainConfig:
         a, b = saved.to_dict(), given.to_dict()
-        if b.get("layout") in ("", None):
-            b["layout"] = a["layout"]
+        if b.get("layout") in ("", None) or _same_layout_file(a["layout"], b["layout"]):
+            b["layout"] = a["layout"]   # gtp/small, gtp_small and layouts/gtp/small.json name one file
         if b["lookahead"] and naming_certain(b["lookahead"], NEW_RUN_CERTAIN) == a["lookahead"]:
             b["lookahead"] = a["lookahead"]   # the run named the certain gains when it started (``__init__``)
         differ = [k for k in a if k not in RESUMABLE_CHANGES and a[k] != b[k]]
