@@ -318,6 +318,7 @@ def test_bad_options_on_a_name_fail_before_any_run(tmp_path, algos, words):
     ((GTP_TINY,), ("cta", "fm"), {}, ["fm on", "does not support 'gtp'"]),
     ((GTP_TINY,), ("iac",), {"lr": "abc"}, ["iac on", "lr must be a number", "'abc'"]),
     ((GTP_TINY,), ("hiac",), {"envs": 0}, ["hiac on", "envs must be >= 1"]),
+    ((GTP_TINY,), ("cta", "iac"), {"env_kwargs": {"max_steps": 20}}, ["env_kwargs", "learners"]),
 ])
 def test_a_cell_that_would_fail_every_seed_fails_before_any_run(tmp_path, layouts, algos, options, words):
     with pytest.raises(WarehouseError) as err:

@@ -422,6 +422,11 @@ def check_options(options: dict[str, Any], algos: tuple[str, ...], runner: str |
     unknown = sorted(set(options) - known)
     if unknown:
         raise ValueError(f"unknown option(s) {', '.join(unknown)} for this grid; known: {', '.join(sorted(known))}")
+    if runner is None and "env_kwargs" in options and any(a in LEARNERS for a in algos):
+        # the heuristics would play the changed env and the learners the layout's: one table, two warehouses
+        raise ValueError("env_kwargs changes the env of the heuristics' runs only, and this grid has learners, which "
+                         "train on the layout as written: put the settings in a layout file, or sweep the heuristics "
+                         "alone")
 
 
 RUNNERS: dict[str, Runner] = {
