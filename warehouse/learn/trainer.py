@@ -251,6 +251,9 @@ class Trainer:
                 if self.updates - self.last_ckpt_update >= cfg.checkpoint_every:
                     self.save()
             self.save()
+            summary = self._summary(status, sps=(self.env_steps - start_steps) / max(time.perf_counter() - start, 1e-9))
+            if status == "done":   # while the folder is still locked
+                atomic_write_json(final_path, summary, default=str)
         finally:
             self._restore_signal_handlers(old_handlers)
             self.close()
@@ -258,9 +261,6 @@ class Trainer:
             csv_file.close()
             if tb is not None:
                 tb.close()
-        summary = self._summary(status, sps=(self.env_steps - start_steps) / max(time.perf_counter() - start, 1e-9))
-        if status == "done":
-            atomic_write_json(final_path, summary, default=str)
         return summary
 
     def _run_episodes(self, n_run: int) -> tuple[np.ndarray, np.ndarray]:
