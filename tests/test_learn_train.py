@@ -436,6 +436,17 @@ def test_cli_refuses_flags_the_learner_would_ignore(tmp_path, capsys, algo, flag
     assert code == 1 and "plays no episode" in err
 
 
+def test_cli_resume_names_the_changed_field_not_the_rule_it_breaks(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert _cli(capsys, "train", str(GTP_TINY), "--algo", "hseac", "--episodes", "2", "--envs", "2", "--out",
+                str(out), "--no-progress", "--no-tensorboard")[0] == 0
+    code, _, err = _cli(capsys, "train", "--out", str(out), "--resume", "--manager-credit", "joint", "--episodes", "4")
+    assert code == 1 and "cannot resume with a different manager_credit (run: 'worker', given: 'joint')" in err
+    code, stdout, err = _cli(capsys, "train", "--out", str(out), "--resume", "--worker-hidden", "64", "64",
+                             "--episodes", "4", "--no-progress")   # the run's own widths, given as a tuple
+    assert code == 0 and json.loads(stdout)["episodes"] == 4, err
+
+
 def test_cli_resume_of_a_finished_run_says_there_is_nothing_to_train(tmp_path, capsys):
     out = tmp_path / "run"
     args = ("--algo", "iac", "--envs", "2", "--out", str(out), "--no-progress", "--no-tensorboard")

@@ -105,3 +105,12 @@ def test_parallel_face_terminates_a_finished_episode_and_truncates_a_capped_one(
                                                     for i in range(env.n_agents[k])})
         assert set(terms.values()) == {terminated} and set(truncs.values()) == {not terminated}
         assert infos["agv_0"]["episode"]["truncated"] is (not terminated)
+
+
+def test_parallel_face_refuses_a_planners_non_observing_copy():
+    from warehouse.envs.parallel import ArrayParallelEnv
+
+    env = small_env()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="observing=False"):
+        ArrayParallelEnv(env.clone(observing=False))

@@ -31,6 +31,9 @@ class ArrayParallelEnv(ParallelEnv):
     def __init__(self, env, *, render_mode: str | None = None, name: str | None = None):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
+        if not getattr(env, "observing", True):
+            raise ValueError("the PettingZoo face needs an env that builds observations; this one was made with "
+                             "observing=False (a planner's copy: PTGEnv.clone(observing=False))")
         self.env = env
         self.render_mode = render_mode
         if name:
