@@ -68,3 +68,14 @@ def test_read_outs_before_the_first_reset_say_to_reset(env_id, read_outs):
             getattr(env, name)()
     env.reset(seed=0)
     assert env.pick_rate() == 0.0 and env.state().ndim == 1
+
+
+def test_render_modes_agree_between_the_paradigms():
+    with pytest.raises(ValueError, match="render_mode must be"):
+        make("gtp-small-v0", render_mode="human")   # accepted before, refused at the first render()
+    for env_id in ("gtp-small-v0", "ptg-small-v0"):
+        env = make(env_id)
+        env.reset(seed=0)
+        assert np.array_equal(env.render(None), env.render("rgb_array"))
+        with pytest.raises(ValueError, match="rgb_array"):
+            env.render("human")

@@ -103,6 +103,8 @@ class GtpEnv:
         self.layout = layout
         self.params = p = gtp_params(layout, **param_overrides)
         self.enforce_mask = bool(enforce_mask)
+        if render_mode not in (None, "rgb_array", "ansi"):   # refused here, not at the first render()
+            raise ValueError(f"render_mode must be 'rgb_array', 'ansi' or None, got {render_mode!r}")
         self.render_mode = render_mode
         R, C = layout.grid_shape
         self.grid_shape = (R, C)

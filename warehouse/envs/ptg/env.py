@@ -412,9 +412,10 @@ class PTGEnv:
         }
 
     # ------------------------------------------------------------ rendering
-    def render(self, mode: str = "rgb_array"):
+    def render(self, mode: str | None = "rgb_array"):
         require_episode(self)
         from warehouse.envs.ptg import render as R
+        mode = mode or "rgb_array"   # None as on GTP
         if mode == "ansi":
             return R.render_ansi(self)
         if mode == "rgb_array":
