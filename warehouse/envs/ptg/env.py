@@ -242,23 +242,19 @@ class PTGEnv:
         return a
 
     def _refuse_bad_moves(self, a_agv: np.ndarray, a_pk: np.ndarray) -> None:
-        """Out-of-range actions of any agent, and masked-out ones of idle agents (busy agents' are ignored)."""
+        """Out-of-range actions of any agent, and masked-out ones of idle agents (busy agents' are ignored).
+        Scalar loops over the few non-zero actions: vectorised checks cost a third of a step."""
         sim = self.sim
-        for kind, a in (("agv", a_agv), ("picker", a_pk)):
-            out = (a < 0) | (a >= self.n_actions[kind])
-            if out.any():
-                i = int(np.flatnonzero(out)[0])
-                raise ValueError(f"{kind}_{i}: action {int(a[i])} out of range [0, {self.n_actions[kind]})")
-        moving = np.flatnonzero((a_agv > 0) & (sim.agv_state == A_IDLE))
-        masked = moving[~sim.agv_mask[moving, a_agv[moving]].astype(bool)]
-        if masked.size:
-            v = int(masked[0])
-            raise ValueError(f"agv_{v}: action {int(a_agv[v])} (location {int(a_agv[v]) - 1}) is masked out")
-        moving = np.flatnonzero((a_pk > 0) & (sim.pk_state == P_IDLE))
-        masked = moving[~sim.pk_row[a_pk[moving]].astype(bool)]
-        if masked.size:
-            p = int(masked[0])
-            raise ValueError(f"picker_{p}: action {int(a_pk[p])} (location {int(a_pk[p]) - 1}) is masked out")
+        for kind, acts, idle, legal in (("agv", a_agv, sim.agv_state, sim.agv_mask),
+                                        ("picker", a_pk, sim.pk_state, sim.pk_row)):
+            n = self.n_actions[kind]
+            idle_code = A_IDLE if kind == "agv" else P_IDLE
+            for i in acts.nonzero()[0].tolist():
+                a = int(acts[i])
+                if not 0 < a < n:
+                    raise ValueError(f"{kind}_{i}: action {a} out of range [0, {n})")
+                if idle[i] == idle_code and not (legal[i, a] if kind == "agv" else legal[a]):
+                    raise ValueError(f"{kind}_{i}: action {a} (location {a - 1}) is masked out")
 
     def clone(self, *, observing: bool = True) -> "PTGEnv":
         """An independent copy of the env mid-episode: stepping either one leaves the other as it was.
