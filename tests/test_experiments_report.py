@@ -211,6 +211,15 @@ def test_cli_names_every_run_the_table_leaves_out_and_why(tmp_path, capsys):
     assert any(line.startswith(f"  {results}/gtp_small/snac/seed_0: failed: ") for line in lines)
 
 
+def test_cli_says_a_run_summary_folder_is_not_a_results_folder(tmp_path, capsys):
+    out = tmp_path / "cta_run"
+    assert main(["run", str(Path(__file__).parent / "data/layouts/valid/gtp_tiny.json"), "--policy", "cta",
+                 "--episodes", "2", "--out", str(out), "--quiet"]) == 0
+    capsys.readouterr()
+    assert main(["report", str(out)]) == 1
+    assert "holds a `warehouse run --out` summary, not run folders" in capsys.readouterr().err
+
+
 def test_smoothing_and_binning():
     np.testing.assert_allclose(curves.smooth(np.array([1.0, 3.0, 5.0, 7.0]), 2), [1.0, 2.0, 4.0, 6.0])
     b = curves.binned(np.array([1.0, 2.0, 3.0, 4.0]), np.array([1.0, 2.0, 3.0, 4.0]), np.array([0.0, 2.0, 4.0, 6.0]))

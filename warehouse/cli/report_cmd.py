@@ -50,8 +50,13 @@ def run(args: argparse.Namespace) -> int:
     except (FileNotFoundError, ValueError) as exc:
         raise WarehouseError(str(exc)) from None
     if not rep.table.cells:
+        from pathlib import Path
+        summaries = [r for r in args.results if (Path(r) / "summary.json").is_file()]
         raise WarehouseError(f"no finished runs under {', '.join(args.results)}"
-                             + ("" if args.include_partial else " (try --include-partial)"))
+                             + ("" if args.include_partial else " (try --include-partial)")
+                             + (f"; {', '.join(summaries)} holds a `warehouse run --out` summary, not run folders: "
+                                "report reads the folders `warehouse sweep` and `warehouse train` write"
+                                if summaries else ""))
     fmt = args.format or "terminal"
     t = rep.table
     print({"terminal": lambda: table.to_terminal(t), "markdown": lambda: table.to_markdown(t),
