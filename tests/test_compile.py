@@ -312,3 +312,13 @@ def test_distances_come_from_the_core_when_built(monkeypatch):
 
     monkeypatch.setattr(graph, "_scipy_distances", no_fallback)
     assert np.isfinite(compile_file(VALID / "ptg_tiny.json").dist_m).all()
+
+
+def test_integral_floats_for_integer_fields_compile_as_their_ints():
+    # JSON Schema's "integer" takes 2.0; the compiler indexed arrays with it (an IndexError found by hypothesis)
+    doc = json.loads((REPO / "layouts/gtp/small.json").read_text())
+    as_float = json.loads(json.dumps(doc))
+    for key in ("rack_rows", "rack_columns", "column_length"):
+        as_float["geometry"][key] = float(doc["geometry"][key])
+    a, b = compile_spec(spec_from_dict(doc)), compile_spec(spec_from_dict(as_float))
+    assert a.grid_shape == b.grid_shape and np.array_equal(a.cell_type, b.cell_type) and a.n_items == b.n_items

@@ -17,8 +17,11 @@ MAX_LOCATION_NODES = 10_000
 
 
 def _fields(cls, raw: dict, **overrides) -> dict:
+    ints = {f.name for f in dataclasses.fields(cls) if f.type in ("int", "int | None")}
     names = {f.name for f in dataclasses.fields(cls)}
-    out = {k: v for k, v in raw.items() if k in names}
+    # JSON Schema's "integer" takes 1.0: the spec holds it as the int the compiler indexes with
+    out = {k: int(v) if k in ints and isinstance(v, float) and v.is_integer() else v
+           for k, v in raw.items() if k in names}
     out.update(overrides)
     return out
 
