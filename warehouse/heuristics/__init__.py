@@ -19,7 +19,7 @@ import typing
 from collections.abc import Callable
 from typing import Any
 
-from warehouse.option_values import option_value
+from warehouse.option_values import EXPECTED, as_declared, option_value
 
 _REGISTRY: dict[str, tuple[Callable[..., Any] | str, tuple[str, ...]]] = {
     "cta": ("warehouse.heuristics.cta:ClosestTaskAssignment", ("gtp",)),
@@ -78,12 +78,9 @@ def make_policy(name: str, *, paradigm: str | None = None, **kwargs: Any):
     return factory(*bound.args, **bound.kwargs)
 
 
-_CHECKED = {int: "an integer", float: "a number", bool: "true or false", str: "a string"}
-
-
 def _typed_options(name: str, factory: Callable[..., Any], options: dict[str, Any]) -> dict[str, Any]:
-    """Options as the types the factory's signature names, so that ``rollout:candidates=two`` is refused by
-    its option's name instead of by an ``int()`` deep inside; an integral 3.0 is the int 3, an int a float."""
+    """Options as the types the factory's signature names (``option_values.as_declared``), so that
+    ``rollout:candidates=two`` is refused by its option's name instead of by an ``int()`` deep inside."""
     try:
         hints = typing.get_type_hints(factory.__init__ if inspect.isclass(factory) else factory)
     except Exception:  # noqa: BLE001 - a hint that does not resolve: leave the checks to the factory
@@ -94,16 +91,9 @@ def _typed_options(name: str, factory: Callable[..., Any], options: dict[str, An
             else (hints.get(key),)
         if value is None and type(None) in allowed:
             continue
-        kind = next((t for t in allowed if t in _CHECKED), None)
-        if kind is None:
-            continue
-        number = isinstance(value, (int, float)) and not isinstance(value, bool)
-        if kind is int and number and float(value).is_integer():
-            typed[key] = int(value)
-        elif kind is float and number:
-            typed[key] = float(value)
-        elif not (kind in (bool, str) and isinstance(value, kind)):
-            raise ValueError(f"policy {name!r}: option {key} must be {_CHECKED[kind]}, got {value!r}")
+        kind = next((t for t in allowed if t in EXPECTED), None)
+        if kind is not None:
+            typed[key] = as_declared(f"policy {name!r}: option {key}", kind, value)
     return typed
 
 

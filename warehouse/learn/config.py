@@ -13,13 +13,14 @@ import os
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
-
 from warehouse.errors import WarehouseError
+from warehouse.option_values import as_declared
 
 MANAGER_CREDIT = ("worker", "joint")
 SCHEDULES = ("constant", "linear")
 ALGOS = ("iac", "snac", "seac", "hiac", "hsnac", "hseac")
+# Config fields that may change when a run resumes (they do not change what is learnt).
+RESUMABLE_CHANGES = ("episodes", "progress", "tensorboard", "checkpoint_every", "threads", "final_window", "env_workers")
 
 # How workers of one kind share: "independent" (a network per agent),
 # "shared" (one network per kind), "seac" (a network per agent + shared-experience loss).
@@ -30,35 +31,24 @@ def _f(default: Any, help: str) -> Any:
     return field(default=default, metadata={"help": help})
 
 
-def _typed(name: str, kind: str, value: Any) -> Any:
-    """``value`` as the field's type (an integral 3.0 is the int 3, an int is a float, a path is a str), or a
-    WarehouseError naming the field; a bool is never taken for a number."""
-    def wrong(expected: str) -> WarehouseError:
-        return WarehouseError(f"{name} must be {expected}, got {value!r} ({type(value).__name__})")
+_SCALARS = {"str": str, "int": int, "float": float, "bool": bool}
 
-    if kind == "str":
-        if isinstance(value, os.PathLike):
+
+def _typed(name: str, kind: str, value: Any) -> Any:
+    """``value`` as the field's annotated type (``option_values.as_declared``; a path is a str, the layer widths
+    a tuple of ints), or a WarehouseError naming the field."""
+    try:
+        if kind == "str" and isinstance(value, os.PathLike):
             return os.fspath(value)
-        if not isinstance(value, str):
-            raise wrong("a string")
-        return value
-    if kind in ("bool", "bool | None"):
-        if value is None and kind == "bool | None":
+        if kind == "bool | None" and value is None:
             return None
-        if not isinstance(value, (bool, np.bool_)):
-            raise wrong("true or false")
-        return bool(value)
-    if kind == "tuple[int, ...]":
-        if isinstance(value, (str, bytes)) or not isinstance(value, (list, tuple)):
-            raise wrong("a list of layer widths")
-        return tuple(_typed(name, "int", v) for v in value)
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise wrong("an integer" if kind == "int" else "a number")
-    if kind == "int":
-        if not float(value).is_integer():
-            raise wrong("an integer")
-        return int(value)
-    return float(value)
+        if kind == "tuple[int, ...]":
+            if isinstance(value, (str, bytes)) or not isinstance(value, (list, tuple)):
+                raise ValueError(f"{name} must be a list of layer widths, got {value!r} ({type(value).__name__})")
+            return tuple(as_declared(name, int, v) for v in value)
+        return as_declared(name, _SCALARS[kind.removesuffix(" | None")], value)
+    except ValueError as exc:
+        raise WarehouseError(str(exc)) from None
 
 
 @dataclass
