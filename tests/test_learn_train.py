@@ -447,6 +447,17 @@ def test_cli_resume_names_the_changed_field_not_the_rule_it_breaks(tmp_path, cap
     assert code == 0 and json.loads(stdout)["episodes"] == 4, err
 
 
+def test_the_cli_and_the_trainer_read_a_resume_by_one_rule():
+    from warehouse.learn.trainer import check_resumable
+
+    saved = toy_config("hseac", lookahead_base_z=0.0).to_dict()
+    saved.update(lookahead="rollout:candidates=2,certain=sure", distance_features=True)
+    # the planner as typed, without the certain gains the run named when it started; widths as a tuple flag
+    check_resumable(saved, {"lookahead": "rollout:candidates=2", "worker_hidden": (64, 64), "episodes": 99})
+    with pytest.raises(WarehouseError, match=r"different lr \(run: 0.01, given: 0.02\)"):
+        check_resumable(saved, {"lr": 0.02})
+
+
 def test_cli_resume_of_a_finished_run_says_there_is_nothing_to_train(tmp_path, capsys):
     out = tmp_path / "run"
     args = ("--algo", "iac", "--envs", "2", "--out", str(out), "--no-progress", "--no-tensorboard")

@@ -32,7 +32,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from warehouse.learn.checkpoint import load_checkpoint
-    from warehouse.learn.trainer import RESUMABLE_CHANGES, train
+    from warehouse.learn.trainer import check_resumable, train
 
     out = Path(args.out)
     ckpt = out / "checkpoints" / "latest.pt"
@@ -47,14 +47,7 @@ def run(args: argparse.Namespace) -> int:
             overrides["layout"] = args.layout_arg
         # before the merged config is checked: a changed field would otherwise be reported through whichever
         # rule it breaks first (--manager-credit joint as "manager_head_obs needs manager_credit=worker")
-        def plain(value):   # a tuple flag (--worker-hidden 64 64) against the list the checkpoint stores
-            return list(value) if isinstance(value, tuple) else value
-
-        changed = [k for k in overrides
-                   if k not in RESUMABLE_CHANGES and k != "layout" and plain(overrides[k]) != plain(saved.get(k))]
-        if changed:
-            raise WarehouseError("cannot resume with a different " + ", ".join(
-                f"{k} (run: {saved.get(k)!r}, given: {overrides[k]!r})" for k in changed))
+        check_resumable(saved, overrides)
         config = TrainConfig.from_dict({**saved, **overrides})
     else:
         if args.layout_arg is None:

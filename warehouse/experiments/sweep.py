@@ -39,6 +39,7 @@ from typing import Any
 
 from warehouse import folder_lock
 from warehouse.errors import WarehouseError
+from warehouse.learn.config import RESUMABLE_CHANGES
 from warehouse.experiments.runners import (
     ALGOS,
     LEARNERS,
@@ -108,20 +109,12 @@ class Grid:
 
 
 def _check_policy_options(algos: tuple[str, ...]) -> None:
-    """Options on a heuristic's name (``rollout:candidates=2``) are checked before any run starts, by building the
-    policy; a learner's options are config fields (``--set KEY=VALUE``), never part of its name."""
-    from warehouse.heuristics import make_policy
-
+    """A learner's options are config fields (``--set KEY=VALUE``), never part of its name. (Options on a
+    heuristic's name, ``rollout:candidates=2``, are checked by ``_check_cells``, which builds each policy.)"""
     for a in algos:
-        if ":" not in a:
-            continue
-        if algo_name(a) in LEARNERS:
+        if ":" in a and algo_name(a) in LEARNERS:
             raise WarehouseError(f"{a!r}: a learner takes its options as --set KEY=VALUE (config fields), "
                                  f"not on its name")
-        try:
-            make_policy(a)
-        except ValueError as exc:
-            raise WarehouseError(str(exc)) from None
 
 
 def _check_cells(grid: Grid) -> None:
@@ -457,8 +450,10 @@ def run_sweep(grid: Grid, out_dir: str | os.PathLike, *, backend: str = "local",
 
 
 # Options that change how a run goes, not what it computes: a finished run made with others is still this grid's.
-RESULT_FREE_OPTIONS = frozenset({"threads", "progress", "tensorboard", "checkpoint_every", "env_workers",
-                                 "sleep_s", "fail_seeds", "crash_seeds"})
+# A learner's are those it may resume with, but for the episode count (a longer run extends it) and the final
+# window (it changes the reported final); the synthetic runner's are its test knobs.
+RESULT_FREE_OPTIONS = (frozenset(RESUMABLE_CHANGES) - {"episodes", "final_window"}) | {"sleep_s", "fail_seeds",
+                                                                                       "crash_seeds"}
 
 
 def _refuse_changed_options(jobs: list[Job]) -> None:

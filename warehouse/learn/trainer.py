@@ -49,7 +49,7 @@ from warehouse.atomic import atomic_write_json, atomic_write_text
 from warehouse.errors import WarehouseError
 from warehouse.learn.buffers import KindBuffer
 from warehouse.learn.checkpoint import load_checkpoint, save_checkpoint
-from warehouse.learn.config import TrainConfig
+from warehouse.learn.config import RESUMABLE_CHANGES, TrainConfig
 from warehouse.learn.envpool import EnvPool
 from warehouse.learn.gae import gae, link_chains
 from warehouse.learn.losses import manager_head_loss, manager_loss, worker_loss
@@ -58,8 +58,6 @@ from warehouse.learn.model import EnvSpec, Learner, choosing_agents
 from warehouse.learn.lookahead import NEW_RUN_CERTAIN, LookaheadFeatures, naming_certain
 from warehouse.learn.networks import RowGroups, clip_per_member
 
-# Config fields that may change when a run resumes (they do not change what is learnt).
-RESUMABLE_CHANGES = ("episodes", "progress", "tensorboard", "checkpoint_every", "threads", "final_window", "env_workers")
 # Options that never change the networks' shapes: left out of the "options that differ" of a failed warm start.
 WARM_START_FREE = RESUMABLE_CHANGES + (
     "layout", "seed", "envs", "update_every", "gamma", "gae_lambda", "lr", "adam_eps", "entropy_coef",
@@ -102,6 +100,24 @@ def train(config: TrainConfig | dict, out_dir: str | Path, resume: bool = True,
     cfg = TrainConfig.from_dict(config) if isinstance(config, dict) else config
     trainer = Trainer(cfg, out_dir, resume=resume, env_factory=env_factory)
     return trainer.run()
+
+
+def check_resumable(saved: dict[str, Any], given: dict[str, Any]) -> None:
+    """Refuse (WarehouseError) the fields of ``given`` (a whole config, or only the flags a user typed) that a
+    resume of the run saved with config ``saved`` cannot take, naming each with both values."""
+    given = dict(given)
+    if "layout" in given and (given["layout"] in ("", None) or _same_layout_file(saved["layout"], given["layout"])):
+        given["layout"] = saved["layout"]   # gtp/small, gtp_small and layouts/gtp/small.json name one file
+    if given.get("lookahead") and naming_certain(given["lookahead"], NEW_RUN_CERTAIN) == saved.get("lookahead"):
+        given["lookahead"] = saved["lookahead"]   # the run named the certain gains when it started (``__init__``)
+
+    def plain(value: Any) -> Any:   # a tuple flag (--worker-hidden 64 64) against the list a checkpoint stores
+        return list(value) if isinstance(value, tuple) else value
+
+    differ = [f"{k} (run: {saved.get(k)!r}, given: {v!r})" for k, v in given.items()
+              if k not in RESUMABLE_CHANGES and plain(v) != plain(saved.get(k))]
+    if differ:
+        raise WarehouseError("cannot resume with a different " + ", ".join(differ))
 
 
 def _same_layout_file(a: str, b: str) -> bool:
@@ -580,14 +596,7 @@ class Trainer:
     @staticmethod
     def _merge_resumed_config(saved: TrainConfig, given: TrainConfig) -> TrainConfig:
         a, b = saved.to_dict(), given.to_dict()
-        if b.get("layout") in ("", None) or _same_layout_file(a["layout"], b["layout"]):
-            b["layout"] = a["layout"]   # gtp/small, gtp_small and layouts/gtp/small.json name one file
-        if b["lookahead"] and naming_certain(b["lookahead"], NEW_RUN_CERTAIN) == a["lookahead"]:
-            b["lookahead"] = a["lookahead"]   # the run named the certain gains when it started (``__init__``)
-        differ = [k for k in a if k not in RESUMABLE_CHANGES and a[k] != b[k]]
-        if differ:
-            raise WarehouseError("cannot resume with a different " + ", ".join(
-                f"{k} (run: {a[k]!r}, given: {b[k]!r})" for k in differ))
+        check_resumable(a, b)
         return TrainConfig.from_dict({**a, **{k: b[k] for k in RESUMABLE_CHANGES}})
 
     # ---- run-folder files -------------------------------------------------------------------
