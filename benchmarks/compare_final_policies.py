@@ -23,13 +23,12 @@ import numpy as np
 
 from warehouse.experiments.runners import layout_key
 
-from eval_final_policies import final_policy_rates, paired
+from eval_final_policies import final_policy_rates, paired, seed_number
 import record  # benchmarks/, the script's folder, is first on sys.path
 
 
 def finished_runs(algo_dir: Path) -> list[Path]:
-    runs = sorted((f for f in algo_dir.glob("seed_*") if (f / "final.json").exists()),
-                  key=lambda f: int(f.name.removeprefix("seed_")))
+    runs = sorted((f for f in algo_dir.glob("seed_*") if (f / "final.json").exists()), key=seed_number)
     missing = [f.name for f in runs if not (f / "checkpoints" / "latest.pt").exists()]
     if missing:
         raise SystemExit(f"{algo_dir}: {', '.join(missing)} finished but kept no checkpoints/latest.pt; "

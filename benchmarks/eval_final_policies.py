@@ -80,6 +80,11 @@ def paired(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
     return 100 * d.mean() / b.mean(), 100 * half / b.mean()
 
 
+def seed_number(run: Path) -> int:
+    """A run folder's seed, ``seed_10`` -> 10: sorting on it puts seed_3 before seed_10."""
+    return int(run.name.removeprefix("seed_"))
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("runs", help="a run set: ALGO/seed_S/ folders")
@@ -100,7 +105,7 @@ def main() -> int:
         if run_set not in first.split():
             raise SystemExit(f"{args.out} holds another run set's record ({first[:160]}); give another --out")
     folders = sorted((f for f in runs_dir.glob("*/seed_*") if (f / "final.json").exists()),
-                     key=lambda f: (f.parent.name, int(f.name.removeprefix("seed_"))))  # seed_3 before seed_10
+                     key=lambda f: (f.parent.name, seed_number(f)))
     if not folders:
         raise SystemExit(f"{runs_dir}: no finished runs (ALGO/seed_S/final.json)")
     layout = json.loads((folders[0] / "config.json").read_text())["layout"]
