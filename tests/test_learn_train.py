@@ -141,6 +141,7 @@ def test_run_folder_contract(tmp_path):
     config = json.loads((tmp_path / "config.json").read_text())
     assert config["algo"] == "hseac" and config["seed"] == 0
     assert (tmp_path / "checkpoints" / "latest.pt").is_file()
+    assert final["checkpoint"] == "checkpoints/latest.pt"   # relative to the run folder, wherever it is read
     assert any((tmp_path / "tb").iterdir())
     header = (tmp_path / "progress.csv").read_text().splitlines()[0].split(",")
     for col in ("episode", "env_steps", "pick_rate", "sps", "loss_policy", "loss_value", "entropy",

@@ -642,7 +642,10 @@ class Trainer:
                 "pick_rate_final_window": len(last), "pick_rate_mean": float(np.mean(self.pick_rates)) if self.pick_rates else math.nan,
                 "episodes": self.episodes, "env_steps": self.env_steps, "updates": self.updates,
                 "wall_s": round(self.wall_s, 2), "sps": round(sps, 1), "algo": self.cfg.algo,
-                "layout": self.cfg.layout, "seed": self.cfg.seed, "checkpoint": str(self.ckpt_path),
+                "layout": self.cfg.layout, "seed": self.cfg.seed,
+                # relative to the run folder, so the record stays true when the folder is moved or read
+                # from another working directory
+                "checkpoint": self.ckpt_path.relative_to(self.out).as_posix(),
                 **({"signal": int(self.stop_signal)} if status == "interrupted" else {})}
 
     # ---- signals ------------------------------------------------------------------------------
