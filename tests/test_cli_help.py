@@ -43,3 +43,26 @@ def test_key_value_options_parse_json_values_and_reject_bare_words():
         "lr": 1e-3, "name": "fast", "flag": True, "hidden": [64, 64]}
     with pytest.raises(WarehouseError, match="--env expects KEY=VALUE, got 'oops'"):
         parse_key_values(["oops"], flag="--env")
+
+
+def seed_flag_commands() -> list[str]:
+    """Commands whose --seed is an argparse flag of its own (train's is a TrainConfig field, checked by the config:
+    test_learn_train's field checks)."""
+    parser = build_parser()
+    subparsers = next(a for a in parser._actions if a.dest == "command")
+    return sorted(name for name, sub in subparsers.choices.items()
+                  if name != "train" and any("--seed" in a.option_strings for a in sub._actions))
+
+
+def test_the_seed_flag_is_found_on_the_commands_that_play_episodes():
+    assert {"bench", "eval", "render", "run"} <= set(seed_flag_commands())
+
+
+@pytest.mark.parametrize("name", seed_flag_commands())
+@pytest.mark.parametrize("seed, words", [("-1", "must be >= 0"), ("x", "must be an integer, got 'x'")])
+def test_a_bad_seed_is_a_usage_error_naming_the_flag(name, seed, words, capsys):
+    # numpy's "expected non-negative integer" (a traceback from render) named no flag
+    with pytest.raises(SystemExit) as exit_info:
+        main([name, "anything", "--seed", seed])
+    assert exit_info.value.code == 2
+    assert f"argument --seed: {words}" in capsys.readouterr().err

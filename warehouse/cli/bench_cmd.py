@@ -11,6 +11,7 @@ import argparse
 import json
 import time
 
+from warehouse.cli.options import seed_number
 from warehouse.envs.api import policy_actions
 
 
@@ -20,7 +21,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("layout", metavar="LAYOUT", help="layout JSON, compiled .npz, or a shipped layout name")
     p.add_argument("--policy", default="random", help="heuristic name (default random)")
     p.add_argument("--episodes", type=int, default=3, help="episodes to time (default 3)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the first episode (default 0)")
+    p.add_argument("--seed", type=seed_number, default=0, help="seed of the first episode (default 0)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(handler=run)
 

@@ -10,6 +10,8 @@ from __future__ import annotations
 import argparse
 import json
 
+from warehouse.cli.options import seed_number
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
@@ -19,7 +21,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("checkpoint", help="checkpoint file (.pt) written by `warehouse train`")
     p.add_argument("--episodes", type=int, default=100, help="evaluation episodes (default 100)")
-    p.add_argument("--seed", type=int, default=0, help="episode i uses seed SEED+i (default 0)")
+    p.add_argument("--seed", type=seed_number, default=0, help="episode i uses seed SEED+i (default 0)")
     p.add_argument("--layout", default=None, help="layout to evaluate on (default: the one trained on)")
     p.add_argument("--greedy", action="store_true", help="take the most probable action instead of sampling")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
@@ -36,8 +38,6 @@ def run(args: argparse.Namespace) -> int:
 
     if args.threads < 1:
         raise WarehouseError(f"--threads must be >= 1, got {args.threads}")
-    if args.seed < 0:
-        raise WarehouseError(f"--seed must be >= 0 (numpy's seeds are non-negative), got {args.seed}")
     if args.episodes < 1:
         raise WarehouseError("--episodes must be >= 1")
     policy = load_policy(args.checkpoint, greedy=args.greedy, threads=args.threads)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 from typing import Any
 
 from warehouse.errors import WarehouseError
@@ -18,3 +19,15 @@ def parse_key_values(pairs: list[str], *, flag: str) -> dict[str, Any]:
             raise WarehouseError(f"{flag} expects KEY=VALUE, got {pair!r}")
         options[key] = option_value(value)
     return options
+
+
+def seed_number(text: str) -> int:
+    """An argparse type for ``--seed``: numpy's seeds are non-negative, and its own error ("expected
+    non-negative integer", deep in the first reset) names no flag."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0 (numpy's seeds are non-negative), got {value}")
+    return value

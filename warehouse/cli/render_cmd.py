@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from warehouse.cli.options import seed_number
 from warehouse.errors import WarehouseError
 
 
@@ -24,7 +25,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-labels", action="store_true", help="omit zone labels and the legend")
     p.add_argument("--policy", default=None,
                    help="for a .gif output: the policy to record (default: fm for ptg, cta for gtp)")
-    p.add_argument("--seed", type=int, default=0, help="for a .gif output: episode seed (default 0)")
+    p.add_argument("--seed", type=seed_number, default=0, help="for a .gif output: episode seed (default 0)")
     p.add_argument("--max-frames", type=int, default=400, help="for a .gif output: frame cap (default 400)")
     p.add_argument("--fps", type=int, default=10, help="for a .gif output: frames per second (default 10)")
     p.add_argument("--verbose", "-v", action="store_true", default=argparse.SUPPRESS,

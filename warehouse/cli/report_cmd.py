@@ -6,6 +6,7 @@ import argparse
 import json
 import sys
 
+from warehouse.cli.options import seed_number
 from warehouse.errors import WarehouseError
 
 FORMATS = ("terminal", "markdown", "csv", "json", "latex")
@@ -22,7 +23,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--format", choices=FORMATS, default=None,
                    help="what to print on stdout (default: terminal)")
     p.add_argument("--reps", type=int, default=10_000, help="bootstrap resamples (default 10000)")
-    p.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
+    p.add_argument("--seed", type=seed_number, default=0, help="bootstrap seed (default 0)")
     p.add_argument("--ci", type=float, default=0.95, help="confidence level (default 0.95)")
     p.add_argument("--last", type=int, default=None,
                    help="score = mean of the last K episodes of progress.csv (default: final.json's value)")

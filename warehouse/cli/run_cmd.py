@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 
 from warehouse.atomic import atomic_write_text
-from warehouse.cli.options import parse_key_values
+from warehouse.cli.options import parse_key_values, seed_number
 from warehouse.heuristics import policy_names
 
 
@@ -32,7 +32,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                         "default cta), with options after a colon (rollout:candidates=2,horizon_s=300), "
                         "or a trained checkpoint (a .pt file from warehouse train)")
     p.add_argument("--episodes", type=int, default=100, help="number of episodes (default 100)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the first episode (default 0)")
+    p.add_argument("--seed", type=seed_number, default=0, help="seed of the first episode (default 0)")
     p.add_argument("--max-steps", type=int, default=None, help="override the layout's episode length")
     p.add_argument("--env", metavar="KEY=VALUE", action="append", default=[],
                    help="env constructor option (repeatable), VALUE parsed as JSON when it can be, "
@@ -76,8 +76,6 @@ def run(args: argparse.Namespace) -> int:
     from warehouse.errors import WarehouseError
     from warehouse.experiments.evaluate import evaluate
 
-    if args.seed < 0:
-        raise WarehouseError(f"--seed must be >= 0 (numpy's seeds are non-negative), got {args.seed}")
     if args.episodes < 1:
         raise WarehouseError(f"--episodes must be >= 1, got {args.episodes}")
     layout = load_layout(args.layout)
