@@ -13,11 +13,11 @@ from warehouse.envs.registry import make
     ("ptg-small-v0", {"episode_orders": 0}, "episode_orders must be >= 1"),
     ("ptg-small-v0", {"n_orders": 0}, "n_orders must be an integer >= 1"),
     ("ptg-small-v0", {"agv_start": "anywhere"}, "agv_start must be 'depot' or 'random'"),
-    ("ptg-small-v0", {"n_agvs": "3"}, "n_agvs must be a number"),
+    ("ptg-small-v0", {"n_agvs": "3"}, r"n_agvs must be an integer, got '3' \(str\)"),
     ("ptg-small-v0", {"episode_orders": 2.5}, "episode_orders must be an integer"),
     ("gtp-small-v0", {"step_seconds": 0}, "step_seconds must be > 0"),
     ("gtp-small-v0", {"max_steps": 2.7}, "max_steps must be an integer"),   # int() made it 2
-    ("gtp-small-v0", {"max_steps": "10"}, "max_steps must be a number"),
+    ("gtp-small-v0", {"max_steps": "10"}, r"max_steps must be an integer, got '10' \(str\)"),
     ("gtp-small-v0", {"delivery_lag": "no"}, "delivery_lag must be true or false"),
 ])
 def test_bad_parameters_are_refused_by_name(env_id, overrides, words):

@@ -10,9 +10,8 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
 from warehouse.compile.compiled import CompiledLayout
+from warehouse.option_values import as_declared
 
 # Micro actions an agent executes in one step.
 NOOP, LEFT, RIGHT, FORWARD, TOGGLE = 0, 1, 2, 3, 4
@@ -98,14 +97,9 @@ def gtp_params(layout: CompiledLayout, **overrides: Any) -> GtpParams:
         raise ValueError(f"layout {layout.name!r} lacks GTP parameters {missing}")
     ints = {"n_agvs", "n_pickers", "request_queue", "max_steps", "column_length",
             "stuck_threshold", "fixing_clash_steps"}
-    for k, v in values.items():   # int() would truncate 2.7 steps and bool() take "no" for true
-        if k == "delivery_lag" and not isinstance(v, bool):
-            raise ValueError(f"delivery_lag must be true or false, got {v!r}")
-        if k != "delivery_lag" and (isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating))):
-            raise ValueError(f"{k} must be a number, got {v!r}")
-        if k in ints and not float(v).is_integer():
-            raise ValueError(f"{k} must be an integer, got {v!r}")
-    values = {k: (int(v) if k in ints else bool(v) if k == "delivery_lag" else float(v)) for k, v in values.items()}
+    # as_declared: int() would truncate 2.7 steps and bool() take "no" for true
+    values = {k: as_declared(k, int if k in ints else bool if k == "delivery_lag" else float, v)
+              for k, v in values.items()}
     p = GtpParams(**values)
     if p.n_agvs < 1 or p.n_pickers < 0 or p.request_queue < 1 or p.max_steps < 1:
         raise ValueError(f"layout {layout.name!r}: bad GTP parameters {p}")

@@ -11,9 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
 from warehouse.compile.compiled import CompiledLayout
+from warehouse.option_values import as_declared
 from warehouse.spec.types import noise_problem
 
 DEFAULTS = {
@@ -56,20 +55,6 @@ def _get(block: Any, key: str, default=None):
     return default if v is None else v
 
 
-def _as_type_of(key: str, current: Any, value: Any) -> Any:
-    """``value`` as ``current``'s type (int, float or str), refusing what would not be that type."""
-    kind = type(current)
-    if kind is str:
-        if not isinstance(value, str):
-            raise ValueError(f"{key} must be a string, got {value!r}")
-        return value
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{key} must be a number, got {value!r}")
-    if kind is int and not float(value).is_integer():
-        raise ValueError(f"{key} must be an integer, got {value!r}")
-    return kind(value)
-
-
 def params_from_layout(layout: CompiledLayout, **overrides) -> PTGParams:
     """Resolve a PTG episode's parameters; keyword overrides win (tests, calibration)."""
     w = layout.workers or {}
@@ -98,7 +83,7 @@ def params_from_layout(layout: CompiledLayout, **overrides) -> PTGParams:
         raise TypeError(f"unknown PTG parameter(s): {sorted(unknown)}")
     for key, value in overrides.items():   # an override arrives as the caller typed it: take it as the layout's type
         if value is not None:
-            values[key] = _as_type_of(key, values[key], value)
+            values[key] = as_declared(key, type(values[key]), value)
     if values["n_agvs"] < 1 or values["n_pickers"] < 1:
         raise ValueError(f"a PTG layout needs at least one AGV and one picker, got "
                          f"{values['n_agvs']} AGVs and {values['n_pickers']} pickers")
