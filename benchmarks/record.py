@@ -80,11 +80,22 @@ def emit(text: str | Sequence[str], out: str | Path | None, *, echo: bool = True
     return text
 
 
+# A record's opening line. The records before this module wrote their command as "# benchmarks/NAME.py ..."
+# (or "$ python ..."); they are still their script's own, and their command must still rewrite them.
+OPENING = re.compile(r"[#$] (?:\S+=\S* )*(?:python )?(benchmarks/[\w.-]+\.py)(?: |$)")
+
+
 def refuse_other_record(path: Path) -> None:
-    """SystemExit unless the record at ``path`` opens with this script's command line."""
-    first = path.read_text().split("\n", 1)[0]
-    opened_by = re.match(r"# (?:\S+=\S* )*python (benchmarks/[\w.-]+\.py)(?: |$)", first)
+    """SystemExit unless ``path`` holds one record, opened by this script's command line: a file that other
+    records were appended to (by ``--append`` or by hand) is rewritten only by appending, or it would lose them."""
+    lines = path.read_text().split("\n")
+    opened_by = OPENING.match(lines[0])
     if not opened_by or opened_by.group(1) != script_name():
         whose = f"{opened_by.group(1)}'s record" if opened_by else "a record not written by a script"
-        raise SystemExit(f"{path} holds {whose} (it opens: {first[:120]!r}); {script_name()} rewrites only its own "
+        raise SystemExit(f"{path} holds {whose} (it opens: {lines[0][:120]!r}); {script_name()} rewrites only its own "
                          "records: give another --out, or remove the file to replace it")
+    later = [n for n, line in enumerate(lines[1:], start=2) if OPENING.match(line)]
+    if later:
+        raise SystemExit(f"{path} holds {len(later) + 1} records (more open at lines {', '.join(map(str, later[:5]))}"
+                         f"{' ...' if len(later) > 5 else ''}); rewriting it would lose them: give another --out "
+                         "(and paste the new record in), or remove the file to replace it")
