@@ -92,6 +92,14 @@ def test_figures_are_valid_png_and_svg(written):
         assert root.tag.endswith("svg")
 
 
+def test_a_rebuilt_report_writes_the_same_figures_byte_for_byte(written, tmp_path):
+    # matplotlib salts an SVG's element ids at random: every rebuild of the committed report rewrote both SVGs
+    _, out = written
+    report.write_report([TINY], tmp_path, reps=REPS)
+    for name in ("curves_ptg.svg", "curves_gtp.svg", "curves_ptg.png", "curves_gtp.png"):
+        assert (tmp_path / name).read_bytes() == (out / name).read_bytes(), name
+
+
 def test_gains_against_the_heuristics(written):
     rep, _ = written
     g = next(g for g in rep.gains if (g.algo, g.baseline, g.layout) == ("hseac", "fm", "ptg_small"))

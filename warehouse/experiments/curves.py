@@ -18,6 +18,7 @@ from typing import Protocol
 
 import numpy as np
 
+from warehouse.atomic import atomic_write
 from warehouse.experiments.bootstrap import DEFAULT_CI, bootstrap_curves
 from warehouse.experiments.runners import is_heuristic, paradigm_of
 from warehouse.experiments.table import (
@@ -150,9 +151,13 @@ def plot_paradigm(layouts: dict[str, list[Curve]], title: str, stem: Path,
     fig.tight_layout(rect=(0, 0.08 if rows == 1 else 0.05, 1, 1))
     paths = []
     stem = Path(stem)
-    for fmt in formats:
-        path = stem.with_suffix(f".{fmt}")
-        fig.savefig(path, format=fmt, dpi=120, metadata={"Date": None} if fmt == "svg" else None)
-        paths.append(path)
+    # A fixed salt for the SVG's element ids (random per process otherwise) and no date: the same runs give the
+    # same file byte for byte, so a rebuilt committed report shows no change where nothing changed.
+    with plt.rc_context({"svg.hashsalt": "warehouse-report"}):
+        for fmt in formats:
+            path = stem.with_suffix(f".{fmt}")
+            atomic_write(path, lambda fh, fmt=fmt: fig.savefig(
+                fh, format=fmt, dpi=120, metadata={"Date": None} if fmt == "svg" else None))
+            paths.append(path)
     plt.close(fig)
     return paths
