@@ -1,4 +1,6 @@
 """Env parameters and actions a user gets wrong are refused by name, before an episode runs on them."""
+import warnings
+
 import numpy as np
 import pytest
 
@@ -55,6 +57,43 @@ def test_boolean_actions_are_refused_on_gtp_as_on_ptg():
         actions["agv"][0] = True
         with pytest.raises(ValueError, match="int"):
             env.step(actions)
+
+
+def _actions(env, first, dtype):
+    actions = {k: np.zeros(env.n_agents[k], dtype=np.int64) for k in env.kinds}
+    actions["agv"] = np.zeros(env.n_agents["agv"], dtype=dtype)
+    actions["agv"][0] = first
+    return actions
+
+
+@pytest.mark.parametrize("env_id", ["gtp-small-v0", "ptg-small-v0"])
+@pytest.mark.parametrize("first, dtype, words", [
+    (2**63, np.uint64, "agv_0: action 9223372036854775808 out of range"),   # GTP's int64 cast made it negative
+    (np.inf, np.float64, r"must be (integers|an int array)"),              # PTG cast it to -2**63, with a warning
+    (np.nan, np.float64, r"must be (integers|an int array)"),
+    (1e300, np.float64, "agv_0: action 1e\\+300 out of range"),
+    (-3.0, np.float64, "agv_0: action -3 out of range"),
+])
+def test_actions_outside_the_int_range_are_named_as_given_without_numpy_warnings(env_id, first, dtype, words):
+    env = make(env_id)
+    env.reset(seed=0)
+    before = env.state().copy()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")   # a numpy cast or remainder warning fails the test
+        with pytest.raises(ValueError, match=words):
+            env.step(_actions(env, first, dtype))
+    assert np.array_equal(env.state(), before)   # nothing moved
+
+
+@pytest.mark.parametrize("env_id", ["gtp-small-v0", "ptg-small-v0"])
+def test_actions_not_a_dict_or_naming_an_unknown_kind_are_refused(env_id):
+    env = make(env_id)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="actions must be a dict kind -> int array, got ndarray"):
+        env.step(np.zeros(sum(env.n_agents.values()), dtype=np.int64))   # was an IndexError
+    actions = {**{k: np.zeros(env.n_agents[k], dtype=np.int64) for k in env.kinds}, "robot": np.zeros(2, np.int64)}
+    with pytest.raises(ValueError, match=r"unknown kind\(s\) \['robot'\]; the kinds are \['agv', 'picker'\]"):
+        env.step(actions)   # was taken, its actions unread
 
 
 @pytest.mark.parametrize("env_id, read_outs", [

@@ -77,6 +77,11 @@ TOTALS = ("clashes", "stucks", *_COUNTERS, "agv_idle", "picker_idle", "invalid_a
 _DELIVERIES = TOTALS.index("deliveries")
 
 
+def _kernel_int(dtype: np.dtype) -> bool:
+    """An integer dtype every value of which the kernel's int64 holds (uint64's 2**63 would turn negative)."""
+    return dtype.kind == "i" or (dtype.kind == "u" and dtype.itemsize < 8)
+
+
 class GtpEnv:
     """Deterministic array core of the GTP env (implements ``warehouse.envs.api.ArrayEnv``)."""
 
@@ -228,9 +233,9 @@ class GtpEnv:
         na = p.n_agvs
         try:
             a, b = np.asarray(actions["agv"]), np.asarray(actions["picker"])
-            fast_ok = (a.shape == (na,) and b.shape == (p.n_pickers,)
-                       and a.dtype.kind in "iu" and b.dtype.kind in "iu")
-        except (KeyError, TypeError):
+            fast_ok = (type(actions) is dict and len(actions) == 2 and a.shape == (na,) and b.shape == (p.n_pickers,)
+                       and _kernel_int(a.dtype) and _kernel_int(b.dtype))
+        except (KeyError, TypeError, IndexError, ValueError):   # not a dict of arrays: the checker names it
             fast_ok = False
         if not fast_ok:  # the careful checker raises the right error or converts integral floats
             flat, _ = self._check_actions(actions, enforce=False)  # the kernel enforces masks
@@ -362,6 +367,10 @@ class GtpEnv:
         """Validated flat int64 actions (AGVs first) and the number of masked-out ones zeroed."""
         if not isinstance(actions, dict):
             raise ValueError(f"actions must be a dict kind -> int array, got {type(actions).__name__}")  # noqa: TRY004
+        unknown = sorted(set(actions) - set(self.kinds), key=str)
+        if unknown:   # a misspelt kind would otherwise leave its agents on the no-op without a word
+            raise ValueError(f"actions name unknown kind(s) {unknown}; the kinds are {list(self.kinds)}")
+        hi = self.n_actions["agv"]
         parts = []
         for kind in self.kinds:
             n = self.n_agents[kind]
@@ -373,16 +382,18 @@ class GtpEnv:
             a = np.asarray(a)
             if a.shape != (n,):
                 raise ValueError(f"actions[{kind!r}] must have shape ({n},), got {a.shape}")
-            # integral floats are taken; booleans are not (True would silently be action 1), as on PTG
-            if a.dtype.kind not in "iu" and a.size and (a.dtype.kind != "f" or not np.all(np.mod(a, 1) == 0)):
+            # integral floats are taken; booleans are not (True would silently be action 1), as on PTG;
+            # finite first: inf and nan are not integral, and np.mod would warn on them
+            integral_floats = a.dtype.kind == "f" and bool(np.all(np.isfinite(a))) and bool(np.all(np.mod(a, 1) == 0))
+            if a.dtype.kind not in "iu" and a.size and not integral_floats:
                 raise ValueError(f"actions[{kind!r}] must be integers, got dtype {a.dtype}")
-            parts.append(a)
-        flat = np.concatenate(parts).astype(np.int64)
-        hi = self.n_actions["agv"]
-        if flat.size and (flat.min() < 0 or flat.max() >= hi):
-            j = int(np.flatnonzero((flat < 0) | (flat >= hi))[0])
-            kind, idx = ("agv", j) if j < self.params.n_agvs else ("picker", j - self.params.n_agvs)
-            raise ValueError(f"{kind}_{idx}: action {int(flat[j])} out of range; valid actions are 0..{hi - 1}")
+            out = np.flatnonzero((a < 0) | (a >= hi))   # on the values as given, before any cast
+            if out.size:
+                j = int(out[0])
+                shown = f"{a[j]:g}" if a.dtype.kind == "f" else int(a[j])
+                raise ValueError(f"{kind}_{j}: action {shown} out of range; valid actions are 0..{hi - 1}")
+            parts.append(a.astype(np.int64))
+        flat = np.concatenate(parts)
         invalid = 0
         if enforce and self.enforce_mask and self._mask is not None and flat.any():
             busy = self._busy.astype(bool) if self._kernel is not None else np.array(self._core.busy, dtype=bool)

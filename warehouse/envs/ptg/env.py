@@ -187,6 +187,8 @@ class PTGEnv:
         if self.done:
             raise RuntimeError("step() called on a finished episode; call reset() first")
         sim = self.sim
+        if type(actions) is not dict or len(actions) != 2:
+            self._refuse_other_kinds(actions)
         a_agv = self._check_actions(actions, "agv")
         a_pk = self._check_actions(actions, "picker")
         self._refuse_bad_moves(a_agv, a_pk)   # all of them before any move: a refused step changes nothing
@@ -226,6 +228,15 @@ class PTGEnv:
             self.truncated = True
         return self._batch(elapsed, info)
 
+    def _refuse_other_kinds(self, actions) -> None:
+        """Not a dict (an array was an IndexError), or a misspelt kind, which would leave its agents' actions
+        unread without a word."""
+        if not isinstance(actions, dict):
+            raise ValueError(f"actions must be a dict kind -> int array, got {type(actions).__name__}")  # noqa: TRY004
+        unknown = sorted(set(actions) - set(self.n_agents), key=str)
+        if unknown:
+            raise ValueError(f"actions name unknown kind(s) {unknown}; the kinds are {list(self.n_agents)}")
+
     def _check_actions(self, actions: dict[str, np.ndarray], kind: str) -> np.ndarray:
         n = self.n_agents[kind]
         try:
@@ -234,7 +245,12 @@ class PTGEnv:
             raise ValueError(f"actions must map {kind!r} to an int array of shape ({n},)") from None
         if not (type(a) is np.ndarray and a.shape == (n,) and a.dtype.kind in "iu"):
             a = np.asarray(a)
-            if a.shape == (n,) and a.dtype.kind == "f" and np.all(a == np.round(a)):
+            # integral floats are taken; inf and nan are not integral, and a float past any action count is
+            # refused before the cast (int64 would wrap it)
+            if a.shape == (n,) and a.dtype.kind == "f" and np.all(np.isfinite(a) & (a == np.round(a))):
+                out = np.flatnonzero((a < 0) | (a >= self.n_actions[kind]))
+                if out.size:
+                    raise ValueError(f"{kind}_{out[0]}: action {a[out[0]]:g} out of range [0, {self.n_actions[kind]})")
                 a = a.astype(np.int64)
             elif a.shape != (n,) or a.dtype.kind not in "iu":
                 raise ValueError(f"actions[{kind!r}] must be an int array of shape ({n},), "
