@@ -17,6 +17,10 @@ from warehouse.envs.registry import make
     ("ptg-small-v0", {"agv_start": "anywhere"}, "agv_start must be 'depot' or 'random'"),
     ("ptg-small-v0", {"n_agvs": "3"}, r"n_agvs must be an integer, got '3' \(str\)"),
     ("ptg-small-v0", {"episode_orders": 2.5}, "episode_orders must be an integer"),
+    ("ptg-small-v0", {"max_steps": 2.7}, "max_steps must be an integer"),   # int() made it 2
+    ("ptg-small-v0", {"max_steps": "10"}, "max_steps must be an integer"),  # int() read the string
+    ("ptg-small-v0", {"n_orders": "3"}, "n_orders must be an integer"),
+    ("ptg-small-v0", {"n_orders": True}, "n_orders must be an integer"),
     ("gtp-small-v0", {"step_seconds": 0}, "step_seconds must be > 0"),
     ("gtp-small-v0", {"max_steps": 2.7}, "max_steps must be an integer"),   # int() made it 2
     ("gtp-small-v0", {"max_steps": "10"}, r"max_steps must be an integer, got '10' \(str\)"),
@@ -110,11 +114,14 @@ def test_read_outs_before_the_first_reset_say_to_reset(env_id, read_outs):
 
 
 def test_render_modes_agree_between_the_paradigms():
-    with pytest.raises(ValueError, match="render_mode must be"):
-        make("gtp-small-v0", render_mode="human")   # accepted before, refused at the first render()
     for env_id in ("gtp-small-v0", "ptg-small-v0"):
+        with pytest.raises(ValueError, match="render_mode must be"):
+            make(env_id, render_mode="human")   # GTP: refused at the first render(); PTG: an unknown parameter
         env = make(env_id)
         env.reset(seed=0)
         assert np.array_equal(env.render(None), env.render("rgb_array"))
         with pytest.raises(ValueError, match="rgb_array"):
             env.render("human")
+        text = make(env_id, render_mode="ansi")
+        text.reset(seed=0)
+        assert isinstance(text.render(), str) and text.render() == text.render("ansi")

@@ -76,6 +76,17 @@ def policy_actions(policy: Policy, batch: StepBatch) -> dict[str, np.ndarray]:
     return policy.act(batch.obs, batch.mask)
 
 
+RENDER_MODES = ("rgb_array", "ansi")
+
+
+def checked_render_mode(render_mode: str | None) -> str | None:
+    """An array env's ``render_mode`` (what ``render()`` draws by default), refused when the env is made rather
+    than at the first ``render()``."""
+    if render_mode is not None and render_mode not in RENDER_MODES:
+        raise ValueError(f"render_mode must be 'rgb_array', 'ansi' or None, got {render_mode!r}")
+    return render_mode
+
+
 def require_episode(env: Any) -> None:
     """For the read-outs of an array env (state, pick rate, render, ...): refuse them before the first reset,
     where they would fail on arrays that do not exist yet, with the call that fixes it."""

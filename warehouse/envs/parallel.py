@@ -24,9 +24,11 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
+from warehouse.envs.api import RENDER_MODES
+
 
 class ArrayParallelEnv(ParallelEnv):
-    metadata: ClassVar[dict[str, Any]] = {"name": "warehouse", "render_modes": ["rgb_array", "ansi"], "is_parallelizable": True}
+    metadata: ClassVar[dict[str, Any]] = {"name": "warehouse", "render_modes": list(RENDER_MODES), "is_parallelizable": True}
 
     def __init__(self, env, *, render_mode: str | None = None, name: str | None = None):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:

@@ -55,7 +55,7 @@ from typing import Any
 import numpy as np
 
 from warehouse.compile.compiled import CellType, CompiledLayout
-from warehouse.envs.api import KINDS, StepBatch, require_episode
+from warehouse.envs.api import KINDS, StepBatch, checked_render_mode, require_episode
 from warehouse.envs.distances import ActionDistances, normalised
 from warehouse.envs.gtp import fast
 from warehouse.envs.gtp.dynamics import GtpCore
@@ -108,9 +108,7 @@ class GtpEnv:
         self.layout = layout
         self.params = p = gtp_params(layout, **param_overrides)
         self.enforce_mask = bool(enforce_mask)
-        if render_mode not in (None, "rgb_array", "ansi"):   # refused here, not at the first render()
-            raise ValueError(f"render_mode must be 'rgb_array', 'ansi' or None, got {render_mode!r}")
-        self.render_mode = render_mode
+        self.render_mode = checked_render_mode(render_mode)
         R, C = layout.grid_shape
         self.grid_shape = (R, C)
         self.n_agents = {"agv": p.n_agvs, "picker": p.n_pickers}

@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from warehouse.compile.compiled import CompiledLayout
-from warehouse.envs.api import KINDS, StepBatch, require_episode
+from warehouse.envs.api import KINDS, StepBatch, checked_render_mode, require_episode
 from warehouse.envs.distances import ActionDistances, normalised
 from warehouse.envs.ptg import observations as O
 from warehouse.envs.ptg.coordination import Coordination
@@ -53,6 +53,7 @@ from warehouse.envs.ptg.params import (
     params_from_layout,
 )
 from warehouse.errors import Problem, WarehouseError
+from warehouse.option_values import as_declared
 
 TIME_PENALTY = 0.01  # per timestep (TIMESTEP_S simulated seconds), every agent
 
@@ -81,21 +82,26 @@ class PTGEnv:
 
     def __init__(self, layout: CompiledLayout, *, n_orders: int | None = None,
                  order_profile: dict[str, Any] | None = None, max_steps: int | None = None,
-                 **param_overrides):
+                 render_mode: str | None = None, **param_overrides):
         """``n_orders``: orders per episode; ``order_profile``: replaces the layout's;
         ``max_steps``: truncate after this many ``step`` calls (default: no cap; the
-        time cap ``max_time_s`` still applies); other keywords override ``PTGParams``
+        time cap ``max_time_s`` still applies); ``render_mode``: what ``render()`` draws by
+        default (``rgb_array`` or ``ansi``), as on GTP; other keywords override ``PTGParams``
         fields (``pick_s=10``, ``agv_speed=1.5``, ...)."""
         check_ptg_layout(layout)
         self.layout = layout
         self.params: PTGParams = params_from_layout(layout, **param_overrides)
-        if n_orders is not None:
-            if isinstance(n_orders, bool) or not float(n_orders).is_integer() or int(n_orders) < 1:
+        if n_orders is not None:   # as_declared: int() took "3" and bool() True
+            n_orders = as_declared("n_orders", int, n_orders)
+            if n_orders < 1:
                 raise ValueError(f"n_orders must be an integer >= 1, got {n_orders!r}")
-            self.params = PTGParams(**{**self.params.__dict__, "episode_orders": int(n_orders)})
-        if max_steps is not None and int(max_steps) < 1:
-            raise ValueError(f"max_steps must be >= 1, got {max_steps}")
-        self.max_steps = None if max_steps is None else int(max_steps)
+            self.params = PTGParams(**{**self.params.__dict__, "episode_orders": n_orders})
+        if max_steps is not None:   # int() made 2.7 steps 2
+            max_steps = as_declared("max_steps", int, max_steps)
+            if max_steps < 1:
+                raise ValueError(f"max_steps must be >= 1, got {max_steps}")
+        self.max_steps = max_steps
+        self.render_mode = checked_render_mode(render_mode)
         self.sampler = OrderSampler(layout, order_profile)
         self.item_weights: np.ndarray | None = None   # the episode's pick probability per item location (reset)
         self.max_lines = self.sampler.max_lines
@@ -424,10 +430,10 @@ class PTGEnv:
         }
 
     # ------------------------------------------------------------ rendering
-    def render(self, mode: str | None = "rgb_array"):
+    def render(self, mode: str | None = None):
         require_episode(self)
         from warehouse.envs.ptg import render as R
-        mode = mode or "rgb_array"   # None as on GTP
+        mode = mode or self.render_mode or "rgb_array"   # as on GTP
         if mode == "ansi":
             return R.render_ansi(self)
         if mode == "rgb_array":
