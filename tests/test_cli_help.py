@@ -66,3 +66,19 @@ def test_a_bad_seed_is_a_usage_error_naming_the_flag(name, seed, words, capsys):
         main([name, "anything", "--seed", seed])
     assert exit_info.value.code == 2
     assert f"argument --seed: {words}" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("package, words", [("torch", "pip install torch==2.13.0"), ("ray", "[distributed] extra")])
+def test_a_missing_optional_package_is_named_with_how_to_install_it(package, words, capsys, monkeypatch):
+    from warehouse.cli import report_cmd
+
+    def needs_it(args):
+        raise ModuleNotFoundError(f"No module named {package!r}", name=f"{package}.something")
+
+    monkeypatch.setattr(report_cmd, "run", needs_it)
+    assert main(["report", "anywhere"]) == 1
+    assert f"warehouse report needs {package}, which is not installed: " in capsys.readouterr().err
+    # a module that is no optional extra is a bug: its traceback stays
+    monkeypatch.setattr(report_cmd, "run", lambda args: __import__("no_such_module_anywhere"))
+    with pytest.raises(ModuleNotFoundError):
+        main(["report", "anywhere"])

@@ -488,6 +488,21 @@ def test_cli_resume_with_nothing_to_resume_says_it_starts_a_new_run(tmp_path, ca
     assert json.loads((out / "final.json").read_text())["episodes"] == 2
 
 
+def test_cli_train_without_tensorboard_says_how_to_get_it_before_writing_anything(tmp_path, capsys, monkeypatch):
+    # `pip install .` brings no tensorboard, and TensorBoard logging is on by default: it was a traceback
+    # after config.json and progress.csv were written
+    monkeypatch.setitem(sys.modules, "torch.utils.tensorboard", None)   # makes the import raise
+    out = tmp_path / "run"
+    code, _, err = _cli(capsys, "train", str(GTP_TINY), "--algo", "iac", "--episodes", "2", "--envs", "2",
+                        "--out", str(out), "--no-progress")
+    assert code == 1
+    assert "needs the tensorboard package: pip install tensorboard" in err and "--no-tensorboard" in err
+    assert not (out / "config.json").exists() and not (out / "progress.csv").exists()
+    code, _, err = _cli(capsys, "train", str(GTP_TINY), "--algo", "iac", "--episodes", "2", "--envs", "2",
+                        "--out", str(out), "--no-progress", "--no-tensorboard")
+    assert code == 0, err   # the lock was freed; the flag it names works
+
+
 @pytest.mark.skipif(not GTP_TINY.exists(), reason="gtp_tiny layout not present")
 def test_cli_train_resume_eval_on_gtp_tiny(tmp_path, capsys):
     out = tmp_path / "run"

@@ -15,6 +15,15 @@ import sys
 
 from warehouse.errors import WarehouseError
 
+# Packages some commands need that `pip install .` does not bring, and how to get each.
+OPTIONAL_PACKAGES = {
+    "torch": "pip install torch==2.13.0 (on plain PyPI add --index-url https://download.pytorch.org/whl/cpu for "
+             "the CPU build), or the package's [learn] extra",
+    "tensorboard": "pip install tensorboard, or the package's [learn] extra",
+    "ray": "pip install ray, or the package's [distributed] extra",
+    "cma": "pip install cma, or the package's [probes] extra",
+}
+
 # Subcommand modules, in the order `--help` lists them.
 COMMANDS = (
     "validate", "compile", "render", "run", "train", "eval", "sweep", "report", "bench",
@@ -56,6 +65,13 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{target}: is a file where a folder is needed (give another path)", file=sys.stderr)
         else:
             print(f"{target}: {err.strerror or err} (check the path and its permissions)", file=sys.stderr)
+        return 1
+    except ModuleNotFoundError as err:
+        package = (err.name or "").split(".")[0]
+        if package not in OPTIONAL_PACKAGES:   # not an extra a user skipped: a bug's traceback is worth more
+            raise
+        print(f"warehouse {args.command} needs {package}, which is not installed: {OPTIONAL_PACKAGES[package]}",
+              file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)

@@ -220,15 +220,15 @@ class Trainer:
             self.close()   # nothing to train: the env workers started by __init__ must not outlive the call
             return json.loads(final_path.read_text())
         self.out.mkdir(parents=True, exist_ok=True)
-        if self._lock is None:
-            try:
+        try:
+            if self._lock is None:
                 self._lock_folder()
-            except BaseException:
-                self.close()
-                raise
+            tb = self._open_tensorboard()   # before any file: a missing package must not leave a started run
+        except BaseException:
+            self.close()
+            raise
         atomic_write_json(self.out / "config.json", self._config_record(), default=str)
         csv_file, writer = self._open_progress()
-        tb = self._open_tensorboard()
         bar = ProgressBar(cfg.episodes, enabled=cfg.progress)
         old_handlers = self._install_signal_handlers()
         start, start_steps = time.perf_counter(), self.env_steps
@@ -631,7 +631,12 @@ class Trainer:
     def _open_tensorboard(self):
         if not self.cfg.tensorboard:
             return None
-        from torch.utils.tensorboard import SummaryWriter
+        try:
+            from torch.utils.tensorboard import SummaryWriter
+        except ImportError:   # torch's module is there; the tensorboard package it needs is an extra
+            raise WarehouseError("TensorBoard logging (on by default) needs the tensorboard package: "
+                                 "pip install tensorboard (or the package's [learn] extra), or train with "
+                                 "--no-tensorboard (progress.csv has the same figures)") from None
 
         return SummaryWriter(str(self.out / "tb"), purge_step=self.env_steps if self.env_steps else None)
 
