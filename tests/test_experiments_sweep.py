@@ -331,6 +331,25 @@ def test_two_algos_that_would_share_a_folder_are_refused():
         synthetic_grid(algos=("fm:w=a b", "fm:w=a_b"))
 
 
+def test_a_mixed_grids_heuristic_runs_extend_in_a_heuristics_only_sweep(tmp_path):
+    # they recorded the learners' --set options, and a heuristics-only rerun was refused both with them
+    # ("unknown option(s) envs") and without them ("made with other options ... envs: 2 -> None")
+    out = tmp_path / "sw"
+    mixed = Grid(algos=("cta", "iac"), layouts=(GTP_TINY,), seeds=(0,), episodes=2,
+                 options={"envs": 2})
+    assert run_sweep(mixed, out, workers=1, echo=None).ok
+    cta = json.loads((out / "gtp_tiny/cta/seed_0/spec.json").read_text())
+    iac = json.loads((out / "gtp_tiny/iac/seed_0/spec.json").read_text())
+    assert cta["options"] == {} and iac["options"] == {"envs": 2}   # what each runner reads
+    longer = Grid(algos=("cta",), layouts=(GTP_TINY,), seeds=(0,), episodes=3)
+    res = run_sweep(longer, out, workers=1, echo=None)
+    assert res.ok and res.summary()["done"] == 1
+    # a folder from before, whose heuristic spec holds the learner's option too, is still this grid's
+    spec_file = out / "gtp_tiny/cta/seed_0/spec.json"
+    spec_file.write_text(json.dumps({**json.loads(spec_file.read_text()), "options": {"envs": 2}}))
+    assert run_sweep(longer, out, workers=1, echo=None).summary()["skipped"] == 1
+
+
 def test_a_rerun_with_other_options_is_refused_before_anything_is_rewritten(tmp_path):
     out = tmp_path / "sw"
     first = Grid(algos=("cta",), layouts=(GTP_TINY,), seeds=(0,), episodes=2)

@@ -407,6 +407,18 @@ def learner_config(spec: RunSpec):
 SYNTHETIC_OPTIONS = ("sleep_s", "fail_seeds", "crash_seeds", "scale")
 
 
+def options_read_by(algo: str, options: dict[str, Any], runner: str | None) -> dict[str, Any]:
+    """The grid's options a run's runner reads, which its folder records and a rerun compares: under the default
+    dispatch a heuristic reads only its own (``HEURISTIC_OPTIONS``) and a learner the others (a mixed grid's
+    ``--set envs=2`` recorded in a heuristic's run made a heuristics-only rerun refuse it both with and without
+    the option); a named runner reads them all."""
+    if runner is not None:
+        return dict(options)
+    if is_heuristic(algo):
+        return {k: v for k, v in options.items() if k in HEURISTIC_OPTIONS}
+    return {k: v for k, v in options.items() if k not in HEURISTIC_OPTIONS}
+
+
 def check_options(options: dict[str, Any], algos: tuple[str, ...], runner: str | None) -> None:
     """Every option must mean something to some runner of the grid (typos fail before the sweep)."""
     known: set[str] = set()

@@ -49,6 +49,7 @@ from warehouse.experiments.runners import (
     check_options,
     is_finished,
     learner_config,
+    options_read_by,
     read_json,
     resolve_runner,
     write_json_atomic,
@@ -98,8 +99,8 @@ class Grid:
     def specs(self) -> list[RunSpec]:
         """Runs in execution order: seed-major (every cell's first seed, then every cell's
         second, ...), so a sweep stopped early still has a few seeds of every cell."""
-        return [RunSpec(algo=a, layout=lay, seed=s, episodes=self.episodes, options=dict(self.options),
-                        runner=self.runner)
+        return [RunSpec(algo=a, layout=lay, seed=s, episodes=self.episodes,
+                        options=options_read_by(a, self.options, self.runner), runner=self.runner)
                 for s in self.seeds for lay in self.layouts for a in self.algos]
 
     def to_dict(self) -> dict[str, Any]:
@@ -465,7 +466,8 @@ def _refuse_changed_options(jobs: list[Job]) -> None:
         old = read_json(folder / "spec.json")
         if old is None or not (folder / "final.json").exists():
             continue
-        before = {**old.get("options", {}), "(runner)": old.get("runner")}
+        # as its runner reads them: folders from before options_read_by hold a mixed grid's learner options too
+        before = {**options_read_by(spec.algo, old.get("options", {}), old.get("runner")), "(runner)": old.get("runner")}
         now = {**spec.options, "(runner)": spec.runner}
         differ = [f"{k}: {before.get(k)!r} -> {now.get(k)!r}" for k in sorted(set(before) | set(now))
                   if before.get(k) != now.get(k) and k not in RESULT_FREE_OPTIONS]
