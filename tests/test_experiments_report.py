@@ -262,3 +262,20 @@ def test_single_seed_cells_say_so_instead_of_a_zero_interval(tmp_path):
 def test_cli_formats(fmt, probe, capsys):
     assert main(["report", str(TINY), "--reps", "200", "--format", fmt]) == 0
     assert probe in capsys.readouterr().out
+
+
+def test_the_papers_table_in_the_code_is_the_one_docs_facts_cites():
+    """table.PAPER_TABLE (what report.md sets our cells beside) and docs/FACTS.md §2 hold the same means."""
+    text = (Path(__file__).resolve().parents[1] / "docs" / "FACTS.md").read_text()
+    section = text.split("## §2.")[1].split("## §3.")[0]
+    rows = [line.strip("|").split("|") for line in section.splitlines() if line.startswith("| ")]
+    header, body = [c.strip() for c in rows[0]], rows[1:]
+    layouts = [lay.lower().replace(" ", "_") for lay in header[1:]]
+    cells = {}
+    for row in body:
+        algo = row[0].strip().split(" ")[0].lower()
+        for lay, value in zip(layouts, row[1:]):
+            if value.strip() != "–":
+                cells[(algo, lay)] = float(value)
+    assert len(cells) == 46   # FM and PDM on 4 layouts, CTA on 2, six learners on 6
+    assert cells == {k: v[0] for k, v in table.PAPER_TABLE.items()}
