@@ -478,3 +478,43 @@ def test_concurrent_calls_agree():
     assert not errors
     for r in results:
         np.testing.assert_array_equal(r, expected)
+
+
+# --------------------------------------------------------------------------- the stub
+def _doc_parameters(doc: str) -> list[str]:
+    """Parameter names of pybind11's first signature line ``name(a: T, b: T = 0) -> R``."""
+    line = doc.strip().splitlines()[0]
+    inner, depth, start, names = line[line.index("(") + 1:], 0, 0, []
+    for i, ch in enumerate(inner):
+        if ch in "([{":
+            depth += 1
+        elif ch in ")]}":
+            if depth == 0:
+                names.append(inner[start:i])
+                break
+            depth -= 1
+        elif ch == "," and depth == 0:
+            names.append(inner[start:i])
+            start = i + 1
+    return [n.split(":")[0].split("=")[0].strip() for n in names if n.strip()]
+
+
+def test_the_type_stub_names_every_binding_and_its_parameters():
+    """warehouse/_core.pyi (what editors and type checkers read) lagged the module: pick_noise, replenish_p,
+    replenish_s and play's draws= were missing."""
+    import ast
+    from pathlib import Path
+
+    stub = ast.parse((Path(__file__).resolve().parents[1] / "warehouse" / "_core.pyi").read_text())
+    checked = 0
+    for node in stub.body:
+        targets = [(node.name, node, getattr(_core, node.name))] if isinstance(node, ast.FunctionDef) else []
+        if isinstance(node, ast.ClassDef):
+            cls = getattr(_core, node.name)
+            targets = [(f"{node.name}.{m.name}", m, getattr(cls, m.name)) for m in node.body
+                       if isinstance(m, ast.FunctionDef)]
+        for name, fn, bound in targets:
+            stub_names = [a.arg for a in fn.args.args + fn.args.kwonlyargs]
+            assert stub_names == _doc_parameters(bound.__doc__), name
+            checked += 1
+    assert checked >= 8

@@ -72,14 +72,16 @@ class PtgRolloutModel:
     (``warehouse.heuristics.rollout_native``, which builds the snapshot's fields from a ``PTGEnv``)."""
     def __init__(self, n_agvs: int, n_pickers: int, n_delivery: int, from_m: npt.NDArray[np.float64],
                  agv_speed: float, picker_speed: float, pick_s: float, pick_unit_s: float, depot_s: float,
-                 max_time_s: float, idle_tick_s: float, max_steps: int, cn_weight: float) -> None: ...
+                 max_time_s: float, idle_tick_s: float, max_steps: int, cn_weight: float, pick_noise: int = 0,
+                 replenish_p: float = 0.0, replenish_s: float = 0.0) -> None: ...
     def snapshot(self, fields: dict) -> PtgRolloutState:
         """The state from its named fields; a missing or mis-sized field raises ``ValueError`` naming it."""
     def play(self, state: PtgRolloutState, agv_action: list[int], picker_action: list[int],
-             future: tuple | None, horizon_s: float) -> tuple[int, float, int]:
+             future: tuple | None, horizon_s: float, draws: Any = None) -> tuple[int, float, int]:
         """Copy ``state``, replace its untaken orders with ``future`` (offsets, locations, units) unless None,
         step the joint action, play CN for ``horizon_s`` seconds (< 0: to the end); (lines, clock s, steps).
-        Releases the GIL."""
+        ``draws``: None (the snapshot's pick factors serve) or an object with ``pick_factor()`` and ``random()``,
+        asked for each draw in turn (needed with replenishment). Releases the GIL."""
     def play_many(self, state: PtgRolloutState, agv_action: list[int], picker_action: list[int],
                   futures: list[tuple | None], horizon_s: float, threads: int = 1) -> npt.NDArray[np.float64]:
         """``play`` of one joint action against each future, shared among up to ``threads`` threads (0: all);
