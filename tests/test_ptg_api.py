@@ -28,6 +28,40 @@ def test_parallel_api():
     parallel_api_test(ArrayParallelEnv(small_env(), name="ptg-test"), num_cycles=1000)
 
 
+def test_pettingzoos_seed_test_passes_with_masked_actions_as_no_ops():
+    # its test samples every action space without the masks, which PTG refuses by default
+    import functools
+
+    from pettingzoo.test import parallel_seed_test
+
+    from warehouse.envs.parallel import ArrayParallelEnv
+    parallel_seed_test(functools.partial(lambda: ArrayParallelEnv(small_env(masked_actions="noop"))), num_cycles=100)
+    with pytest.raises(ValueError, match="masked_actions must be 'raise' or 'noop'"):
+        small_env(masked_actions="ignore")
+
+
+def test_masked_actions_as_no_ops_play_the_episode_their_legal_part_plays():
+    """A whole episode of unmasked random actions under "noop" against the same actions with the masked-out
+    ones replaced by the no-op under the default "raise": the same steps, rewards and clock, bit for bit."""
+    noop, strict = small_env(masked_actions="noop"), small_env()
+    rng = np.random.default_rng(5)
+    a, b = noop.reset(seed=3), strict.reset(seed=3)
+    made_noops = 0
+    while not a.done:
+        raw = {k: rng.integers(0, noop.n_actions[k], noop.n_agents[k]) for k in noop.kinds}
+        # busy agents' masks hold the no-op only, and the env ignores their actions: zeroing them changes nothing
+        kept = {k: np.where(np.take_along_axis(a.mask[k], raw[k][:, None], 1)[:, 0] == 1, raw[k], 0) for k in raw}
+        given = {k: raw[k].copy() for k in raw}
+        a, b = noop.step(given), strict.step(kept)
+        assert all(np.array_equal(given[k], raw[k]) for k in raw)   # the caller's arrays are left as given
+        made_noops += a.info["invalid_actions"]
+        assert b.info["invalid_actions"] == 0
+        for k in noop.kinds:
+            assert np.array_equal(a.reward[k], b.reward[k]) and np.array_equal(a.obs[k], b.obs[k])
+        assert a.info["time_s"] == b.info["time_s"] and a.done == b.done
+    assert made_noops > 0 and noop.pick_rate() == strict.pick_rate()
+
+
 def test_parallel_face_state_and_masks():
     from warehouse.envs.parallel import ArrayParallelEnv
     pe = ArrayParallelEnv(small_env(), render_mode="ansi")

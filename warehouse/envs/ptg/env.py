@@ -82,11 +82,14 @@ class PTGEnv:
 
     def __init__(self, layout: CompiledLayout, *, n_orders: int | None = None,
                  order_profile: dict[str, Any] | None = None, max_steps: int | None = None,
-                 render_mode: str | None = None, **param_overrides):
+                 render_mode: str | None = None, masked_actions: str = "raise", **param_overrides):
         """``n_orders``: orders per episode; ``order_profile``: replaces the layout's;
         ``max_steps``: truncate after this many ``step`` calls (default: no cap; the
         time cap ``max_time_s`` still applies); ``render_mode``: what ``render()`` draws by
-        default (``rgb_array`` or ``ansi``), as on GTP; other keywords override ``PTGParams``
+        default (``rgb_array`` or ``ansi``), as on GTP; ``masked_actions``: ``"raise"`` refuses a
+        masked-out action of an idle agent, ``"noop"`` makes it a no-op and counts it in
+        ``info["invalid_actions"]`` (GTP's ``enforce_mask`` semantics, for learners and test suites that
+        sample actions without the mask); other keywords override ``PTGParams``
         fields (``pick_s=10``, ``agv_speed=1.5``, ...)."""
         check_ptg_layout(layout)
         self.layout = layout
@@ -102,6 +105,9 @@ class PTGEnv:
                 raise ValueError(f"max_steps must be >= 1, got {max_steps}")
         self.max_steps = max_steps
         self.render_mode = checked_render_mode(render_mode)
+        if masked_actions not in ("raise", "noop"):
+            raise ValueError(f"masked_actions must be 'raise' or 'noop', got {masked_actions!r}")
+        self.masked_actions = masked_actions
         self.sampler = OrderSampler(layout, order_profile)
         self.item_weights: np.ndarray | None = None   # the episode's pick probability per item location (reset)
         self.max_lines = self.sampler.max_lines
@@ -197,7 +203,8 @@ class PTGEnv:
             self._refuse_other_kinds(actions)
         a_agv = self._check_actions(actions, "agv")
         a_pk = self._check_actions(actions, "picker")
-        self._refuse_bad_moves(a_agv, a_pk)   # all of them before any move: a refused step changes nothing
+        # all of them before any move: a refused step changes nothing
+        a_agv, a_pk, invalid = self._refuse_bad_moves(a_agv, a_pk)
         sim.rew_agv[:] = 0.0
         sim.rew_pk[:] = 0.0
         sim.fresh = False
@@ -226,7 +233,7 @@ class PTGEnv:
                 sim.t += IDLE_TICK_S  # everyone waits and nothing is pending
         self.steps += 1
         elapsed = sim.t - t0
-        info: dict[str, Any] = {}
+        info: dict[str, Any] = {"invalid_actions": invalid}   # made no-ops (masked_actions="noop"), as on GTP
         if sim.all_done:
             self.done = True
         elif sim.t >= self.params.max_time_s or (self.max_steps is not None and self.steps >= self.max_steps):
@@ -263,12 +270,15 @@ class PTGEnv:
                                  f"got dtype {a.dtype} shape {a.shape}")
         return a
 
-    def _refuse_bad_moves(self, a_agv: np.ndarray, a_pk: np.ndarray) -> None:
-        """Out-of-range actions of any agent, and masked-out ones of idle agents (busy agents' are ignored).
-        Scalar loops over the few non-zero actions: vectorised checks cost a third of a step."""
+    def _refuse_bad_moves(self, a_agv: np.ndarray, a_pk: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+        """Out-of-range actions of any agent are refused, and masked-out ones of idle agents (busy agents' are
+        ignored) refused or, with ``masked_actions="noop"``, made no-ops in copies of the arrays: (AGV actions,
+        picker actions, how many were made no-ops). Scalar loops over the few non-zero actions: vectorised
+        checks cost a third of a step."""
         sim = self.sim
-        for kind, acts, idle, legal in (("agv", a_agv, sim.agv_state, sim.agv_mask),
-                                        ("picker", a_pk, sim.pk_state, sim.pk_row)):
+        masked: list[tuple[int, int]] = []
+        for k, (kind, acts, idle, legal) in enumerate((("agv", a_agv, sim.agv_state, sim.agv_mask),
+                                                       ("picker", a_pk, sim.pk_state, sim.pk_row))):
             n = self.n_actions[kind]
             idle_code = A_IDLE if kind == "agv" else P_IDLE
             for i in acts.nonzero()[0].tolist():
@@ -276,7 +286,15 @@ class PTGEnv:
                 if not 0 < a < n:
                     raise ValueError(f"{kind}_{i}: action {a} out of range [0, {n})")
                 if idle[i] == idle_code and not (legal[i, a] if kind == "agv" else legal[a]):
-                    raise ValueError(f"{kind}_{i}: action {a} (location {a - 1}) is masked out")
+                    if self.masked_actions == "raise":
+                        raise ValueError(f"{kind}_{i}: action {a} (location {a - 1}) is masked out")
+                    masked.append((k, i))
+        if not masked:
+            return a_agv, a_pk, 0
+        arrays = [a_agv.copy(), a_pk.copy()]   # the caller's arrays stay as given
+        for k, i in masked:
+            arrays[k][i] = 0
+        return arrays[0], arrays[1], len(masked)
 
     def clone(self, *, observing: bool = True) -> "PTGEnv":
         """An independent copy of the env mid-episode: stepping either one leaves the other as it was.
