@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -350,6 +351,41 @@ def test_a_mixed_grids_heuristic_runs_extend_in_a_heuristics_only_sweep(tmp_path
     assert run_sweep(longer, out, workers=1, echo=None).summary()["skipped"] == 1
 
 
+def test_a_rerun_after_the_layout_file_was_edited_is_refused(tmp_path):
+    # resizing a fleet by editing the layout and rerunning the sweep skipped the finished run with its old figures
+    layout = tmp_path / "mine.json"
+    data = json.loads(Path(PTG_TINY).read_text())
+    layout.write_text(json.dumps(data))
+    if "orders" in data and isinstance(data["orders"], str):   # keep a relative orders path resolvable
+        shutil.copytree(Path(PTG_TINY).parent / Path(data["orders"]).parent, tmp_path / Path(data["orders"]).parent)
+    out = tmp_path / "sw"
+    grid = Grid(algos=("fm",), layouts=(str(layout),), seeds=(0,), episodes=2)
+    assert run_sweep(grid, out, workers=1, echo=None).ok
+    data["workers"]["agv"]["count"] += 1
+    layout.write_text(json.dumps(data))
+    with pytest.raises(WarehouseError, match=rf"mine/fm/seed_0 \(the layout {re.escape(str(layout))} changed since"):
+        run_sweep(Grid(algos=("fm",), layouts=(str(layout),), seeds=(0,), episodes=2), out, workers=1, echo=None)
+
+
+def test_two_layout_files_with_one_name_are_refused_before_any_run(tmp_path):
+    for folder in ("a", "b"):
+        (tmp_path / folder).mkdir()
+        shutil.copy(GTP_TINY, tmp_path / folder / "wh.json")
+    with pytest.raises(WarehouseError, match=r"would share the run folder 'wh' \(named by the file\)"):
+        Grid(algos=("cta",), layouts=(str(tmp_path / "a/wh.json"), str(tmp_path / "b/wh.json")), seeds=(0,), episodes=1)
+    with pytest.raises(WarehouseError, match="would share the run folder 'gtp_small'"):
+        Grid(algos=("cta",), layouts=("gtp/small", "gtp_small"), seeds=(0,), episodes=1)   # one file twice
+
+
+@pytest.mark.parametrize("env_kwargs, words", [
+    ({"agv_count": 6}, r"env_kwargs on .*unknown GTP parameter\(s\): \['agv_count'\]"),   # failed every seed
+    ("{n_agvs:6}", r"env_kwargs must be a JSON object"),   # a quoting slip: was a TypeError inside each run
+])
+def test_bad_env_kwargs_fail_before_any_run(tmp_path, env_kwargs, words):
+    with pytest.raises(WarehouseError, match=words):
+        Grid(algos=("cta",), layouts=(GTP_TINY,), seeds=(0, 1), episodes=1, options={"env_kwargs": env_kwargs})
+
+
 def test_a_rerun_with_other_options_is_refused_before_anything_is_rewritten(tmp_path):
     out = tmp_path / "sw"
     first = Grid(algos=("cta",), layouts=(GTP_TINY,), seeds=(0,), episodes=2)
@@ -359,7 +395,8 @@ def test_a_rerun_with_other_options_is_refused_before_anything_is_rewritten(tmp_
     other = Grid(algos=("cta",), layouts=(GTP_TINY,), seeds=(0,), episodes=2,
                  options={"env_kwargs": {"max_steps": 20}})
     # the finished run would have been skipped and its old figures reported as the new options'
-    with pytest.raises(WarehouseError, match=r"made with other options: gtp_tiny/cta/seed_0 \(env_kwargs: None -> "):
+    with pytest.raises(WarehouseError, match=r"made with other options or another layout: gtp_tiny/cta/seed_0 "
+                                             r"\(env_kwargs: None -> "):
         run_sweep(other, out, workers=1, echo=None)
     assert spec_file.read_text() == before
     longer = Grid(algos=("cta",), layouts=(GTP_TINY,), seeds=(0,), episodes=3)   # more episodes extend it

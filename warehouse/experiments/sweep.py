@@ -48,7 +48,9 @@ from warehouse.experiments.runners import (
     algo_name,
     check_options,
     is_finished,
+    layout_key,
     learner_config,
+    make_env,
     options_read_by,
     read_json,
     resolve_runner,
@@ -89,6 +91,12 @@ class Grid:
             if folders.setdefault(algo_folder(a), a) != a:
                 raise WarehouseError(f"algos {folders[algo_folder(a)]!r} and {a!r} would share the run folder "
                                      f"{algo_folder(a)!r}; rename one")
+        layout_folders: dict[str, str] = {}
+        for lay in self.layouts:   # mywh/my3.json and other/my3.json: the second was "skipped" as the first's
+            if layout_folders.setdefault(layout_key(lay), lay) != lay:
+                raise WarehouseError(f"layouts {layout_folders[layout_key(lay)]!r} and {lay!r} would share the run "
+                                     f"folder {layout_key(lay)!r} (named by the file): give a layout once, or "
+                                     "rename one file")
         try:
             check_options(self.options, self.algos, self.runner)
         except ValueError as exc:
@@ -124,11 +132,20 @@ def _check_cells(grid: Grid) -> None:
     from warehouse.compile.cache import load_layout
     from warehouse.heuristics import make_policy
 
+    for key in ("env_kwargs", "policy_kwargs"):   # a shell-quoting slip makes them strings
+        if key in grid.options and not isinstance(grid.options[key], dict):
+            raise WarehouseError(f"{key} must be a JSON object, e.g. --set '{key}={{\"n_agvs\": 6}}', "
+                                 f"got {grid.options[key]!r}")
     for layout in grid.layouts:
         try:
             paradigm = load_layout(layout).paradigm   # compiled once into the cache, which the runs then read
         except WarehouseError as exc:
             raise WarehouseError(f"--layouts {layout}: {exc}") from None
+        if grid.options.get("env_kwargs") and any(algo_name(a) not in LEARNERS for a in grid.algos):
+            try:   # an unknown or bad parameter failed every seed of every heuristic
+                make_env(layout, **grid.options["env_kwargs"])
+            except (WarehouseError, ValueError, TypeError) as exc:
+                raise WarehouseError(f"env_kwargs on {layout}: {exc}") from None
         for algo in grid.algos:
             spec = RunSpec(algo=algo, layout=layout, seed=grid.seeds[0], episodes=grid.episodes,
                            options=dict(grid.options), runner=grid.runner)
@@ -458,14 +475,24 @@ RESULT_FREE_OPTIONS = (frozenset(RESUMABLE_CHANGES) - {"episodes", "final_window
 
 
 def _refuse_changed_options(jobs: list[Job]) -> None:
-    """A finished run folder made with other options (``--set``, ``--runner``) is not this grid's run: it would be
-    skipped and its old numbers reported as the new options'. Say so before anything is rewritten. (An unfinished
+    """A finished run folder made with other options (``--set``, ``--runner``) or on a layout file edited since is
+    not this grid's run: it would be skipped and its old numbers reported as the new options' or layout's. Say so before anything is rewritten. (An unfinished
     one is refused by its runner, which compares the configs when it resumes.)"""
     changed = []
+    hashes: dict[str, str] = {}
     for spec, folder in jobs:
         old = read_json(folder / "spec.json")
         if old is None or not (folder / "final.json").exists():
             continue
+        config = read_json(folder / "config.json") or {}
+        made_on = config.get("source_hash") or config.get("layout_source_hash")   # heuristic / learner runs
+        if made_on:   # the layout file edited since (a fleet resized): its old figures would pass for the new
+            if spec.layout not in hashes:
+                from warehouse.compile.cache import load_layout
+                hashes[spec.layout] = load_layout(spec.layout).source_hash
+            if hashes[spec.layout] != made_on:
+                changed.append(f"{spec.key} (the layout {spec.layout} changed since the run was made)")
+                continue
         # as its runner reads them: folders from before options_read_by hold a mixed grid's learner options too
         before = {**options_read_by(spec.algo, old.get("options", {}), old.get("runner")), "(runner)": old.get("runner")}
         now = {**spec.options, "(runner)": spec.runner}
@@ -474,9 +501,10 @@ def _refuse_changed_options(jobs: list[Job]) -> None:
         if differ:
             changed.append(f"{spec.key} ({', '.join(differ)})")
     if changed:
-        raise WarehouseError(f"{len(changed)} run folder(s) were made with other options: {'; '.join(changed[:3])}"
-                             f"{' ...' if len(changed) > 3 else ''}. Rerun with the options they were made with, "
-                             "or give another --out")
+        raise WarehouseError(f"{len(changed)} run folder(s) were made with other options or another layout: "
+                             f"{'; '.join(changed[:3])}{' ...' if len(changed) > 3 else ''}. Rerun with what they "
+                             "were made with, or give another --out (a changed layout file under a new name "
+                             "makes its own runs)")
 
 
 def _update_manifest(out: Path, grid: Grid, invocation: dict) -> dict:
