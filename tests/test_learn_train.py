@@ -479,6 +479,20 @@ def test_resume_takes_the_same_layout_under_another_name(tmp_path, monkeypatch):
         train(TrainConfig(**{**cfg.to_dict(), "layout": "ptg/small", "episodes": 6}), tmp_path / "run")
 
 
+def test_resume_refuses_a_layout_file_edited_since_the_run_started(tmp_path):
+    # a changed speed keeps every network size, so the run went on training on another warehouse
+    layout = tmp_path / "wh.json"
+    data = json.loads(GTP_TINY.read_text())
+    layout.write_text(json.dumps(data))
+    cfg = TrainConfig(layout=str(layout), algo="iac", episodes=2, envs=2, progress=False, tensorboard=False)
+    train(cfg, tmp_path / "run")
+    layout.write_text(json.dumps({**data, "name": "wh-edited"}))   # any edit changes the layout's source hash
+    with pytest.raises(WarehouseError, match="the layout .*wh.json changed since this run started"):
+        train(TrainConfig(**{**cfg.to_dict(), "episodes": 4}), tmp_path / "run")
+    layout.write_text(json.dumps(data))   # as it was: resumes
+    assert train(TrainConfig(**{**cfg.to_dict(), "episodes": 4}), tmp_path / "run")["episodes"] == 4
+
+
 def test_cli_resume_with_nothing_to_resume_says_it_starts_a_new_run(tmp_path, capsys):
     out = tmp_path / "typo"
     code, _, err = _cli(capsys, "train", str(GTP_TINY), "--algo", "iac", "--episodes", "2", "--envs", "2",

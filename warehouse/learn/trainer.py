@@ -561,6 +561,17 @@ class Trainer:
         if not self._same_env(ckpt):
             raise WarehouseError(f"{self.ckpt_path}: the checkpoint was trained on a different env "
                                  "(agents, observation or action sizes differ)")
+        # A layout edited since (a speed, a pick time) keeps every size, and the run would go on training on
+        # another warehouse than its first episodes; config.json holds the layout's hash from the start.
+        try:
+            started_on = json.loads((self.out / "config.json").read_text()).get("layout_source_hash")
+        except (OSError, ValueError, AttributeError):   # no config.json (a run from before it), or not one
+            started_on = None
+        now = getattr(getattr(self.pool.first_env, "layout", None), "source_hash", None)
+        if started_on and now and started_on != now:
+            raise WarehouseError(f"{self.out}: the layout {self.cfg.layout} changed since this run started (its "
+                                 "source hash differs from config.json's): resume on the layout as it was, or start "
+                                 "a new run in another --out")
         self.model.load_state_dict(ckpt["model"])
         self.opt.load_state_dict(ckpt["optimizer"])
         torch.set_rng_state(ckpt["rng"]["torch"])
