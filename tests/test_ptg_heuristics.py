@@ -53,6 +53,23 @@ def test_aisle_routing_variants_finish(routing):
         assert run_episode(env, pol, seed=1)["orders"] == 10
 
 
+def test_pdm_with_more_pickers_than_zones_puts_every_picker_to_work():
+    # PTG Small has 4 zones: 4 pickers more were left idle, and 8 pickers picked exactly what 4 did
+    rates = {}
+    for pickers in (4, 8):
+        env, pdm = PTGEnv(load_layout("layouts/ptg/small.json"), n_pickers=pickers, n_orders=30), PickDontMove()
+        b = env.reset(seed=0)
+        pdm.reset(env, 0)
+        sent = np.zeros(pickers, dtype=int)   # targets each picker was given
+        while not b.done:
+            a = pdm.act(b.obs, b.mask)
+            sent += a["picker"] > 0
+            b = env.step(a)
+        rates[pickers] = env.pick_rate()
+        assert (sent > 0).all(), sent
+    assert rates[8] > rates[4] * 1.05
+
+
 def test_heuristics_are_deterministic():
     env = PTGEnv(load_layout("layouts/ptg/small.json"), n_orders=20)
     for pol in (FollowMe(), PickDontMove(), NearestLocation(), CoordinatedNearest()):

@@ -1,7 +1,9 @@
 """Pick, Don't Move (PDM): pickers own zones, AGVs roam (paper, Heuristic Solutions).
 
 * Zones (the layout's partitions) are split into ``n_pickers`` contiguous groups;
-  picker ``p`` owns group ``p``.
+  picker ``p`` owns group ``p``. With more pickers than zones the pickers are split
+  over the zones instead, and a zone's pickers share it (one picker per zone left
+  the others idle: 5 pickers on 3 zones picked what 3 did).
 * An AGV visits its order's item locations in route order (TSP from where it is
   when the order starts, ending at the nearest delivery location; ``routing``
   picks an aisle routing instead), then goes to the nearest delivery location.
@@ -70,10 +72,14 @@ class PickDontMove:
         self.env = env
         lay = env.layout
         P = env.n_agents["picker"]
-        owner = np.full(lay.n_zones + 1, -1, dtype=np.int64)
-        for p, zr in enumerate(split_groups(lay.n_zones, P)):
-            owner[list(zr)] = p
-        self.owner_of_loc = owner[lay.location_zone]
+        owns = np.zeros((P, lay.n_zones + 1), dtype=bool)   # the last column: delivery locations, no one's
+        if P <= lay.n_zones:
+            for p, zones in enumerate(split_groups(lay.n_zones, P)):
+                owns[p, list(zones)] = True
+        else:
+            for z, pickers in enumerate(split_groups(P, lay.n_zones)):
+                owns[list(pickers), z] = True
+        self.owns_loc = owns[:, lay.location_zone]   # [picker, location]
         self.router = _AgvRouter(env, self.routing)
         self._di = lay.location_dist_index
         self._dist = lay.dist_m
@@ -96,7 +102,7 @@ class PickDontMove:
             for p in free:
                 p = int(p)
                 for cand in (heads_waiting, coming):
-                    mine = cand[self.owner_of_loc[cand] == p] if cand.size else cand
+                    mine = cand[self.owns_loc[p, cand]] if cand.size else cand
                     mine = [l for l in mine.tolist() if l not in taken]
                     if mine:
                         d = self._dist[self._di[int(sim.pk_loc[p])], self._di[mine]]

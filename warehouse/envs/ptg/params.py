@@ -80,7 +80,8 @@ def params_from_layout(layout: CompiledLayout, **overrides) -> PTGParams:
     }
     unknown = set(overrides) - set(values)
     if unknown:
-        raise TypeError(f"unknown PTG parameter(s): {sorted(unknown)}")
+        raise TypeError(f"unknown PTG parameter(s): {sorted(unknown)}; known: {sorted(values)}, and the env's own "
+                        "n_orders, order_profile, max_steps, render_mode, masked_actions")
     for key, value in overrides.items():   # an override arrives as the caller typed it: take it as the layout's type
         if value is not None:
             values[key] = as_declared(key, type(values[key]), value)
