@@ -26,6 +26,25 @@ def test_validate_ok(capsys):
     assert out.count(": ok") == len(files)
 
 
+@pytest.mark.parametrize("change, words", [
+    ({"popularity": {"model": "abc", "assignment": "random", "classes": [
+        {"name": "A", "share_of_items": 0.2, "share_of_picks": 0.8},
+        {"name": "B", "share_of_items": 0.5, "share_of_picks": 0.2}]}},
+     "/popularity/classes: ABC classes' share_of_items sum to 0.7, not 1"),
+    ({"lines_per_order": {"distribution": "shifted_poisson", "mean": 0.5, "shift": 1}},
+     "/lines_per_order/mean: mean 0.5 is below the smallest count (shift 1)"),
+    ({"source": {"colour": "a note for no field"}}, "/source/colour: source note for 'colour', which is not a field"),
+])
+def test_validate_checks_an_order_profile_file_on_its_own(tmp_path, capsys, change, words):
+    # it checked the schema only: these surfaced when a layout first used the file
+    doc = {**json.loads((REPO / "layouts/orders/ptg-paper-5-lines.json").read_text()), **change}
+    doc["$schema"] = str(REPO / "schemas/orders.schema.json")
+    path = tmp_path / "orders.json"
+    path.write_text(json.dumps(doc))
+    assert main(["validate", str(path)]) == 1
+    assert f"{path}::{words}" in capsys.readouterr().err
+
+
 def test_validate_bad_prints_best_match_only(capsys):
     bad = INVALID / "zero_workers.json"
     assert main(["validate", str(VALID / "gtp_tiny.json"), str(bad)]) == 1

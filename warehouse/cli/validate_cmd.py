@@ -14,7 +14,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "validate", help="check layout files (schema + semantic checks) without writing anything",
         description="Validate layout files: JSON syntax, the layout schema, and the semantic checks (overlaps, "
                     "reachability, partitions, counts). An order-profile file (its $schema names "
-                    "orders.schema.json) is checked against the order schema. Problems print as "
+                    "orders.schema.json) is checked against the order schema and by the checks that need no layout "
+                    "(ABC shares, distribution bounds, source notes). Problems print as "
                     "FILE::/json/pointer: message, best match first (--verbose for all). Exit 1 if any file is bad.",
     )
     p.add_argument("files", nargs="+", metavar="FILE",
@@ -32,16 +33,15 @@ def check_file(path: str) -> list[Problem]:
 
     from warehouse.compile import compile_spec, load_compiled
     from warehouse.compile.cache import is_npz
-    from warehouse.spec import load_spec, schema_problems
+    from warehouse.spec import load_spec, order_profile_problems
     from warehouse.spec.jsonio import read_json
-    from warehouse.spec.schemas import ORDERS_SCHEMA
     try:
         if Path(path).is_file() and is_npz(Path(path)):
             load_compiled(path)
             return []
         doc = read_json(path)
         if isinstance(doc, dict) and "orders.schema" in str(doc.get("$schema", "")):
-            return schema_problems(doc, ORDERS_SCHEMA, path)
+            return order_profile_problems(path)   # schema and the checks that need no layout (it had the schema only)
         compile_spec(load_spec(path))
     except WarehouseError as err:
         return err.problems

@@ -11,7 +11,7 @@ from typing import Any
 from jsonschema.exceptions import best_match, relevance
 
 from warehouse.errors import Problem, WarehouseError
-from warehouse.spec import build
+from warehouse.spec import build, semantic
 from warehouse.spec.jsonio import pointer, read_json
 from warehouse.spec.schemas import LAYOUT_SCHEMA, ORDERS_SCHEMA, load_schema, validator
 from warehouse.spec.semantic import Where, check, place_sections
@@ -111,6 +111,21 @@ def spec_from_dict(doc: Any, *, label: str | None = None, path: str | Path | Non
     if problems:
         raise WarehouseError(problems)
     return dataclasses.replace(spec, source_hash=build.canonical_hash(spec.resolved()))
+
+
+def order_profile_problems(path: str | Path) -> list[Problem]:
+    """The problems of an order-profile file on its own: its schema, then what is wrong with it whatever layout
+    uses it (ABC shares that do not sum to 1, a mean below a distribution's smallest count, ...). The checks
+    against a layout's sizes come when a layout names the file."""
+    label = str(path)
+    raw = read_json(path)
+    problems = schema_problems(raw, ORDERS_SCHEMA, label)
+    if problems:
+        return problems
+    where = Where(layout=label, orders=label, orders_prefix="")
+    profile = build.order_profile(raw, default_name=Path(path).stem)
+    return semantic.profile_problems(profile, where) + semantic.source_note_problems(raw, "", where,
+                                                                                      file_is_orders=True)
 
 
 def load_spec(path: str | Path) -> LayoutSpec:

@@ -268,20 +268,27 @@ def _distribution(d: T.CountDistribution, ptr: str, where: Where) -> list[Proble
     return out
 
 
-def _orders(spec: T.LayoutSpec, where: Where) -> list[Problem]:
-    o, out = spec.orders, []
-    out += _distribution(o.lines_per_order, "/lines_per_order", where)
+def profile_problems(o: T.OrderProfile, where: Where) -> list[Problem]:
+    """The problems an order profile has whatever layout uses it (``warehouse validate`` checks an order-profile
+    file alone with these; a layout adds the checks against its own sizes)."""
+    out = _distribution(o.lines_per_order, "/lines_per_order", where)
     out += _distribution(o.units_per_line, "/units_per_line", where)
-    n_items = spec.n_items
-    if o.lines_per_order.distribution == "fixed" and o.lines_per_order.value > n_items:
-        out.append(where.at_orders("/lines_per_order/value", f"{o.lines_per_order.value} lines per order but only "
-                                                             f"{n_items} item locations", "lines-exceed-items"))
     if o.popularity.model == "abc":
         for key in ("share_of_items", "share_of_picks"):
             total = sum(getattr(c, key) for c in o.popularity.classes)
             if not math.isclose(total, 1.0, abs_tol=1e-6):
                 out.append(where.at_orders("/popularity/classes", f"ABC classes' {key} sum to {total:g}, not 1",
                                            "abc-shares"))
+    return out
+
+
+def _orders(spec: T.LayoutSpec, where: Where) -> list[Problem]:
+    o = spec.orders
+    out = profile_problems(o, where)
+    n_items = spec.n_items
+    if o.lines_per_order.distribution == "fixed" and o.lines_per_order.value > n_items:
+        out.append(where.at_orders("/lines_per_order/value", f"{o.lines_per_order.value} lines per order but only "
+                                                             f"{n_items} item locations", "lines-exceed-items"))
     r = o.release
     if r.mode == "queue" and r.size > n_items:
         out.append(where.at_orders("/release/size", f"queue of {r.size} concurrent requests is larger than the "
@@ -294,7 +301,7 @@ def _orders(spec: T.LayoutSpec, where: Where) -> list[Problem]:
     return out
 
 
-def _source_notes(node: Any, ptr: str, where: Where, file_is_orders: bool = False) -> list[Problem]:
+def source_note_problems(node: Any, ptr: str, where: Where, file_is_orders: bool = False) -> list[Problem]:
     out = []
     if isinstance(node, dict):
         notes = node.get("source")
@@ -306,10 +313,10 @@ def _source_notes(node: Any, ptr: str, where: Where, file_is_orders: bool = Fals
                                        "source-unknown-field"))
         for k, v in node.items():
             if k != "source":
-                out += _source_notes(v, f"{ptr}/{k}", where, file_is_orders)
+                out += source_note_problems(v, f"{ptr}/{k}", where, file_is_orders)
     elif isinstance(node, list):
         for i, v in enumerate(node):
-            out += _source_notes(v, f"{ptr}/{i}", where, file_is_orders)
+            out += source_note_problems(v, f"{ptr}/{i}", where, file_is_orders)
     return out
 
 
@@ -326,7 +333,7 @@ def check(spec: T.LayoutSpec, raw: dict, raw_orders: dict | None, where: Where) 
     out += _workers(spec, where)
     out += _partitions(spec, where)
     out += _orders(spec, where)
-    out += _source_notes(raw, "", where)
+    out += source_note_problems(raw, "", where)
     if raw_orders is not None:
-        out += _source_notes(raw_orders, "", where, file_is_orders=True)
+        out += source_note_problems(raw_orders, "", where, file_is_orders=True)
     return out
