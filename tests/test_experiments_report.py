@@ -279,3 +279,18 @@ def test_the_papers_table_in_the_code_is_the_one_docs_facts_cites():
                 cells[(algo, lay)] = float(value)
     assert len(cells) == 46   # FM and PDM on 4 layouts, CTA on 2, six learners on 6
     assert cells == {k: v[0] for k, v in table.PAPER_TABLE.items()}
+
+
+def test_a_heuristic_on_an_env_changed_by_env_kwargs_is_its_own_row_and_not_set_beside_the_paper(tmp_path):
+    # a 3-AGV PTG Small was reported as "FM, PTG Small" and compared with the paper's FM there
+    from warehouse.experiments.sweep import Grid, run_sweep
+
+    for options in ({}, {"env_kwargs": {"n_agvs": 3, "n_orders": 6}}):
+        grid = Grid(algos=("fm",), layouts=("ptg/small",), seeds=(0, 1), episodes=1, options=options)
+        assert run_sweep(grid, tmp_path / ("env" if options else "plain"), workers=1, echo=None).ok
+    rep = report.write_report([tmp_path / "plain", tmp_path / "env"], tmp_path / "out", reps=200, curves=False)
+    assert set(rep.table.cells) == {("fm", "ptg_small"), ("fm+env(n_agvs=3,n_orders=6)", "ptg_small")}
+    md = (tmp_path / "out" / "report.md").read_text()
+    against = md.split("## Against the paper")[1].split("##")[0]
+    assert "| FM | PTG Small |" in against and "env(" not in against
+    assert "FM +env(n_agvs=3,n_orders=6)" in md

@@ -227,7 +227,7 @@ def render_markdown(rep: Report, roots: Sequence[str | Path], figures: dict[str,
     lines += ["## Pick rate (order-lines per hour)", "",
               (f"Mean over seeds of each run's final pick rate ± half-width of the {t.ci:.0%} percentile bootstrap "
                f"CI over seeds ({t.reps} resamples, seed {t.seed}). Norm. columns: scores divided by the layout's "
-               "best heuristic mean, aggregated over layouts with seeds resampled within each layout "
+               "best mean of the paper's heuristics (FM, PDM, CTA; not NL, CN or the planner), aggregated over layouts with seeds resampled within each layout "
                "(stratified bootstrap; mean of per-layout means, and IQM of all runs); (k/n) = over k of n layouts."),
               "", table_mod.to_markdown(t)]
     if t.partial:
@@ -268,7 +268,7 @@ def render_markdown(rep: Report, roots: Sequence[str | Path], figures: dict[str,
             lines.append("")
         headline = [g for g in rep.gains if g.algo == "hseac" and g.baseline == t.baselines.get(g.layout)]
         if headline:
-            lines += ["Headline (HSEAC vs the best heuristic per layout): " + "; ".join(
+            lines += ["Headline (HSEAC vs the best of the paper's heuristics per layout): " + "; ".join(
                 f"{layout_label(g.layout)} vs {algo_label(g.baseline)} {g.percent.point:+.1f}%" for g in headline), ""]
     compare = [(a, lay) for (a, lay) in t.cells if (a, lay) in table_mod.PAPER_TABLE]
     if compare:

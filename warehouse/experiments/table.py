@@ -77,6 +77,10 @@ def _policy_label(spec: str) -> str:
     return ALGO_LABEL.get(name, name.upper()) + (f"({options})" if options else "")
 
 
+def _env_suffix(env_kwargs: dict) -> str:
+    return "env(" + ",".join(f"{k}={env_kwargs[k]}" for k in sorted(env_kwargs)) + ")"
+
+
 def _expert_suffix(spec: str) -> str:
     """``coordinated`` -> ``fromCN``; ``rollout:candidates=2`` -> ``fromRollout(candidates=2)``."""
     return "from" + _policy_label(spec)
@@ -101,6 +105,10 @@ VARIANT_FLAGS: tuple[tuple[str, Callable[[Any], bool], str | Callable[[Any], str
     # the lookahead gates start at +prior; its value names the row: runs of one planner at priors 80 and 2,000 differ
     ("lookahead_prior", lambda v: bool(v), lambda v: f"lprior{v:g}", "all"),
     ("lookahead_base_z", lambda v: bool(v), lambda v: f"lbase{v:g}", "all"),   # CN's move scores a bar of v SEs
+    # a heuristic run on an env changed by the sweep's env_kwargs (another fleet, other speeds) is another
+    # warehouse than its layout's: its own row, never set beside the paper's figure for the layout
+    ("options", lambda v: isinstance(v, dict) and bool(v.get("env_kwargs")), lambda v: _env_suffix(v["env_kwargs"]),
+     "all"),
 )
 
 
@@ -286,7 +294,8 @@ def to_terminal(table: Table, *, digits: int = 1, aggregates: bool = True) -> st
         out.append("* = includes unfinished runs, scored on their progress so far")
     if table.aggregates:
         refs = ", ".join(f"{layout_label(lay)}: {algo_label(a)}" for lay, a in table.baselines.items())
-        out.append(f"norm. = pick rate / best heuristic's mean on that layout ({refs}); stratified over layouts")
+        out.append(f"norm. = pick rate / the best of the paper's heuristics (FM, PDM, CTA) on that layout ({refs}); "
+                   "stratified over layouts")
     return "\n".join(out) + "\n"
 
 
