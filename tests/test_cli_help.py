@@ -82,3 +82,51 @@ def test_a_missing_optional_package_is_named_with_how_to_install_it(package, wor
     monkeypatch.setattr(report_cmd, "run", lambda args: __import__("no_such_module_anywhere"))
     with pytest.raises(ModuleNotFoundError):
         main(["report", "anywhere"])
+
+
+class _Stream:
+    """A stderr that is, or is not, a terminal."""
+
+    def __init__(self, tty: bool):
+        self.tty, self.parts = tty, []
+
+    def isatty(self) -> bool:
+        return self.tty
+
+    def write(self, text: str) -> int:
+        self.parts.append(text)
+        return len(text)
+
+    def flush(self) -> None:
+        pass
+
+
+@pytest.mark.parametrize("tty", [True, False])
+def test_progress_rewrites_one_line_on_a_terminal_and_writes_lines_into_a_log(tty, monkeypatch):
+    # into a file the carriage returns made every update one long line ("[1/2] pick rate 893.2[2/2] ...")
+    from pathlib import Path
+    gtp_tiny = Path(__file__).parent / "data" / "layouts" / "valid" / "gtp_tiny.json"
+    stream = _Stream(tty)
+    monkeypatch.setattr("sys.stderr", stream)
+    assert main(["run", str(gtp_tiny), "--policy", "cta", "--episodes", "3"]) == 0
+    text = "".join(stream.parts)
+    if tty:
+        assert text.count("\r") == 3 and text.count("\n") == 1
+    else:
+        assert "\r" not in text and [ln.split(" pick rate")[0] for ln in text.splitlines()] == ["[1/3]", "[2/3]", "[3/3]"]
+
+
+@pytest.mark.parametrize("tty", [True, False])
+def test_the_training_bar_does_the_same(tty, monkeypatch):
+    from warehouse.learn.trainer import ProgressBar   # torch is a test dependency
+    stream = _Stream(tty)
+    monkeypatch.setattr("sys.stderr", stream)
+    bar = ProgressBar(3, min_interval_s=0.0)
+    for done in (1, 2, 3):
+        bar.update(done, 50.0, 1000.0)
+    bar.close()
+    text = "".join(stream.parts)
+    if tty:
+        assert text.count("\r") == 3 and text.endswith("\n")
+    else:   # a line at most every LOG_INTERVAL_S, and the last one
+        assert "\r" not in text and text.count("\n") == 2 and "3/3 ep" in text.splitlines()[-1]

@@ -91,9 +91,12 @@ def run(args: argparse.Namespace) -> int:
     except (ValueError, TypeError) as exc:
         raise WarehouseError(str(exc)) from None
 
+    terminal = sys.stderr.isatty()   # into a log file, a line per episode: carriage returns made it one line
+
     def progress(done: int, total: int, stats: dict) -> None:
         if not args.quiet:
-            print(f"\r[{done}/{total}] pick rate {stats['pick_rate']:.1f}", end="" if done < total else "\n",
+            text = f"[{done}/{total}] pick rate {stats['pick_rate']:.1f}"
+            print(f"\r{text}" if terminal else text, end="" if terminal and done < total else "\n",
                   file=sys.stderr, flush=True)
 
     result = evaluate(env, policy, episodes=args.episodes, seed=args.seed, progress=progress)

@@ -704,10 +704,17 @@ def _csv_stats(stats: dict[str, float], kinds: tuple[str, ...]) -> dict[str, Any
 
 
 class ProgressBar:
-    """Episodes, pick rate, steps/s and ETA on one stderr line (no dependency)."""
+    """Episodes, pick rate, steps/s and ETA on one stderr line (no dependency). Into a file or pipe (a log of a
+    run under nohup) it writes a line at a time, every ``LOG_INTERVAL_S`` at most: carriage returns made the
+    whole log one line."""
+
+    LOG_INTERVAL_S = 30.0
 
     def __init__(self, total: int, enabled: bool = True, min_interval_s: float = 0.5):
         self.total, self.enabled, self.min_interval = total, enabled and sys.stderr is not None, min_interval_s
+        self.terminal = self.enabled and sys.stderr.isatty()
+        if self.enabled and not self.terminal:
+            self.min_interval = max(min_interval_s, self.LOG_INTERVAL_S)
         self.t0 = time.perf_counter()
         self.start_done: int | None = None
         self.last = 0.0
@@ -726,11 +733,12 @@ class ProgressBar:
         width = 24
         fill = int(width * done / max(self.total, 1))
         eta_s = time.strftime("%H:%M:%S", time.gmtime(eta)) if math.isfinite(eta) else "--:--:--"
-        sys.stderr.write(f"\r[{'#' * fill}{'.' * (width - fill)}] {done}/{self.total} ep | "
-                         f"pick rate {pick_rate:7.1f} | {sps:7.0f} steps/s | ETA {eta_s} ")
+        line = (f"[{'#' * fill}{'.' * (width - fill)}] {done}/{self.total} ep | "
+                f"pick rate {pick_rate:7.1f} | {sps:7.0f} steps/s | ETA {eta_s} ")
+        sys.stderr.write(f"\r{line}" if self.terminal else f"{line.rstrip()}\n")
         sys.stderr.flush()
 
     def close(self) -> None:
-        if self.enabled and self.start_done is not None:
+        if self.terminal and self.start_done is not None:
             sys.stderr.write("\n")
             sys.stderr.flush()

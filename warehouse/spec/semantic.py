@@ -153,7 +153,8 @@ def _ptg_geometry(geom: T.PtgGeometry, where: Where) -> list[Problem]:
             continue
         if d.aisle >= s.aisles:
             out.append(where.at(f"{base}/aisle", f"aisle {d.aisle} does not exist in section {s.name!r} "
-                                                 f"(it has {s.aisles} aisles)", "depot-aisle-range"))
+                                                 f"(it has {s.aisles} aisles, numbered 0 to {s.aisles - 1})",
+                                "depot-aisle-range"))
             continue
         if s.cross_aisle_span(d.side) is None:
             out.append(where.at(f"{base}/side", f"depot is not on a walkable cell: section {s.name!r} has no "
