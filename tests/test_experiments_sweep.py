@@ -345,10 +345,15 @@ def test_a_mixed_grids_heuristic_runs_extend_in_a_heuristics_only_sweep(tmp_path
     longer = Grid(algos=("cta",), layouts=(GTP_TINY,), seeds=(0,), episodes=3)
     res = run_sweep(longer, out, workers=1, echo=None)
     assert res.ok and res.summary()["done"] == 1
-    # a folder from before, whose heuristic spec holds the learner's option too, is still this grid's
-    spec_file = out / "gtp_tiny/cta/seed_0/spec.json"
-    spec_file.write_text(json.dumps({**json.loads(spec_file.read_text()), "options": {"envs": 2}}))
+    # a folder from before, whose heuristic spec and config hold the learner's option too, is still this grid's:
+    # skipped when finished, and extended (through the runner's own config check) when asked for more
+    for name in ("spec.json", "config.json"):
+        path = out / "gtp_tiny/cta/seed_0" / name
+        path.write_text(json.dumps({**json.loads(path.read_text()), "options": {"envs": 2}}))
     assert run_sweep(longer, out, workers=1, echo=None).summary()["skipped"] == 1
+    longest = Grid(algos=("cta",), layouts=(GTP_TINY,), seeds=(0,), episodes=4)
+    res = run_sweep(longest, out, workers=1, echo=None)
+    assert res.ok and res.summary()["done"] == 1, res.summary_text()
 
 
 def test_a_rerun_after_the_layout_file_was_edited_is_refused(tmp_path):

@@ -318,7 +318,9 @@ def heuristic_runner(spec: RunSpec, run_dir: Path) -> dict:
         "episode_seeds": "numpy SeedSequence([seed, episode]).generate_state(1, uint32)[0], episode 0-based",
         "options": spec.options,
     }
-    _check_same_run(run_dir, config, ignore=("episodes",))
+    # a folder from before options_read_by also recorded a mixed grid's learner options: not this run's
+    _check_same_run(run_dir, config, ignore=("episodes",),
+                    normalise=lambda old: {**old, "options": options_read_by(spec.algo, old.get("options") or {}, None)})
     write_json_atomic(run_dir / "config.json", config)
     with ProgressLog(run_dir / "progress.csv", PROGRESS_FIELDS, max_rows=spec.episodes) as log:
         rates = [float(r["pick_rate"]) for r in log.rows]
@@ -345,11 +347,14 @@ def heuristic_runner(spec: RunSpec, run_dir: Path) -> dict:
     return final
 
 
-def _check_same_run(run_dir: Path, config: dict, ignore: tuple[str, ...]) -> None:
-    """Refuse to resume a folder whose partial results came from a different config."""
+def _check_same_run(run_dir: Path, config: dict, ignore: tuple[str, ...],
+                    normalise: Callable[[dict], dict] = lambda old: old) -> None:
+    """Refuse to resume a folder whose partial results came from a different config (``normalise`` brings an
+    older folder's config.json to today's form first)."""
     old = read_json(run_dir / "config.json")
     if not old or not (run_dir / "progress.csv").exists():
         return
+    old = normalise(old)
     changed = sorted(k for k in set(old) | set(config) if k not in ignore and old.get(k) != config.get(k))
     if changed:
         raise ValueError(f"{run_dir} holds results of a different config ({', '.join(changed)} changed); "
