@@ -487,7 +487,7 @@ def test_resume_refuses_a_layout_file_edited_since_the_run_started(tmp_path):
     cfg = TrainConfig(layout=str(layout), algo="iac", episodes=2, envs=2, progress=False, tensorboard=False)
     train(cfg, tmp_path / "run")
     layout.write_text(json.dumps({**data, "name": "wh-edited"}))   # any edit changes the layout's source hash
-    with pytest.raises(WarehouseError, match="the layout .*wh.json changed since this run started"):
+    with pytest.raises(WarehouseError, match="the layout .*wh.json changed since the run was made"):
         train(TrainConfig(**{**cfg.to_dict(), "episodes": 4}), tmp_path / "run")
     layout.write_text(json.dumps(data))   # as it was: resumes
     assert train(TrainConfig(**{**cfg.to_dict(), "episodes": 4}), tmp_path / "run")["episodes"] == 4

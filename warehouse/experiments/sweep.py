@@ -56,6 +56,7 @@ from warehouse.experiments.runners import (
     resolve_runner,
     write_json_atomic,
 )
+from warehouse.layout_record import layout_changed, recorded_layout_hash
 
 MANIFEST = "sweep.json"
 STATUSES = ("done", "skipped", "failed", "interrupted")
@@ -484,14 +485,13 @@ def _refuse_changed_options(jobs: list[Job]) -> None:
         old = read_json(folder / "spec.json")
         if old is None or not (folder / "final.json").exists():
             continue
-        config = read_json(folder / "config.json") or {}
-        made_on = config.get("source_hash") or config.get("layout_source_hash")   # heuristic / learner runs
+        made_on = recorded_layout_hash(read_json(folder / "config.json"))
         if made_on:   # the layout file edited since (a fleet resized): its old figures would pass for the new
             if spec.layout not in hashes:
                 from warehouse.compile.cache import load_layout
                 hashes[spec.layout] = load_layout(spec.layout).source_hash
             if hashes[spec.layout] != made_on:
-                changed.append(f"{spec.key} (the layout {spec.layout} changed since the run was made)")
+                changed.append(f"{spec.key} ({layout_changed(spec.layout)})")
                 continue
         # as its runner reads them: folders from before options_read_by hold a mixed grid's learner options too
         before = {**options_read_by(spec.algo, old.get("options", {}), old.get("runner")), "(runner)": old.get("runner")}

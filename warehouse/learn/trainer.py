@@ -47,6 +47,7 @@ import torch
 from warehouse import folder_lock
 from warehouse.atomic import atomic_write_json, atomic_write_text
 from warehouse.errors import WarehouseError
+from warehouse.layout_record import layout_changed, recorded_layout_hash
 from warehouse.learn.buffers import KindBuffer
 from warehouse.learn.checkpoint import load_checkpoint, save_checkpoint
 from warehouse.learn.config import RESUMABLE_CHANGES, TrainConfig
@@ -564,14 +565,13 @@ class Trainer:
         # A layout edited since (a speed, a pick time) keeps every size, and the run would go on training on
         # another warehouse than its first episodes; config.json holds the layout's hash from the start.
         try:
-            started_on = json.loads((self.out / "config.json").read_text()).get("layout_source_hash")
-        except (OSError, ValueError, AttributeError):   # no config.json (a run from before it), or not one
+            started_on = recorded_layout_hash(json.loads((self.out / "config.json").read_text()))
+        except (OSError, ValueError):   # no config.json (a run from before it), or not JSON
             started_on = None
         now = getattr(getattr(self.pool.first_env, "layout", None), "source_hash", None)
         if started_on and now and started_on != now:
-            raise WarehouseError(f"{self.out}: the layout {self.cfg.layout} changed since this run started (its "
-                                 "source hash differs from config.json's): resume on the layout as it was, or start "
-                                 "a new run in another --out")
+            raise WarehouseError(f"{self.out}: {layout_changed(self.cfg.layout)}: resume on the layout as it was, "
+                                 "or start a new run in another --out")
         self.model.load_state_dict(ckpt["model"])
         self.opt.load_state_dict(ckpt["optimizer"])
         torch.set_rng_state(ckpt["rng"]["torch"])
