@@ -294,3 +294,14 @@ def test_a_heuristic_on_an_env_changed_by_env_kwargs_is_its_own_row_and_not_set_
     against = md.split("## Against the paper")[1].split("##")[0]
     assert "| FM | PTG Small |" in against and "env(" not in against
     assert "FM +env(n_agvs=3,n_orders=6)" in md
+
+
+def test_variant_labels_split_outside_parentheses_and_latex_escapes_them():
+    assert table.algo_label("fm+env(n_agvs=3,x=1e+20)+dist") == "FM +env(n_agvs=3,x=1e+20) +dist"
+    assert table.variant_of("fm", {"options": {"policy_kwargs": {"routing": "sshape"}}}) == "fm+policy(routing=sshape)"
+    assert table.variant_of("fm", {"options": {"env_kwargs": {"order_profile": {"a": [1, 2]}}}}) == \
+        'fm+env(order_profile={"a":[1,2]})'
+    from warehouse.experiments.bootstrap import Interval
+    cell = {("rollout:horizon_s=300", "ptg_small"): Interval(point=1.0, lo=0.5, hi=1.5, n=2, ci=0.95)}
+    tex = table.to_latex(table.Table(["rollout:horizon_s=300"], ["ptg_small"], cell, {}, {}))
+    assert r"Rollout(horizon\_s=300)" in tex and "horizon_s" not in tex   # an unescaped _ broke the table

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 import math
 import re
 import zlib
@@ -77,8 +78,11 @@ def _policy_label(spec: str) -> str:
     return ALGO_LABEL.get(name, name.upper()) + (f"({options})" if options else "")
 
 
-def _env_suffix(env_kwargs: dict) -> str:
-    return "env(" + ",".join(f"{k}={env_kwargs[k]}" for k in sorted(env_kwargs)) + ")"
+def _options_suffix(name: str, options: dict) -> str:
+    """``env(n_agvs=3,n_orders=6)``: scalars as written, anything else as compact JSON."""
+    def shown(v: Any) -> str:
+        return v if isinstance(v, str) else json.dumps(v, sort_keys=True, separators=(",", ":"))
+    return f"{name}(" + ",".join(f"{k}={shown(options[k])}" for k in sorted(options)) + ")"
 
 
 def _expert_suffix(spec: str) -> str:
@@ -107,8 +111,11 @@ VARIANT_FLAGS: tuple[tuple[str, Callable[[Any], bool], str | Callable[[Any], str
     ("lookahead_base_z", lambda v: bool(v), lambda v: f"lbase{v:g}", "all"),   # CN's move scores a bar of v SEs
     # a heuristic run on an env changed by the sweep's env_kwargs (another fleet, other speeds) is another
     # warehouse than its layout's: its own row, never set beside the paper's figure for the layout
-    ("options", lambda v: isinstance(v, dict) and bool(v.get("env_kwargs")), lambda v: _env_suffix(v["env_kwargs"]),
-     "all"),
+    ("options", lambda v: isinstance(v, dict) and bool(v.get("env_kwargs")),
+     lambda v: _options_suffix("env", v["env_kwargs"]), "all"),
+    # likewise a heuristic with constructor options (routing=sshape) is another policy than the paper's
+    ("options", lambda v: isinstance(v, dict) and bool(v.get("policy_kwargs")),
+     lambda v: _options_suffix("policy", v["policy_kwargs"]), "all"),
 )
 
 
@@ -123,8 +130,19 @@ def variant_of(algo: str, config: dict) -> str:
 def algo_label(algo: str) -> str:
     """``hseac`` -> ``HSEAC``; a variant ``hseac+dist`` -> ``HSEAC +dist``; ``rollout:horizon_s=300`` ->
     ``Rollout(horizon_s=300)``."""
-    base, *suffixes = algo.split("+")
+    base, *suffixes = split_variant(algo)
     return " ".join([_policy_label(base), *("+" + s for s in suffixes)])
+
+
+def split_variant(algo: str) -> list[str]:
+    """``fm+env(x=1e+20)+dist`` -> ``["fm", "env(x=1e+20)", "dist"]``: on each ``+`` outside parentheses."""
+    parts, depth, start = [], 0, 0
+    for i, ch in enumerate(algo):
+        depth += (ch == "(") - (ch == ")")
+        if ch == "+" and depth == 0:
+            parts.append(algo[start:i])
+            start = i + 1
+    return parts + [algo[start:]]
 
 
 def layout_label(layout: str) -> str:
@@ -331,16 +349,25 @@ def to_json(table: Table) -> dict:
     }
 
 
+_LATEX_SPECIAL = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_",
+                  "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}"}
+
+
+def _latex(text: str) -> str:
+    """Labels as LaTeX text: ``horizon_s`` in a planner's name broke the table."""
+    return "".join(_LATEX_SPECIAL.get(ch, ch) for ch in text)
+
+
 def to_latex(table: Table, *, digits: int = 1) -> str:
     cols = table.layouts
     out = [r"\begin{tabular}{l" + "c" * len(cols) + "}", r"\hline",
-           " & ".join([""] + [layout_label(c) for c in cols]) + r" \\", r"\hline"]
+           " & ".join([""] + [_latex(layout_label(c)) for c in cols]) + r" \\", r"\hline"]
     for algo in table.algos:
         cells = []
         for lay in cols:
             iv = table.cell(algo, lay)
             cells.append("--" if iv is None else f"${iv.point:.{digits}f} \\pm {iv.halfwidth:.{digits}f}$")
-        out.append(" & ".join([algo_label(algo)] + cells) + r" \\")
+        out.append(" & ".join([_latex(algo_label(algo))] + cells) + r" \\")
     out += [r"\hline", r"\end{tabular}"]
     return "\n".join(out) + "\n"
 
