@@ -518,3 +518,6 @@ def test_the_type_stub_names_every_binding_and_its_parameters():
             assert stub_names == _doc_parameters(bound.__doc__), name
             checked += 1
     assert checked >= 8
+    # every binding is in the stub but the GTP env's own engine, which only warehouse.envs.gtp drives
+    stubbed = {n.name for n in stub.body if isinstance(n, (ast.FunctionDef, ast.ClassDef))}
+    assert {n for n in dir(_core) if not n.startswith("_")} - stubbed == {"GtpKernel", "GtpBatch"}

@@ -60,6 +60,7 @@ def test_masked_actions_as_no_ops_play_the_episode_their_legal_part_plays():
             assert np.array_equal(a.reward[k], b.reward[k]) and np.array_equal(a.obs[k], b.obs[k])
         assert a.info["time_s"] == b.info["time_s"] and a.done == b.done
     assert made_noops > 0 and noop.pick_rate() == strict.pick_rate()
+    assert a.info["episode"]["invalid_actions"] == made_noops and b.info["episode"]["invalid_actions"] == 0
 
 
 def test_parallel_face_state_and_masks():

@@ -24,15 +24,14 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from warehouse.envs.api import RENDER_MODES
+from warehouse.envs.api import RENDER_MODES, checked_render_mode
 
 
 class ArrayParallelEnv(ParallelEnv):
     metadata: ClassVar[dict[str, Any]] = {"name": "warehouse", "render_modes": list(RENDER_MODES), "is_parallelizable": True}
 
     def __init__(self, env, *, render_mode: str | None = None, name: str | None = None):
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
+        checked_render_mode(render_mode)
         if not getattr(env, "observing", True):
             raise ValueError("the PettingZoo face needs an env that builds observations; this one was made with "
                              "observing=False (a planner's copy: PTGEnv.clone(observing=False))")

@@ -143,6 +143,7 @@ class PTGEnv:
         # the env, not observations (clone(observing=False)); masks, rewards and the episode are the same.
         self.observing = True
         self.steps = 0
+        self.invalid_actions = 0   # masked-out actions made no-ops this episode (masked_actions="noop")
         self.done = True
         self._action_distances: ActionDistances | None = None
         self._coordination: Coordination | None = None
@@ -185,6 +186,7 @@ class PTGEnv:
         self.sim.reset(locs, units, rng, agv_start, pk_start, release_t=release,
                        replenish=(self.sampler.replenish_p, self.sampler.replenish_s))
         self.steps = 0
+        self.invalid_actions = 0
         self.done = False
         self.truncated = False
         return self._batch(0.0, {})
@@ -232,6 +234,7 @@ class PTGEnv:
             if not sim.fresh and not sim.heap and not sim.all_done:
                 sim.t += IDLE_TICK_S  # everyone waits and nothing is pending
         self.steps += 1
+        self.invalid_actions += invalid
         elapsed = sim.t - t0
         info: dict[str, Any] = {"invalid_actions": invalid}   # made no-ops (masked_actions="noop"), as on GTP
         if sim.all_done:
@@ -445,6 +448,7 @@ class PTGEnv:
             "agv_distance_m_total": float(sim.agv_dist_m.sum()),
             "replenishments": int(sim.replenishments),
             "replenish_wait_s": float(sim.blocked_wait_s),
+            "invalid_actions": int(self.invalid_actions),   # as GTP's episode totals
         }
 
     # ------------------------------------------------------------ rendering
