@@ -399,6 +399,33 @@ def test_act_batch_evaluates_only_deciding_agents(tmp_path):
     assert busy_seen > 0 and compared > 0
 
 
+@pytest.mark.parametrize("layout", ["gtp_tiny.json", "ptg_tiny.json"])
+def test_act_with_obs_and_mask_plays_the_episode_that_eval_plays(tmp_path, layout):
+    """act(obs, mask) took every agent as deciding: the manager set busy agents' goals and the sampler drew
+    for them, so a user's own loop played another episode than policy_actions / warehouse eval (greedy too)."""
+    from warehouse.envs.api import policy_actions
+    from warehouse.envs.registry import make_env
+
+    path = REPO / "tests" / "data" / "layouts" / "valid" / layout
+    train(TrainConfig(layout=str(path), algo="hseac", episodes=2, envs=2, progress=False, tensorboard=False),
+          tmp_path / "run")
+    for greedy in (False, True):
+        played = []
+        for by_batch in (True, False):
+            env, policy = make_env(str(path)), load_policy(tmp_path / "run/checkpoints/latest.pt", greedy=greedy)
+            b = env.reset(seed=4)
+            policy.reset(env, seed=4)
+            actions_seen = []
+            while not b.done:
+                a = policy_actions(policy, b) if by_batch else policy.act(b.obs, b.mask)
+                actions_seen.append({k: a[k].copy() for k in a})
+                b = env.step(a)
+            played.append((actions_seen, env.pick_rate()))
+        assert played[0][1] == played[1][1]
+        assert all(np.array_equal(x[k], y[k]) for x, y in zip(played[0][0], played[1][0]) for k in x)
+        assert len(played[0][0]) == len(played[1][0])
+
+
 class NotATensor:  # a pickled object: refused by weights_only loading
     pass
 

@@ -5,11 +5,14 @@
     actions = policy.act(batch.obs, batch.mask)
 
 ``act_batch(batch)`` (what ``warehouse.envs.api.policy_actions`` calls) evaluates
-only the deciding agents, as training does; plain ``act(obs, mask)`` has no
-``deciding`` flags, so there every agent with a valid action besides the no-op
-is treated as choosing (the env ignores the actions of busy agents; same
-actions, many more network rows). Hierarchical policies read ``env.manager_obs()`` from
-the env given to ``reset``. Actions are sampled from the policy, as during
+only the deciding agents, as training does; plain ``act(obs, mask)`` takes the
+deciding flags of the env's last step (``env.last_deciding``) from the env given to
+``reset``, so both play the same episode, the one ``warehouse eval`` plays.
+(Treating every agent as deciding drew the random stream and set the manager's
+goals for busy agents too: a different episode, greedy ones included.) An env
+without ``last_deciding`` makes every agent with a valid action besides the no-op
+choose. Hierarchical policies read ``env.manager_obs()`` from the env given to
+``reset``. Actions are sampled from the policy, as during
 training (pick rates comparable with the training curves); ``greedy=True``
 takes the most probable action instead. One exception keeps greedy play from
 stalling: when every choosing agent waits (the no-op) and the observations are
@@ -71,6 +74,8 @@ class TrainedPolicy:
         kinds = self.model.spec.kinds
         m = {k: (np.asarray(mask[k]) != 0)[None] for k in kinds}
         o = {k: np.asarray(obs[k], np.float32)[None] for k in kinds}
+        if deciding is None:
+            deciding = getattr(self.env, "last_deciding", None)
         if deciding is None:
             deciding = {k: np.ones(m[k].shape[:2], bool) for k in kinds}
         else:

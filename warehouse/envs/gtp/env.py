@@ -268,11 +268,12 @@ class GtpEnv:
         self._M = M
         self._mask = {"agv": M[:na], "picker": M[na:]}
         idle = self._busy == 0
+        self.last_deciding = {"agv": idle[:na], "picker": idle[na:]}   # as PTG: what act(obs, mask) reads
         return StepBatch(
             obs={"agv": obs_a, "picker": obs_p},
             mask=dict(self._mask),
             reward={"agv": rew[:na], "picker": rew[na:]},
-            deciding={"agv": idle[:na], "picker": idle[na:]},
+            deciding=dict(self.last_deciding),
             done=done, elapsed_s=elapsed, info=info,
         )
 
@@ -441,11 +442,12 @@ class GtpEnv:
         self._mask = mask
         busy = np.array(core.busy, dtype=bool)
         obs = {"agv": S[o.gather["agv"]], "picker": S[o.gather["picker"]]}
+        self.last_deciding = {"agv": ~busy[:na], "picker": ~busy[na:]}
         return StepBatch(
             obs=obs,
             mask={k: v.copy() for k, v in mask.items()},
             reward=reward,
-            deciding={"agv": ~busy[:na], "picker": ~busy[na:]},
+            deciding=dict(self.last_deciding),
             done=done,
             elapsed_s=elapsed,
             info=info,
