@@ -305,3 +305,20 @@ def test_variant_labels_split_outside_parentheses_and_latex_escapes_them():
     cell = {("rollout:horizon_s=300", "ptg_small"): Interval(point=1.0, lo=0.5, hi=1.5, n=2, ci=0.95)}
     tex = table.to_latex(table.Table(["rollout:horizon_s=300"], ["ptg_small"], cell, {}, {}))
     assert r"Rollout(horizon\_s=300)" in tex and "horizon_s" not in tex   # an unescaped _ broke the table
+
+
+def test_synthetic_runs_never_pool_with_real_ones_and_are_named_as_made_up(tmp_path):
+    # a synthetic sweep into a real results folder showed its made-up IAC curve as IAC's cell, unmarked
+    mixed = tmp_path / "mixed"
+    shutil.copytree(TINY, mixed)
+    real = mixed / "ptg_small" / "hseac" / "seed_9"
+    shutil.copytree(mixed / "ptg_small" / "hseac" / "seed_0", real)
+    config = json.loads((real / "config.json").read_text())
+    config.pop("runner", None)
+    (real / "config.json").write_text(json.dumps(config))
+    (real / "spec.json").write_text(json.dumps({**json.loads((real / "spec.json").read_text()), "seed": 9,
+                                                "runner": None}))
+    with pytest.raises(ValueError, match=r"hseac on ptg_small: the cell would pool runs of the synthetic runner"):
+        report.load_results([mixed])
+    report.write_report([TINY], tmp_path / "out", reps=REPS, curves=False)
+    assert "are the synthetic runner's made-up figures" in (tmp_path / "out" / "report.md").read_text()

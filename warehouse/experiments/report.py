@@ -56,6 +56,7 @@ class RunRecord:
     score: float | None = None   # what the table uses
     error: str | None = None
     paradigm: str | None = None  # from config.json, else from the layout name
+    synthetic: bool = False      # made by the synthetic runner: made-up figures that test the sweep machinery
 
     @property
     def n_episodes(self) -> int:
@@ -95,7 +96,8 @@ def load_run(folder: Path, *, last: int | None = None, include_partial: bool = F
     status = "done" if done else ("failed" if (folder / "error.txt").exists() else "partial")
     config = read_json(folder / "config.json") or {}
     paradigm = config.get("paradigm") if config.get("paradigm") in PARADIGMS else paradigm_of(layout)
-    rec = RunRecord(folder, algo, layout, seed, status, final, episodes, rates, paradigm=paradigm)
+    rec = RunRecord(folder, algo, layout, seed, status, final, episodes, rates, paradigm=paradigm,
+                    synthetic=config.get("runner") == "synthetic")
     if (folder / "error.txt").exists() and not done:
         lines = (folder / "error.txt").read_text().strip().splitlines()
         rec.error = lines[-1] if lines else "error"
@@ -144,6 +146,13 @@ def load_results(roots: Sequence[str | Path], *, last: int | None = None,
                 if old.status == "done" or (rec.status != "done" and len(old.pick_rate) >= len(rec.pick_rate)):
                     continue  # keep the finished (or further along) copy
             records[key] = rec
+    kinds: dict[tuple[str, str], set[bool]] = {}
+    for (layout, algo, _), rec in records.items():
+        kinds.setdefault((layout, algo), set()).add(rec.synthetic)
+    mixed = [f"{algo} on {layout}" for (layout, algo), k in sorted(kinds.items()) if len(k) == 2]
+    if mixed:   # the made-up curves pooled into a real learner's cell without a mark
+        raise ValueError(f"{', '.join(mixed)}: the cell would pool runs of the synthetic runner (made-up figures "
+                         "that test the sweep) with real runs; report them from separate folders")
     return [records[k] for k in sorted(records)]
 
 
@@ -223,7 +232,12 @@ def render_markdown(rep: Report, roots: Sequence[str | Path], figures: dict[str,
                              + (f"; {summary}" if summary else "") + ")")
     counts = {s: sum(r.status == s for r in rep.records) for s in ("done", "partial", "failed")}
     lines += ["", (f"Runs: {len(rep.records)} ({counts['done']} finished, {counts['partial']} unfinished, "
-                   f"{counts['failed']} failed)."), ""]
+                   f"{counts['failed']} failed).")]
+    synthetic = sum(r.synthetic for r in rep.records)
+    if synthetic:
+        lines.append(f"{synthetic} of them are the synthetic runner's made-up figures (`--runner synthetic`, a test "
+                     "of the sweep machinery), not simulations.")
+    lines.append("")
     lines += ["## Pick rate (order-lines per hour)", "",
               (f"Mean over seeds of each run's final pick rate ± half-width of the {t.ci:.0%} percentile bootstrap "
                f"CI over seeds ({t.reps} resamples, seed {t.seed}). Norm. columns: scores divided by the layout's "
