@@ -25,6 +25,19 @@ def test_run_with_a_checkpoint_matches_eval(tmp_path, capsys):
     assert via_run["pick_rate_mean"] == via_eval["pick_rate_mean"]
     assert json.loads((tmp_path / "eval.json").read_text())["episodes"] == 3
 
+    # greedy play: run had no --greedy, and render took no checkpoint ("unknown policy '...latest.pt'")
+    assert main(["run", str(GTP_TINY), "--policy", str(checkpoint), "--greedy", "--episodes", "3", "--json", "-q"]) == 0
+    greedy_run = json.loads(capsys.readouterr().out)
+    assert main(["eval", str(checkpoint), "--greedy", "--episodes", "3"]) == 0
+    assert greedy_run["pick_rate_mean"] == json.loads(capsys.readouterr().out)["pick_rate_mean"]
+    gif = tmp_path / "episode.gif"
+    assert main(["render", str(GTP_TINY), "--policy", str(checkpoint), "--greedy", "-o", str(gif),
+                 "--max-frames", "5"]) == 0
+    assert gif.read_bytes()[:6] in (b"GIF87a", b"GIF89a")
+    assert f"{checkpoint} episode (seed 0) written to {gif}" in capsys.readouterr().out
+    assert main(["run", str(GTP_TINY), "--policy", "cta", "--greedy", "--episodes", "1"]) == 1
+    assert "--greedy is for trained checkpoints; 'cta' is a heuristic" in capsys.readouterr().err
+
 
 def test_run_with_a_corrupt_checkpoint_is_a_clear_error(tmp_path, capsys):
     bad = tmp_path / "model.pt"

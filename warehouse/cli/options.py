@@ -31,3 +31,19 @@ def seed_number(text: str) -> int:
     if value < 0:
         raise argparse.ArgumentTypeError(f"must be >= 0 (numpy's seeds are non-negative), got {value}")
     return value
+
+
+def policy_by_name(name: str, paradigm: str, *, greedy: bool = False):
+    """A heuristic by name (options after a colon), or a trained checkpoint (a .pt path) through the same
+    interface: what ``run --policy`` and ``render --policy`` take."""
+    from warehouse.learn import is_checkpoint_path
+
+    if is_checkpoint_path(name):
+        from warehouse.learn.policy import load_policy  # imports torch, only when asked for
+        # One torch thread, as `warehouse eval` and training use: the networks are tiny, and with more threads
+        # two such runs side by side on 2 cores played the planner-fed policy's episodes about 7x slower.
+        return load_policy(name, greedy=greedy, threads=1)
+    if greedy:
+        raise WarehouseError(f"--greedy is for trained checkpoints; {name!r} is a heuristic")
+    from warehouse.heuristics import make_policy
+    return make_policy(name, paradigm=paradigm)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from warehouse.cli.options import seed_number
+from warehouse.cli.options import policy_by_name, seed_number
 from warehouse.errors import WarehouseError
 
 
@@ -24,7 +24,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--dpi", type=int, default=150, help="resolution for raster formats (default 150)")
     p.add_argument("--no-labels", action="store_true", help="omit zone labels and the legend")
     p.add_argument("--policy", default=None,
-                   help="for a .gif output: the policy to record (default: fm for ptg, cta for gtp)")
+                   help="for a .gif output: the policy to record, a heuristic or a trained checkpoint (.pt) "
+                        "(default: fm for ptg, cta for gtp)")
+    p.add_argument("--greedy", action="store_true", help="for a checkpoint: the most probable action, not sampled")
     p.add_argument("--seed", type=seed_number, default=0, help="for a .gif output: episode seed (default 0)")
     p.add_argument("--max-frames", type=int, default=400, help="for a .gif output: frame cap (default 400)")
     p.add_argument("--fps", type=int, default=10, help="for a .gif output: frames per second (default 10)")
@@ -50,11 +52,10 @@ def run(args: argparse.Namespace) -> int:
 
 def _record(layout, args: argparse.Namespace) -> int:
     from warehouse.envs.registry import make_env
-    from warehouse.heuristics import make_policy
     from warehouse.render.episode import record_episode
     name = args.policy or {"ptg": "fm", "gtp": "cta"}.get(layout.paradigm, "random")
-    try:
-        policy = make_policy(name, paradigm=layout.paradigm)
+    try:   # a checkpoint as run --policy takes it (it was "unknown policy '...latest.pt'")
+        policy = policy_by_name(name, layout.paradigm, greedy=args.greedy)
     except ValueError as exc:
         raise WarehouseError(str(exc)) from None
     env = make_env(layout)

@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 
 from warehouse.atomic import atomic_write_text
-from warehouse.cli.options import parse_key_values, seed_number
+from warehouse.cli.options import parse_key_values, policy_by_name, seed_number
 from warehouse.heuristics import policy_names
 
 
@@ -31,6 +31,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help=f"heuristic name (gtp: {', '.join(policy_names('gtp'))}; ptg: {', '.join(policy_names('ptg'))}; "
                         "default cta), with options after a colon (rollout:candidates=2,horizon_s=300), "
                         "or a trained checkpoint (a .pt file from warehouse train)")
+    p.add_argument("--greedy", action="store_true",
+                   help="for a checkpoint: take the most probable action instead of sampling (as eval --greedy)")
     p.add_argument("--episodes", type=int, default=100, help="number of episodes (default 100)")
     p.add_argument("--seed", type=seed_number, default=0, help="seed of the first episode (default 0)")
     p.add_argument("--max-steps", type=int, default=None, help="override the layout's episode length")
@@ -57,19 +59,6 @@ def _episodes_csv(rows: list[dict]) -> str:
     return buf.getvalue()
 
 
-def _make_policy(name: str, paradigm: str):
-    """A heuristic by name, or a trained checkpoint (a .pt path) through the same interface."""
-    from warehouse.learn import is_checkpoint_path
-
-    if is_checkpoint_path(name):
-        from warehouse.learn.policy import load_policy  # imports torch, only when asked for
-        # One torch thread, as `warehouse eval` and training use: the networks are tiny, and with more threads
-        # two such runs side by side on 2 cores played the planner-fed policy's episodes about 7x slower.
-        return load_policy(name, threads=1)
-    from warehouse.heuristics import make_policy
-    return make_policy(name, paradigm=paradigm)
-
-
 def run(args: argparse.Namespace) -> int:
     from warehouse.compile import load_layout
     from warehouse.envs.registry import make_env
@@ -83,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
     kw.update(parse_key_values(args.env, flag="--env"))
     try:
         env = make_env(layout, **kw)
-        policy = _make_policy(args.policy, layout.paradigm)
+        policy = policy_by_name(args.policy, layout.paradigm, greedy=args.greedy)
         # A policy that cannot play this env says so at reset (rollout:engine=native without the C++ extension):
         # ask once here, so that it is an error message rather than a traceback. Every episode resets both again.
         env.reset(seed=args.seed)
