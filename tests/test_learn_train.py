@@ -263,6 +263,18 @@ def test_a_second_trainer_on_a_busy_folder_is_refused_until_the_first_is_gone(tm
     assert run_toy(toy_config("iac", episodes=6), tmp_path / "run")["episodes"] == 6
 
 
+def test_cli_on_a_busy_folder_says_another_trainer_is_running_first(tmp_path, capsys):
+    # before the first trainer's checkpoint, --resume without a layout said "LAYOUT is required"; after a
+    # finished run's it said "nothing to train" too
+    from warehouse import folder_lock
+    out = tmp_path / "run"
+    out.mkdir()
+    with folder_lock.held(out, folder_lock.TRAINER_LOCK, folder_lock.TRAINER_BUSY):
+        code, _, err = _cli(capsys, "train", "--out", str(out), "--resume")
+    assert code == 1 and "another trainer is running in this folder" in err and "LAYOUT" not in err
+    assert err.count("\n") == 1
+
+
 @pytest.mark.parametrize("field, value, words", [
     ("lr", "abc", "lr must be a number, got 'abc' (str)"),
     ("episodes", 2.5, "episodes must be an integer"),

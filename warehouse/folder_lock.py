@@ -17,6 +17,12 @@ from typing import IO
 from warehouse.errors import WarehouseError
 
 
+# The trainer's lock on its run folder: two trainers would interleave progress.csv rows and overwrite each
+# other's checkpoints.
+TRAINER_LOCK = ".train.lock"
+TRAINER_BUSY = "another trainer is running in this folder; wait for it or choose another --out"
+
+
 def acquire(folder: Path, name: str, busy: str) -> IO[str]:
     """Hold ``folder/name`` exclusively (the folder must exist) or raise WarehouseError ``folder: busy``.
     Returns the open lock file; closing it releases the lock."""
@@ -42,3 +48,10 @@ def held(folder: Path, name: str, busy: str) -> Iterator[None]:
         yield
     finally:
         fh.close()
+
+
+def refuse_if_held(folder: Path, name: str, busy: str) -> None:
+    """Raise as ``acquire`` would if another process holds the lock; hold nothing (a caller that checks before
+    the work that takes the lock itself, so that the busy folder is what it reports)."""
+    if folder.is_dir():
+        acquire(folder, name, busy).close()

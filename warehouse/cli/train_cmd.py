@@ -8,6 +8,7 @@ import signal
 import sys
 from pathlib import Path
 
+from warehouse import folder_lock
 from warehouse.errors import WarehouseError
 from warehouse.learn.config import ALGOS, TrainConfig, add_config_arguments, overrides_from_args
 
@@ -35,6 +36,8 @@ def run(args: argparse.Namespace) -> int:
     from warehouse.learn.trainer import check_resumable, train
 
     out = Path(args.out)
+    # first: a second trainer on a busy folder was told "LAYOUT is required" or "nothing to train" before this
+    folder_lock.refuse_if_held(out, folder_lock.TRAINER_LOCK, folder_lock.TRAINER_BUSY)
     ckpt = out / "checkpoints" / "latest.pt"
     overrides = overrides_from_args(args)
     if args.algo is not None and args.algo not in ALGOS:

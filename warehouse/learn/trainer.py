@@ -146,8 +146,7 @@ class Trainer:
 
     def _lock_folder(self) -> None:
         # two trainers on one folder would interleave progress.csv rows and overwrite each other's checkpoints
-        self._lock = folder_lock.acquire(self.out, ".train.lock",
-                                         "another trainer is running in this folder; wait for it or choose another --out")
+        self._lock = folder_lock.acquire(self.out, folder_lock.TRAINER_LOCK, folder_lock.TRAINER_BUSY)
 
     def _build(self, cfg: TrainConfig, resume: bool, env_factory: Callable[[], Any] | None,
                on_episodes: Callable[["Trainer"], None] | None) -> None:
