@@ -322,3 +322,30 @@ def test_synthetic_runs_never_pool_with_real_ones_and_are_named_as_made_up(tmp_p
         report.load_results([mixed])
     report.write_report([TINY], tmp_path / "out", reps=REPS, curves=False)
     assert "are the synthetic runner's made-up figures" in (tmp_path / "out" / "report.md").read_text()
+
+
+@pytest.mark.parametrize("n_layouts, n_algos, label", [(1, 7, "{}"), (4, 29, "HSEAC +dist +prior +coord +variant {}")])
+def test_the_curve_legend_fits_the_figure_clear_of_the_plots_and_colours_agree_across_panels(n_layouts, n_algos,
+                                                                                               label):
+    # one layout with seven rows clipped the outer legend entries; two dozen variants ran over the plots;
+    # each panel's colour cycle gave one row different colours in different panels
+    import matplotlib.pyplot as plt
+
+    x = np.arange(50.0)
+    layouts = {f"ptg_l{j}": [curves.Curve(label.format(i), f"ptg_l{j}", x, x + i, x + i - 1, x + i + 1, 2, False)
+                             for i in range(n_algos) if (i + j) % 2 == 0 or n_layouts == 1]
+               for j in range(n_layouts)}
+    fig = curves.curve_figure(layouts, "title")
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    box = fig.legends[0].get_window_extent(renderer)
+    figure = fig.bbox
+    assert box.x0 >= figure.x0 - 1 and box.x1 <= figure.x1 + 1 and box.y0 >= figure.y0 - 1
+    lowest_plot = min(ax.get_tightbbox(renderer).y0 for ax in fig.axes if ax.get_visible())
+    assert box.y1 <= lowest_plot + 1
+    colour_of = {}
+    for ax in fig.axes:
+        for line in ax.get_lines():
+            assert colour_of.setdefault(line.get_label(), (line.get_color(), line.get_linestyle())) == \
+                (line.get_color(), line.get_linestyle())
+    plt.close(fig)

@@ -116,39 +116,12 @@ def learning_curves(records: Iterable[Record], *, points: int = DEFAULT_POINTS, 
     return out
 
 
-_COLORS = {a: c for a, c in zip(ALGO_ORDER, ["#7f7f7f", "#8c564b", "#bcbd22", "#c7c7c7", "#1f77b4", "#ff7f0e",
-                                             "#2ca02c", "#9467bd", "#d62728", "#17becf"])}
-
-
 def plot_paradigm(layouts: dict[str, list[Curve]], title: str, stem: Path,
                   formats: tuple[str, ...] = ("png", "svg")) -> list[Path]:
     """One figure, one subplot per layout; writes ``stem.<fmt>`` for each format."""
-    import matplotlib
-    matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt
 
-    n = len(layouts)
-    cols = min(n, 4)
-    rows = int(np.ceil(n / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.4 * rows), squeeze=False)
-    handles: dict[str, object] = {}
-    for ax, (layout, curves) in zip(axes.flat, layouts.items()):
-        for c in curves:
-            color = _COLORS.get(c.algo)
-            style = "--" if c.flat else "-"
-            (line,) = ax.plot(c.x, c.mean, style, color=color, lw=1.6, label=algo_label(c.algo))
-            ax.fill_between(c.x, c.lo, c.hi, color=line.get_color(), alpha=0.2, lw=0)
-            handles.setdefault(algo_label(c.algo), line)
-        ax.set_title(layout_label(layout))
-        ax.set_xlabel("episodes")
-        ax.set_ylabel("pick rate (order-lines/h)")
-        ax.grid(alpha=0.3)
-    for ax in list(axes.flat)[n:]:
-        ax.set_visible(False)
-    fig.suptitle(title)
-    fig.legend(list(handles.values()), list(handles.keys()), loc="lower center", ncol=min(len(handles), 10),
-               frameon=False)
-    fig.tight_layout(rect=(0, 0.08 if rows == 1 else 0.05, 1, 1))
+    fig = curve_figure(layouts, title)
     paths = []
     stem = Path(stem)
     # A fixed salt for the SVG's element ids (random per process otherwise) and no date: the same runs give the
@@ -161,3 +134,46 @@ def plot_paradigm(layouts: dict[str, list[Curve]], title: str, stem: Path,
             paths.append(path)
     plt.close(fig)
     return paths
+
+
+def curve_figure(layouts: dict[str, list[Curve]], title: str):
+    """The matplotlib figure ``plot_paradigm`` writes: a subplot per layout, one legend below them."""
+    import matplotlib
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    n = len(layouts)
+    cols = min(n, 4)
+    rows = int(np.ceil(n / cols))
+    # The legend below the plots: as many columns as the width holds for the longest label (ten in a
+    # one-layout figure clipped the outer entries), and the figure grown by the rows it then needs (a fixed
+    # margin let two dozen variants' rows run over the plots).
+    labels = list(dict.fromkeys(algo_label(c.algo) for curves in layouts.values() for c in curves))
+    width_in = 4.2 * cols
+    ncol = max(1, min(len(labels), int(width_in // (0.75 + 0.08 * max(map(len, labels), default=1)))))
+    legend_in = 0.2 + 0.19 * -(-len(labels) // ncol)
+    height_in = 3.4 * rows + legend_in
+    fig, axes = plt.subplots(rows, cols, figsize=(width_in, height_in), squeeze=False)
+    # One colour and dash per row, the same in every panel (each panel's own colour cycle gave a variant
+    # another colour beside another layout than its legend entry's, and fixed colours for some algorithms
+    # collided with the cycle's); past ten rows the dashes tell them apart.
+    palette = matplotlib.colormaps["tab10"].colors
+    handles: dict[str, object] = {}
+    for ax, (layout, curves) in zip(axes.flat, layouts.items()):
+        for c in curves:
+            i = labels.index(algo_label(c.algo))
+            color = palette[i % len(palette)]
+            style = "--" if c.flat else ("-", "-.", ":")[(i // len(palette)) % 3]
+            (line,) = ax.plot(c.x, c.mean, style, color=color, lw=1.6, label=algo_label(c.algo))
+            ax.fill_between(c.x, c.lo, c.hi, color=line.get_color(), alpha=0.2, lw=0)
+            handles.setdefault(algo_label(c.algo), line)
+        ax.set_title(layout_label(layout))
+        ax.set_xlabel("episodes")
+        ax.set_ylabel("pick rate (order-lines/h)")
+        ax.grid(alpha=0.3)
+    for ax in list(axes.flat)[n:]:
+        ax.set_visible(False)
+    fig.suptitle(title)
+    fig.legend(list(handles.values()), list(handles.keys()), loc="lower center", ncol=ncol, frameon=False)
+    fig.tight_layout(rect=(0, (legend_in + 0.1) / height_in, 1, 1))
+    return fig
