@@ -193,3 +193,27 @@ def test_following_a_clone_plays_it_as_a_reset_would():
         leader.follow(other)
     with pytest.raises(RuntimeError, match="reset"):
         CoordinatedNearest().follow(env)
+
+
+@pytest.mark.parametrize("n_zones, n_pickers", [(10, 4), (4, 4), (3, 5), (4, 8), (1, 3), (28, 7)])
+def test_zone_owners_give_every_zone_a_picker_and_every_picker_a_zone(n_zones, n_pickers):
+    from warehouse.heuristics.zone_owners import zone_owners
+    owns = zone_owners(n_zones, n_pickers)
+    assert owns.shape == (n_pickers, n_zones + 1) and not owns[:, -1].any()   # delivery: no one's
+    assert owns[:, :-1].any(axis=0).all() and owns.any(axis=1).all()
+    if n_pickers <= n_zones:
+        assert (owns.sum(axis=0)[:-1] == 1).all()   # one owner per zone: the partition of the paper and TA-RWARE
+
+
+def test_cta_with_more_pickers_than_zones_puts_every_picker_to_work():
+    # GTP Small has 10 zones: pickers 10 and 11 of 12 were never sent anywhere
+    from warehouse.envs.registry import make
+    env, cta = make("gtp-small-v0", n_pickers=12), make_policy("cta", paradigm="gtp")
+    b = env.reset(seed=0)
+    cta.reset(env, 0)
+    sent = np.zeros(12, dtype=int)
+    while not b.done:
+        a = cta.act(b.obs, b.mask)
+        sent += a["picker"] > 0
+        b = env.step(a)
+    assert (sent > 0).all(), sent

@@ -8,7 +8,8 @@ Every step:
    delivery it takes the shelf to the closest free rack location no other mission
    targets; once it has unloaded there its mission ends;
 3. pickers are statically partitioned over the rack sections (zones split into
-   ``n_pickers`` contiguous groups); each serves the rack locations that AGV
+   ``n_pickers`` contiguous groups; with more pickers than zones, a zone's pickers
+   share it: ``heuristics.zone_owners``); each serves the rack locations that AGV
    missions (fetch or return) target inside its partition, first come first served
    (missions ordered by when they last changed state).
 
@@ -25,6 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from warehouse.heuristics.zone_owners import zone_owners
+
 PICKING, DELIVERING, RETURNING = 1, 2, 3
 
 
@@ -33,11 +36,6 @@ class _Mission:
     kind: int
     loc: int               # location index (action = loc + 1)
     at_location: bool = False
-
-
-def _split(n: int, groups: int) -> list[range]:
-    k, m = divmod(n, groups)
-    return [range(i * k + min(i, m), (i + 1) * k + min(i + 1, m)) for i in range(groups)]
 
 
 class ClosestTaskAssignment:
@@ -51,12 +49,8 @@ class ClosestTaskAssignment:
         self.n_agvs = env.n_agents["agv"]
         self.n_pickers = env.n_agents["picker"]
         self.n_delivery = env.n_delivery
-        zones = env.layout.location_zone
-        picker_of_zone = np.full(env.n_zones + 1, -1, dtype=np.int64)
-        if self.n_pickers:
-            for p, zr in enumerate(_split(env.n_zones, self.n_pickers)):
-                picker_of_zone[list(zr)] = p
-        self.picker_of_loc = picker_of_zone[zones]
+        owns = zone_owners(env.n_zones, self.n_pickers)[:, env.layout.location_zone]   # [picker, location]
+        self.pickers_of_loc = [np.flatnonzero(owns[:, loc]).tolist() for loc in range(owns.shape[1])]
         self.agv_missions: OrderedDict[int, _Mission] = OrderedDict()
         self.agv_item: dict[int, int] = {}
         self.picker_missions: OrderedDict[int, _Mission] = OrderedDict()
@@ -115,8 +109,11 @@ class ClosestTaskAssignment:
         pm = self.picker_missions
         for m in missions.values():
             if m.kind in (PICKING, RETURNING):
-                p = int(self.picker_of_loc[m.loc])
-                if p >= 0 and p not in pm:
+                # the closest free one of the location's pickers (its only one when there are no more pickers
+                # than zones, TA-RWARE's partition), unless one already serves it
+                free = [p for p in self.pickers_of_loc[m.loc] if p not in pm]
+                if free and m.loc not in {x.loc for x in pm.values()}:
+                    p = free[0] if len(free) == 1 else min(free, key=lambda q: env.path_length(n_agvs + q, m.loc))
                     pm[p] = _Mission(PICKING, m.loc)
         for p in range(self.n_pickers):
             m = pm.get(p)

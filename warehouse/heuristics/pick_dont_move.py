@@ -20,11 +20,7 @@ import numpy as np
 
 from warehouse.envs.ptg.events import A_IDLE, A_QUEUED, P_IDLE
 from warehouse.heuristics.aisle_routing import route
-
-
-def split_groups(n: int, groups: int) -> list[range]:
-    k, m = divmod(n, groups)
-    return [range(i * k + min(i, m), (i + 1) * k + min(i + 1, m)) for i in range(groups)]
+from warehouse.heuristics.zone_owners import zone_owners
 
 
 class _AgvRouter:
@@ -72,14 +68,7 @@ class PickDontMove:
         self.env = env
         lay = env.layout
         P = env.n_agents["picker"]
-        owns = np.zeros((P, lay.n_zones + 1), dtype=bool)   # the last column: delivery locations, no one's
-        if P <= lay.n_zones:
-            for p, zones in enumerate(split_groups(lay.n_zones, P)):
-                owns[p, list(zones)] = True
-        else:
-            for z, pickers in enumerate(split_groups(P, lay.n_zones)):
-                owns[list(pickers), z] = True
-        self.owns_loc = owns[:, lay.location_zone]   # [picker, location]
+        self.owns_loc = zone_owners(lay.n_zones, P)[:, lay.location_zone]   # [picker, location]
         self.router = _AgvRouter(env, self.routing)
         self._di = lay.location_dist_index
         self._dist = lay.dist_m
