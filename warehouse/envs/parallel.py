@@ -11,7 +11,10 @@
 | state() | the array env's global state vector |
 
 Actions left out of the dict default to the no-op. Unknown agent names or
-out-of-range actions raise ValueError. ``reset(options=...)`` passes the keys
+out-of-range actions raise ValueError. A masked-out action (``action_mask`` 0) is
+the array env's to judge: GTP makes it a no-op (``enforce_mask=True``); PTG
+refuses it unless made with ``masked_actions="noop"`` (what PettingZoo's
+``parallel_seed_test``, which samples without the mask, needs). ``reset(options=...)`` passes the keys
 the array env's reset takes (PTG: ``orders`` for scripted orders) and ignores others.
 """
 
