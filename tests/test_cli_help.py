@@ -130,3 +130,28 @@ def test_the_training_bar_does_the_same(tty, monkeypatch):
         assert text.count("\r") == 3 and text.endswith("\n")
     else:   # a line at most every LOG_INTERVAL_S, and the last one
         assert "\r" not in text and text.count("\n") == 2 and "3/3 ep" in text.splitlines()[-1]
+
+
+def test_stdout_closed_by_a_pager_stops_quietly(tmp_path):
+    # `warehouse run ... --json | head -c 100` printed a BrokenPipeError traceback
+    import subprocess
+    import sys
+    from pathlib import Path
+    gtp_tiny = Path(__file__).parent / "data" / "layouts" / "valid" / "gtp_tiny.json"
+    code = ("import sys, warehouse.cli as c\n"
+            "class Closed:\n"
+            "    def write(self, s): raise BrokenPipeError(32, 'Broken pipe')\n"
+            "    def flush(self): pass\n"
+            "    def fileno(self): return sys.__stdout__.fileno()\n"
+            f"sys.stdout = Closed()\nsys.exit(c.main(['run', {str(gtp_tiny)!r}, '--episodes', '1', '--json', '-q']))\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 141 and "Traceback" not in done.stderr, done.stderr
+
+
+def test_run_says_how_many_episodes_its_caps_cut_short(capsys):
+    # their partial pick rates were averaged in with no word
+    assert main(["run", "ptg/small", "--policy", "fm", "--episodes", "2", "--max-steps", "40", "-q"]) == 0
+    assert "truncated: 2 of 2 episodes stopped at the time or step cap" in capsys.readouterr().out
+    assert main(["run", "ptg/small", "--policy", "fm", "--episodes", "1", "--json", "-q"]) == 0
+    import json
+    assert json.loads(capsys.readouterr().out)["truncated_episodes"] == 0

@@ -57,6 +57,9 @@ def main(argv: list[str] | None = None) -> int:
         if hidden > 0:
             print(f"({hidden} more problem(s); run with --verbose to see all)", file=sys.stderr)
         return 1
+    except BrokenPipeError:   # stdout piped to head or less, which closed it: stop quietly, as the Unix tools do
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())   # the flush at exit would raise again
+        return 141   # 128 + SIGPIPE
     except OSError as err:
         if err.filename is None:   # not about a path the user gave: a bug's traceback is worth more
             raise

@@ -111,6 +111,9 @@ def run(args: argparse.Namespace) -> int:
             continue  # the paradigm does not report it
         print(f"  {label:22s} {summary[m + '_mean']:8.2f} ± {summary[m + '_ci95']:.2f}  (sd {summary[m + '_std']:.2f})"
               if args.episodes > 1 else f"  {label:22s} {summary[m + '_mean']:8.2f}")
+    if summary.get("truncated_episodes"):   # their pick rates are of partial episodes, averaged in with the rest
+        print(f"  truncated: {summary['truncated_episodes']} of {summary['episodes']} episodes stopped at the time or "
+              "step cap (--max-steps) before their last order")
     if args.out:
         print(f"  wrote {args.out}/episodes.csv, episodes.json, summary.json")
     return 0

@@ -87,6 +87,8 @@ class EvalResult:
                                "episodes": len(self.episodes), "steps": self.steps,
                                "wall_seconds": round(self.wall_seconds, 3),
                                "steps_per_second": round(self.steps / self.wall_seconds, 1) if self.wall_seconds else None}
+        if any("truncated" in e for e in self.episodes):   # PTG: an episode cut by its time or step cap
+            out["truncated_episodes"] = sum(bool(e.get("truncated")) for e in self.episodes)
         for m in SUMMARY_METRICS:
             vals = [e[m] for e in self.episodes if m in e]
             if vals:
