@@ -52,7 +52,7 @@ def gtp_layouts(draw):
     return {
         "$schema": SCHEMA, "name": "random-gtp", "paradigm": "gtp", "geometry": geom,
         "partitions": {"by": "rack_block"},
-        "workers": {"agv": {"count": draw(st.integers(1, 6))}, "picker": {"count": draw(st.integers(0, 4))}},
+        "workers": {"agv": {"count": draw(st.integers(1, 6))}, "picker": {"count": draw(st.integers(1, 4))}},
         "time_model": {"kind": "steps", "episode_steps": draw(st.integers(1, 600))},
         "orders": _orders(n_items, True, draw),
     }

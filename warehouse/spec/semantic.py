@@ -234,6 +234,9 @@ def _workers(spec: T.LayoutSpec, where: Where) -> list[Problem]:
     if w["agv"].count == 0:
         out.append(where.at("/workers/agv/count", "no AGVs: nothing can carry items to a delivery location",
                             "no-agvs"))
+    if spec.paradigm == "gtp" and w["picker"].count == 0:   # validated, it then ran at 0 lines/h
+        out.append(where.at("/workers/picker/count", "no pickers: in a gtp layout an AGV loads and unloads a shelf "
+                                                     "only with a picker at the rack", "no-pickers"))
     if spec.paradigm == "ptg":
         if w["picker"].count == 0:
             out.append(where.at("/workers/picker/count", "no pickers: in a ptg layout only pickers take items "
@@ -291,6 +294,10 @@ def _orders(spec: T.LayoutSpec, where: Where) -> list[Problem]:
         out.append(where.at_orders("/lines_per_order/value", f"{o.lines_per_order.value} lines per order but only "
                                                              f"{n_items} item locations", "lines-exceed-items"))
     r = o.release
+    if spec.paradigm == "gtp" and r.mode != "queue":   # it validated, then the env lacked 'request_queue'
+        out.append(where.at_orders("/release/mode", f"a gtp layout keeps a queue of requested shelves (TA-RWARE's "
+                                                    f"requests): release mode 'queue' with a size, not {r.mode!r}",
+                                   "gtp-release-queue"))
     if r.mode == "queue" and r.size > n_items:
         out.append(where.at_orders("/release/size", f"queue of {r.size} concurrent requests is larger than the "
                                                     f"{n_items} item locations", "queue-exceeds-items"))
