@@ -11,6 +11,7 @@ GTP_TINY = str(Path(__file__).parent / "data" / "layouts" / "valid" / "gtp_tiny.
 @pytest.mark.parametrize("command", [
     ["train", GTP_TINY, "--algo", "iac", "--episodes", "1", "--no-progress", "--no-tensorboard", "--out"],
     ["sweep", "--algos", "cta", "--layouts", GTP_TINY, "--seeds", "0", "--episodes", "1", "--workers", "1", "--out"],
+    ["run", GTP_TINY, "--policy", "cta", "--episodes", "1", "-q", "--out"],
 ])
 def test_an_out_folder_that_is_a_file_is_named(tmp_path, capsys, command):
     taken = tmp_path / "taken"
@@ -37,3 +38,30 @@ def test_an_os_error_without_a_path_keeps_its_traceback(monkeypatch):
     monkeypatch.setattr(validate_cmd, "run", broken)
     with pytest.raises(OSError, match="a bug"):
         main(["validate", GTP_TINY])
+
+
+def test_run_checks_its_out_folder_before_the_episodes_and_writes_its_summary_last(tmp_path, capsys, monkeypatch):
+    # a bad --out failed only after every episode had run; a kill between the three writes left an old
+    # summary.json beside new episodes
+    import warehouse.cli.run_cmd as run_cmd
+    from warehouse.experiments import evaluate as evaluate_mod
+    played, real_evaluate = [], evaluate_mod.evaluate
+
+    def counting(*args, **kwargs):
+        played.append(1)
+        return real_evaluate(*args, **kwargs)
+
+    monkeypatch.setattr(evaluate_mod, "evaluate", counting)
+    (tmp_path / "taken").write_text("")
+    assert main(["run", GTP_TINY, "--policy", "cta", "--episodes", "2", "-q", "--out", str(tmp_path / "taken" / "x")]) == 1
+    assert not played
+    out = tmp_path / "out"
+    assert main(["run", GTP_TINY, "--policy", "cta", "--episodes", "1", "-q", "--out", str(out)]) == 0
+    assert {p.name for p in out.iterdir()} == {"episodes.csv", "episodes.json", "summary.json"}
+
+    def killed(path, text, **kwargs):   # the process dies at its first write
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(run_cmd, "atomic_write_text", killed)
+    assert main(["run", GTP_TINY, "--policy", "cta", "--episodes", "1", "-q", "--out", str(out), "--seed", "5"]) == 130
+    assert not (out / "summary.json").exists()   # no summary: the folder does not claim to be one run's

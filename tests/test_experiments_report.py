@@ -349,3 +349,23 @@ def test_the_curve_legend_fits_the_figure_clear_of_the_plots_and_colours_agree_a
             assert colour_of.setdefault(line.get_label(), (line.get_color(), line.get_linestyle())) == \
                 (line.get_color(), line.get_linestyle())
     plt.close(fig)
+
+
+def test_the_report_writes_its_tables_atomically(tmp_path, monkeypatch):
+    # a kill at the write of table.json left it empty, the previous report's gone
+    out = tmp_path / "out"
+    report.write_report([TINY], out, reps=REPS, curves=False)
+    before = (out / "table.json").read_text()
+    import warehouse.atomic as atomic
+
+    real_replace = atomic.os.replace
+
+    def killed_at_table_json(src, dst, *args, **kwargs):
+        if str(dst).endswith("table.json"):
+            raise KeyboardInterrupt   # the process dies before the rename
+        return real_replace(src, dst, *args, **kwargs)
+
+    monkeypatch.setattr(atomic.os, "replace", killed_at_table_json)
+    with pytest.raises(KeyboardInterrupt):
+        report.write_report([TINY], out, reps=REPS + 1, curves=False)
+    assert (out / "table.json").read_text() == before

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from warehouse.atomic import atomic_write_text
 from warehouse.experiments import curves as curves_mod
 from warehouse.experiments import table as table_mod
 from warehouse.experiments.bootstrap import DEFAULT_CI, DEFAULT_REPS
@@ -200,7 +201,7 @@ def write_report(roots: Sequence[str | Path], out_dir: str | Path, *, reps: int 
         "report.md": render_markdown(rep, roots, figures, out),
     }
     for name, text in texts.items():
-        (out / name).write_text(text)
+        atomic_write_text(out / name, text)   # a kill mid-write left a 0-byte table.json in place of the old one
     rep.files = [out / n for n in texts] + [p for ps in figures.values() for p in ps]
     return rep
 
