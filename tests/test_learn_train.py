@@ -313,6 +313,19 @@ def test_progress_rows_after_the_checkpoint_are_replayed_not_duplicated(tmp_path
     assert len(pick_rates(tmp_path)) == 2
 
 
+@pytest.mark.parametrize("tail", ["3", "3,,", ",", "\x00\x00"])
+def test_a_torn_or_damaged_progress_row_is_dropped_on_resume(tmp_path, tail):
+    # "3" (a kill mid-flush) stayed as a bogus row, and "," or NUL bytes were a traceback on int("")
+    run_toy(toy_config("iac", episodes=2), tmp_path)
+    path = tmp_path / "progress.csv"
+    path.write_text(path.read_text() + tail)
+    t = Trainer(toy_config("iac", episodes=4), tmp_path, env_factory=ToyEnv)
+    fh, _ = t._open_progress()
+    fh.close()
+    t.close()
+    assert [int(r["episode"]) for r in csv.DictReader(path.open(newline=""))] == [1, 2]
+
+
 def test_a_resumed_run_killed_before_its_first_flush_keeps_its_progress_rows(tmp_path):
     run_toy(toy_config("iac", episodes=4, checkpoint_every=1000), tmp_path)
     before = (tmp_path / "progress.csv").read_text()

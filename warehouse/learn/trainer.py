@@ -47,6 +47,7 @@ import torch
 from warehouse import folder_lock
 from warehouse.atomic import atomic_write_json, atomic_write_text
 from warehouse.errors import WarehouseError
+from warehouse.experiments.runners import read_progress
 from warehouse.layout_record import layout_changed, recorded_layout_hash
 from warehouse.learn.buffers import KindBuffer
 from warehouse.learn.checkpoint import load_checkpoint, save_checkpoint
@@ -626,8 +627,9 @@ class Trainer:
         path = self.out / "progress.csv"
         rows: list[dict[str, str]] = []
         if path.exists() and self.episodes > 0:
-            with open(path, newline="") as fh:
-                rows = [r for r in csv.DictReader(fh) if int(r["episode"]) <= self.episodes]
+            # as the sweep reads them: a torn last line (a kill mid-flush) or a damaged row is dropped, not kept
+            # as a bogus row ("3,,") or a traceback on int("")
+            rows = [r for r in read_progress(path) if r["episode"].isdigit() and int(r["episode"]) <= self.episodes]
         # The rows up to the checkpoint are rewritten atomically (the rows after it, if any, are replayed by
         # the resumed run): a run killed before its next flush keeps every row it had.
         kept = io.StringIO(newline="")
