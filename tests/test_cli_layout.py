@@ -45,6 +45,34 @@ def test_validate_checks_an_order_profile_file_on_its_own(tmp_path, capsys, chan
     assert f"{path}::{words}" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("edit, words", [
+    (lambda text: text.replace('"cell_size_m": 1.0', '"cell_size_m": 1e400'), "the number 1e400 is too large"),
+    (lambda text: "\ufeff" + text, "starts with a byte-order mark (BOM): save it as UTF-8 without one"),
+])
+def test_numbers_past_a_float_and_a_bom_are_named(tmp_path, capsys, edit, words):
+    # 1e400 became inf and a traceback in the compiler's JSON output; the BOM got json's "decode using utf-8-sig"
+    doc = json.loads((VALID / "gtp_tiny.json").read_text())
+    doc["geometry"]["cell_size_m"] = 1.0
+    path = tmp_path / "wh.json"
+    path.write_text(edit(json.dumps(doc)), encoding="utf-8")
+    assert main(["validate", str(path)]) == 1
+    err = capsys.readouterr().err
+    assert words in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("block, field, value", [
+    ("geometry", "cell_size_m", 1e308),    # a traceback from distance_matrix
+    ("time_model", "step_s", 1e-320),      # pick_rate inf, then a TypeError while printing
+])
+def test_absurd_physical_values_are_refused_by_the_schema(tmp_path, capsys, block, field, value):
+    doc = json.loads((VALID / "gtp_tiny.json").read_text())
+    doc[block][field] = value
+    path = tmp_path / "wh.json"
+    path.write_text(json.dumps(doc))
+    assert main(["validate", str(path)]) == 1
+    assert f"/{block}/{field}:" in capsys.readouterr().err
+
+
 def test_validate_bad_prints_best_match_only(capsys):
     bad = INVALID / "zero_workers.json"
     assert main(["validate", str(VALID / "gtp_tiny.json"), str(bad)]) == 1

@@ -31,6 +31,15 @@ def _reject_constant(name):
     raise ValueError(f"{name} is not valid JSON")
 
 
+def _finite_float(text: str) -> float:
+    """A JSON number as a float, refusing one too large for a float (1e400 became inf, which no check caught
+    and the compiler's JSON output then refused with a traceback)."""
+    value = float(text)
+    if value in (float("inf"), float("-inf")):
+        raise ValueError(f"the number {text} is too large (more than about 1.8e308)")
+    return value
+
+
 def read_json(path: str | Path) -> Any:
     """Parse a JSON file; any failure becomes a WarehouseError naming the file (and line/col)."""
     path = Path(path)
@@ -50,7 +59,10 @@ def read_json(path: str | Path) -> Any:
 
 def parse_json(text: str, label: str) -> Any:
     try:
-        return json.loads(text, object_pairs_hook=_no_duplicates, parse_constant=_reject_constant)
+        if text.startswith("\ufeff"):   # json says "decode using utf-8-sig", which is no advice for a layout's author
+            raise ValueError("the file starts with a byte-order mark (BOM): save it as UTF-8 without one")
+        return json.loads(text, object_pairs_hook=_no_duplicates, parse_constant=_reject_constant,
+                          parse_float=_finite_float)
     except json.JSONDecodeError as exc:
         msg = f"invalid JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}"
         raise WarehouseError([Problem(label, "", msg, "json-syntax")]) from None
