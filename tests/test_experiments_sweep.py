@@ -406,3 +406,20 @@ def test_a_rerun_with_other_options_is_refused_before_anything_is_rewritten(tmp_
     assert spec_file.read_text() == before
     longer = Grid(algos=("cta",), layouts=(GTP_TINY,), seeds=(0,), episodes=3)   # more episodes extend it
     assert run_sweep(longer, out, workers=1, echo=None).ok
+
+
+@pytest.mark.parametrize("damage", [b"\xff\xfe not utf-8", b"[1]", b'{"format": 1, "invoc'])
+def test_damaged_run_files_are_read_as_missing_and_a_damaged_manifest_is_kept_aside(tmp_path, damage):
+    # a non-UTF-8 final.json was a UnicodeDecodeError, "[1]" an AttributeError, and a torn sweep.json was
+    # replaced with its earlier invocations lost
+    out = tmp_path / "sw"
+    grid = synthetic_grid(seeds=(0,), algos=("iac",))
+    assert run_sweep(grid, out, workers=1, echo=None).ok
+    final = out / "ptg_small/iac/seed_0/final.json"
+    final.write_bytes(damage)
+    (out / "sweep.json").write_bytes(damage)
+    res = run_sweep(grid, out, workers=1, echo=None)   # the run is rerun (resumed), not a traceback
+    assert res.ok and json.loads(final.read_text())["status"] == "done"
+    kept = list(out.glob("sweep.json.damaged-*"))
+    assert len(kept) == 1 and kept[0].read_bytes() == damage
+    assert len(json.loads((out / "sweep.json").read_text())["invocations"]) == 1

@@ -147,11 +147,14 @@ def _json_default(obj: Any) -> Any:
 
 
 def read_json(path: Path) -> dict | None:
+    """A run folder's JSON object, or None when it is missing or damaged (not JSON, not UTF-8, not an object:
+    the callers read keys, and a damaged file was a traceback in them)."""
     try:
-        with open(path) as fh:
-            return json.load(fh)
-    except (FileNotFoundError, json.JSONDecodeError):
+        with open(path, encoding="utf-8") as fh:
+            data = json.load(fh)
+    except (FileNotFoundError, NotADirectoryError, IsADirectoryError, ValueError):   # JSONDecodeError, UnicodeDecodeError
         return None
+    return data if isinstance(data, dict) else None
 
 
 def is_finished(run_dir: Path, episodes: int | None = None) -> bool:

@@ -508,7 +508,11 @@ def _refuse_changed_options(jobs: list[Job]) -> None:
 
 
 def _update_manifest(out: Path, grid: Grid, invocation: dict) -> dict:
-    manifest = read_json(out / MANIFEST) or {
+    path = out / MANIFEST
+    manifest = read_json(path)
+    if manifest is None and path.exists():   # damaged: kept aside, not replaced with its invocations' history
+        path.replace(out / f"{MANIFEST}.damaged-{time.strftime('%Y%m%dT%H%M%S')}")
+    manifest = manifest or {
         "format": 1, "created": _now(), "invocations": [],
         "python": platform.python_version(), "git_commit": _git_commit(),
     }
