@@ -375,6 +375,9 @@ def test_corrupt_or_foreign_checkpoints_raise_warehouse_error(tmp_path):
             load_policy(tmp_path / name)
         assert name in str(err.value) and reason in str(err.value)
         assert "weights_only" not in str(err.value)  # torch's advice to unpickle code is not ours to give
+    # a run folder for its checkpoint: it said "no such checkpoint file"
+    with pytest.raises(WarehouseError, match=r"is a folder, not a checkpoint file; its run's checkpoint is .*latest\.pt"):
+        load_policy(tmp_path / "run")
 
 
 def test_trained_policy_acts_through_the_policy_interface(tmp_path):

@@ -53,6 +53,10 @@ def load_checkpoint(path: str | Path) -> dict[str, Any]:
     def fail(message: str) -> WarehouseError:
         return WarehouseError([Problem(file=str(path), pointer="", message=message, rule="checkpoint")])
 
+    if path.is_dir():   # a run folder given for its checkpoint
+        inside = path / "checkpoints" / "latest.pt"
+        raise fail("is a folder, not a checkpoint file" + (f"; its run's checkpoint is {inside}" if inside.is_file()
+                                                           else ""))
     if not path.is_file():
         raise fail("no such checkpoint file")
     try:
@@ -72,7 +76,6 @@ def load_checkpoint(path: str | Path) -> dict[str, Any]:
     return data
 
 
-
 def _load_failure_reason(path: Path, exc: Exception) -> str:
     """What a failed torch.load means for a warehouse user, without torch's advice to load with
     weights_only=False: that would run code from the file, and no warehouse checkpoint needs it."""
@@ -86,5 +89,7 @@ def _load_failure_reason(path: Path, exc: Exception) -> str:
     with path.open("rb") as fh:
         zipped = fh.read(2) == b"PK"  # torch.save's archive is a zip file
     if zipped:
-        return "the torch archive is truncated or corrupt; use an earlier checkpoint of the run or train again"
+        # a run keeps one checkpoint (checkpoints/latest.pt, written atomically): a torn one was damaged later
+        return ("the torch archive is truncated or corrupt (the trainer writes it atomically, so it was damaged "
+                "after it was written); restore it from a copy or train the run again")
     return f"the file is corrupt or not a torch checkpoint at all ({type(exc).__name__} while reading it)"
