@@ -44,3 +44,12 @@ def test_a_new_file_gets_the_umask_mode_and_a_rewrite_keeps_the_files_mode(tmp_p
         assert stat.S_IMODE(shared.stat().st_mode) == 0o664 and shared.read_text() == "new"
     finally:
         os.umask(old)
+
+
+def test_a_folder_that_cannot_hold_the_file_names_the_file_not_the_temp(tmp_path):
+    # render -o afile/x.png reported the hidden temp file's name
+    (tmp_path / "afile").write_text("")
+    target = tmp_path / "afile" / "x.png"
+    with pytest.raises(NotADirectoryError) as err:
+        atomic_write_text(target, "x")
+    assert err.value.filename == str(target)

@@ -18,7 +18,10 @@ def atomic_write(path: str | Path, write: Callable[[IO[bytes]], None], *, make_p
     path = Path(path)
     if make_parents:
         path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:   # name the file asked for, not the hidden temp file beside it
+        raise type(exc)(exc.errno, exc.strerror, str(path)) from None
     try:
         if hasattr(os, "fchmod"):   # mkstemp makes 0600; the result should look like any written file
             os.fchmod(fd, _mode_for(path))
