@@ -155,3 +155,16 @@ def test_run_says_how_many_episodes_its_caps_cut_short(capsys):
     assert main(["run", "ptg/small", "--policy", "fm", "--episodes", "1", "--json", "-q"]) == 0
     import json
     assert json.loads(capsys.readouterr().out)["truncated_episodes"] == 0
+
+
+@pytest.mark.parametrize("args", [
+    ["train", "gtp/small", "--out", ""],   # trained into the working directory
+    ["run", "gtp/small", "--out", " "],    # ignored
+    ["sweep", "--algos", "cta", "--layouts", "gtp/small", "--seeds", "0", "--episodes", "1", "--out", ""],
+    ["report", "x", "-o", ""], ["compile", "gtp/small", "-o", ""], ["render", "gtp/small", "-o", ""],
+    ["eval", "x.pt", "--out", ""],
+])
+def test_an_empty_output_path_is_a_usage_error(args, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(args)
+    assert exit_info.value.code == 2 and "must not be empty" in capsys.readouterr().err

@@ -7,6 +7,7 @@ import json
 import time
 from pathlib import Path
 
+from warehouse.cli.options import path_text
 from warehouse.errors import Problem, WarehouseError
 
 
@@ -18,7 +19,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                     "OUT as it was. Prints a summary (--json: as one JSON object).",
     )
     p.add_argument("file", metavar="FILE", help="layout JSON file (or a shipped layout name such as gtp/small)")
-    p.add_argument("-o", "--output", metavar="OUT", default=None,
+    p.add_argument("-o", "--output", metavar="OUT", default=None, type=path_text,
                    help="output .npz (default: FILE with the suffix .npz, in the current directory)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--verbose", "-v", action="store_true", default=argparse.SUPPRESS,

@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from warehouse.cli.options import seed_number
+from warehouse.cli.options import path_text, seed_number
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -25,7 +25,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--layout", default=None, help="layout to evaluate on (default: the one trained on)")
     p.add_argument("--greedy", action="store_true", help="take the most probable action instead of sampling")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
-    p.add_argument("--out", default=None, help="also write the summary and per-episode results to this JSON file")
+    p.add_argument("--out", default=None, type=path_text, help="also write the summary and per-episode results to this JSON file")
     p.set_defaults(handler=run)
 
 

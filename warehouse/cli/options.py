@@ -47,3 +47,11 @@ def policy_by_name(name: str, paradigm: str, *, greedy: bool = False):
         raise WarehouseError(f"--greedy is for trained checkpoints; {name!r} is a heuristic")
     from warehouse.heuristics import make_policy
     return make_policy(name, paradigm=paradigm)
+
+
+def path_text(text: str) -> str:
+    """An argparse type for output paths: an empty one was ignored by some commands and by others taken as the
+    working directory (``train --out ''`` trained into it)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must not be empty")
+    return text

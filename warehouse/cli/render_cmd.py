@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from warehouse.cli.options import policy_by_name, seed_number
+from warehouse.cli.options import path_text, policy_by_name, seed_number
 from warehouse.errors import WarehouseError
 
 
@@ -20,7 +20,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                     "dark, delivery locations marked. Needs no display (matplotlib Agg).",
     )
     p.add_argument("file", metavar="FILE", help="layout JSON, compiled .npz, or a shipped layout name")
-    p.add_argument("-o", "--output", metavar="OUT", required=True, help="image file (.png, .svg, .pdf)")
+    p.add_argument("-o", "--output", metavar="OUT", required=True, type=path_text, help="image file (.png, .svg, .pdf)")
     p.add_argument("--dpi", type=int, default=150, help="resolution for raster formats (default 150)")
     p.add_argument("--no-labels", action="store_true", help="omit zone labels and the legend")
     p.add_argument("--policy", default=None,

@@ -6,7 +6,7 @@ import argparse
 import json
 import sys
 
-from warehouse.cli.options import seed_number
+from warehouse.cli.options import path_text, seed_number
 from warehouse.errors import WarehouseError
 
 FORMATS = ("terminal", "markdown", "csv", "json", "latex")
@@ -19,7 +19,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                     "report.md, table.{md,txt,csv,json,tex}, gains.csv and curves_<paradigm>.{png,svg} there.",
     )
     p.add_argument("results", nargs="+", help="results folder(s) (sweep --out); runs are merged")
-    p.add_argument("-o", "--out", default=None, help="report folder to write")
+    p.add_argument("-o", "--out", default=None, type=path_text, help="report folder to write")
     p.add_argument("--format", choices=FORMATS, default=None,
                    help="what to print on stdout (default: terminal)")
     p.add_argument("--reps", type=int, default=10_000, help="bootstrap resamples (default 10000)")

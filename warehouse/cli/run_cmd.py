@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 
 from warehouse.atomic import atomic_write_text
-from warehouse.cli.options import parse_key_values, policy_by_name, seed_number
+from warehouse.cli.options import parse_key_values, path_text, policy_by_name, seed_number
 from warehouse.heuristics import policy_names
 
 
@@ -39,7 +39,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--env", metavar="KEY=VALUE", action="append", default=[],
                    help="env constructor option (repeatable), VALUE parsed as JSON when it can be, "
                         "e.g. --env enforce_mask=false --env path_search=optimal")
-    p.add_argument("--out", metavar="DIR", default=None, help="write episodes.csv, episodes.json, summary.json")
+    p.add_argument("--out", metavar="DIR", default=None, type=path_text, help="write episodes.csv, episodes.json, summary.json")
     p.add_argument("--json", action="store_true", help="print one JSON object (summary) on stdout")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
     p.set_defaults(handler=run)

@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 from warehouse import folder_lock
+from warehouse.cli.options import path_text
 from warehouse.errors import WarehouseError
 from warehouse.learn.config import ALGOS, TrainConfig, add_config_arguments, overrides_from_args
 
@@ -22,7 +23,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("layout_arg", nargs="?", metavar="LAYOUT", default=None,
                    help="layout file or name (gtp/small, ptg/medium, ...); optional with --resume")
-    p.add_argument("--out", required=True, help="run folder (e.g. runs/NAME)")
+    p.add_argument("--out", required=True, type=path_text, help="run folder (e.g. runs/NAME)")
     p.add_argument("--resume", action="store_true",
                    help="continue the run in OUT from checkpoints/latest.pt (flags given may change "
                         "episodes, threads, env-workers, progress, tensorboard, checkpoint-every and final-window; "
