@@ -132,20 +132,29 @@ def test_the_training_bar_does_the_same(tty, monkeypatch):
         assert "\r" not in text and text.count("\n") == 2 and "3/3 ep" in text.splitlines()[-1]
 
 
-def test_stdout_closed_by_a_pager_stops_quietly(tmp_path):
+def test_stdout_closed_by_a_pager_stops_quietly():
     # `warehouse run ... --json | head -c 100` printed a BrokenPipeError traceback
     import subprocess
     import sys
     from pathlib import Path
     gtp_tiny = Path(__file__).parent / "data" / "layouts" / "valid" / "gtp_tiny.json"
-    code = ("import sys, warehouse.cli as c\n"
-            "class Closed:\n"
-            "    def write(self, s): raise BrokenPipeError(32, 'Broken pipe')\n"
-            "    def flush(self): pass\n"
-            "    def fileno(self): return sys.__stdout__.fileno()\n"
-            f"sys.stdout = Closed()\nsys.exit(c.main(['run', {str(gtp_tiny)!r}, '--episodes', '1', '--json', '-q']))\n")
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
-    assert done.returncode == 141 and "Traceback" not in done.stderr, done.stderr
+    # `true` reads nothing and is gone before the run prints: its write finds the pipe closed
+    done = subprocess.run(f"{sys.executable} -m warehouse run {gtp_tiny} --episodes 2 --json -q | true; "
+                          "echo rc=${PIPESTATUS[0]}", shell=True, executable="/bin/bash", capture_output=True,
+                          text=True, timeout=120)
+    assert "rc=141" in done.stdout and "Traceback" not in done.stderr, done.stderr
+
+
+def test_a_broken_pipe_that_is_not_stdout_keeps_its_traceback(monkeypatch):
+    # a dead env worker's pipe raises the same error: exiting 141 without a word would hide it
+    from warehouse.cli import validate_cmd
+
+    def worker_gone(args):
+        raise BrokenPipeError(32, "Broken pipe")
+
+    monkeypatch.setattr(validate_cmd, "run", worker_gone)
+    with pytest.raises(BrokenPipeError):
+        main(["validate", "anything.json"])
 
 
 def test_run_says_how_many_episodes_its_caps_cut_short(capsys):

@@ -57,7 +57,10 @@ def main(argv: list[str] | None = None) -> int:
         if hidden > 0:
             print(f"({hidden} more problem(s); run with --verbose to see all)", file=sys.stderr)
         return 1
-    except BrokenPipeError:   # stdout piped to head or less, which closed it: stop quietly, as the Unix tools do
+    except BrokenPipeError:
+        if not _stdout_closed():   # another pipe (a dead env worker's): a bug's traceback is worth more
+            raise
+        # stdout piped to head or less, which closed it: stop quietly, as the Unix tools do
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())   # the flush at exit would raise again
         return 141   # 128 + SIGPIPE
     except OSError as err:
@@ -79,3 +82,14 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+
+
+def _stdout_closed() -> bool:
+    """Whether stdout is a pipe whose reader has gone (poll reports an error on its write end)."""
+    import select
+    try:
+        poller = select.poll()
+        poller.register(sys.stdout.fileno(), select.POLLOUT)
+        return any(events & (select.POLLERR | select.POLLHUP) for _, events in poller.poll(0))
+    except (OSError, ValueError, AttributeError):   # no real stdout (captured, closed): not a closed pipe
+        return False
