@@ -313,9 +313,10 @@ def test_progress_rows_after_the_checkpoint_are_replayed_not_duplicated(tmp_path
     assert len(pick_rates(tmp_path)) == 2
 
 
-@pytest.mark.parametrize("tail", ["3", "3,,", ",", "\x00\x00"])
+@pytest.mark.parametrize("tail", ["1", "2,0", "3", ",", "\x00\x00"])
 def test_a_torn_or_damaged_progress_row_is_dropped_on_resume(tmp_path, tail):
-    # "3" (a kill mid-flush) stayed as a bogus row, and "," or NUL bytes were a traceback on int("")
+    # "1" or "2,0" (the start of a row torn by a kill mid-flush) stayed as a bogus row, since their episode is
+    # at or below the checkpoint's; "," or NUL bytes were a traceback on int("")
     run_toy(toy_config("iac", episodes=2), tmp_path)
     path = tmp_path / "progress.csv"
     path.write_text(path.read_text() + tail)
@@ -452,6 +453,33 @@ def test_act_with_obs_and_mask_plays_the_episode_that_eval_plays(tmp_path, layou
         assert played[0][1] == played[1][1]
         assert all(np.array_equal(x[k], y[k]) for x, y in zip(played[0][0], played[1][0]) for k in x)
         assert len(played[0][0]) == len(played[1][0])
+
+
+def test_act_reads_the_envs_deciding_flags_only_for_its_last_steps_mask(tmp_path):
+    # a mask from another env (or an older step) got the reset env's flags: agents that should choose waited
+    from warehouse.envs.api import policy_actions
+    from warehouse.envs.registry import make_env
+    from warehouse.heuristics import make_policy
+
+    path = REPO / "tests" / "data" / "layouts" / "valid" / "gtp_tiny.json"
+    train(TrainConfig(layout=str(path), algo="iac", episodes=2, envs=2, progress=False, tensorboard=False),
+          tmp_path / "run")
+    ckpt = tmp_path / "run/checkpoints/latest.pt"
+    bound, other = make_env(str(path)), make_env(str(path))
+    policy, twin, cta = load_policy(ckpt, greedy=True), load_policy(ckpt, greedy=True), make_policy("cta", paradigm="gtp")
+    a, b = bound.reset(seed=1), other.reset(seed=2)
+    policy.reset(bound, seed=0)
+    twin.reset(bound, seed=0)
+    cta.reset(bound, seed=1)
+    differs = 0
+    for _ in range(40):   # the bound env's agents kept busy by CTA, the other's idle on no-ops
+        everyone = {k: np.ones(other.n_agents[k], bool) for k in other.kinds}
+        got, want = policy.act(b.obs, b.mask), twin.act(b.obs, b.mask, everyone)
+        assert all(np.array_equal(got[k], want[k]) for k in other.kinds)   # the other env's mask: no flags taken
+        differs += any(not np.array_equal(bound.last_deciding[k], everyone[k]) for k in other.kinds)
+        a = bound.step(policy_actions(cta, a))
+        b = other.step({k: np.zeros(other.n_agents[k], np.int64) for k in other.kinds})
+    assert differs > 0   # the bound env's flags did differ, so taking them would have shown
 
 
 class NotATensor:  # a pickled object: refused by weights_only loading

@@ -6,12 +6,12 @@
 
 ``act_batch(batch)`` (what ``warehouse.envs.api.policy_actions`` calls) evaluates
 only the deciding agents, as training does; plain ``act(obs, mask)`` takes the
-deciding flags of the env's last step (``env.last_deciding``) from the env given to
-``reset``, so both play the same episode, the one ``warehouse eval`` plays.
-(Treating every agent as deciding drew the random stream and set the manager's
-goals for busy agents too: a different episode, greedy ones included.) An env
-without ``last_deciding`` makes every agent with a valid action besides the no-op
-choose. Hierarchical policies read ``env.manager_obs()`` from the env given to
+deciding flags of the last step of the env given to ``reset`` (``env.last_deciding``)
+when ``mask`` is that step's (``env.last_mask``), so both play the same episode, the
+one ``warehouse eval`` plays. (Treating every agent as deciding drew the random
+stream and set the manager's goals for busy agents too: a different episode, greedy
+ones included.) Otherwise (another step's or env's mask, an env without those
+read-outs) every agent with a valid action besides the no-op chooses. Hierarchical policies read ``env.manager_obs()`` from the env given to
 ``reset``. Actions are sampled from the policy, as during
 training (pick rates comparable with the training curves); ``greedy=True``
 takes the most probable action instead. One exception keeps greedy play from
@@ -35,6 +35,14 @@ from warehouse.learn.checkpoint import load_checkpoint
 from warehouse.learn.config import TrainConfig
 from warehouse.learn.lookahead import LookaheadFeatures
 from warehouse.learn.model import EnvSpec, Learner
+
+
+def _from_last_step(env: Any, mask: dict[str, np.ndarray], kinds: tuple[str, ...]) -> bool:
+    """Whether ``mask`` is the env's last step's, so that its deciding flags belong to it."""
+    last = getattr(env, "last_mask", None)
+    if last is None or getattr(env, "last_deciding", None) is None:
+        return False
+    return all(np.array_equal(np.asarray(mask[k]), last[k]) for k in kinds)
 
 
 class TrainedPolicy:
@@ -74,8 +82,8 @@ class TrainedPolicy:
         kinds = self.model.spec.kinds
         m = {k: (np.asarray(mask[k]) != 0)[None] for k in kinds}
         o = {k: np.asarray(obs[k], np.float32)[None] for k in kinds}
-        if deciding is None:
-            deciding = getattr(self.env, "last_deciding", None)
+        if deciding is None and _from_last_step(self.env, mask, kinds):
+            deciding = self.env.last_deciding
         if deciding is None:
             deciding = {k: np.ones(m[k].shape[:2], bool) for k in kinds}
         else:

@@ -268,7 +268,8 @@ class GtpEnv:
         self._M = M
         self._mask = {"agv": M[:na], "picker": M[na:]}
         idle = self._busy == 0
-        self.last_deciding = {"agv": idle[:na], "picker": idle[na:]}   # as PTG: what act(obs, mask) reads
+        # the last step's flags and masks, as on PTG: what TrainedPolicy.act(obs, mask) reads
+        self.last_deciding, self.last_mask = {"agv": idle[:na], "picker": idle[na:]}, dict(self._mask)
         return StepBatch(
             obs={"agv": obs_a, "picker": obs_p},
             mask=dict(self._mask),
@@ -442,7 +443,7 @@ class GtpEnv:
         self._mask = mask
         busy = np.array(core.busy, dtype=bool)
         obs = {"agv": S[o.gather["agv"]], "picker": S[o.gather["picker"]]}
-        self.last_deciding = {"agv": ~busy[:na], "picker": ~busy[na:]}
+        self.last_deciding, self.last_mask = {"agv": ~busy[:na], "picker": ~busy[na:]}, mask
         return StepBatch(
             obs=obs,
             mask={k: v.copy() for k, v in mask.items()},

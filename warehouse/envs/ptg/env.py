@@ -409,7 +409,7 @@ class PTGEnv:
         sim = self.sim
         obs = self._obs() if self.observing else {}
         mask, deciding = self._masks()
-        self.last_deciding = deciding
+        self.last_mask, self.last_deciding = mask, deciding   # the last step's, as TrainedPolicy.act reads them
         pen = TIME_PENALTY * elapsed / TIMESTEP_S
         reward = {"agv": np.subtract(sim.rew_agv, pen, dtype=np.float32),
                   "picker": np.subtract(sim.rew_pk, pen, dtype=np.float32)}
