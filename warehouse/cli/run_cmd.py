@@ -83,9 +83,6 @@ def run(args: argparse.Namespace) -> int:
     if args.out:   # before the episodes: a path that cannot be a folder failed only after all of them had run
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
-        # summary.json is written last: present, it says the files beside it are one run's. An old one goes
-        # first, so that a run killed between the writes leaves no old summary beside new episodes.
-        (out / "summary.json").unlink(missing_ok=True)
 
     terminal = sys.stderr.isatty()   # into a log file, a line per episode: carriage returns made it one line
 
@@ -101,6 +98,10 @@ def run(args: argparse.Namespace) -> int:
     summary["layout_source"] = str(args.layout)
     summary["env_options"] = kw
     if args.out:
+        # summary.json is written last: present, it says the files beside it are one run's. An old one goes
+        # first, so that a kill between the writes leaves no old summary beside new episodes (a run stopped
+        # before its episodes end leaves the old files whole).
+        (out / "summary.json").unlink(missing_ok=True)
         atomic_write_text(out / "episodes.csv", _episodes_csv(result.episodes), make_parents=True)
         atomic_write_text(out / "episodes.json", json.dumps(result.episodes, indent=1), make_parents=True)
         atomic_write_text(out / "summary.json", json.dumps(summary, indent=1), make_parents=True)

@@ -149,7 +149,8 @@ def load_results(roots: Sequence[str | Path], *, last: int | None = None,
             records[key] = rec
     kinds: dict[tuple[str, str], set[bool]] = {}
     for (layout, algo, _), rec in records.items():
-        kinds.setdefault((layout, algo), set()).add(rec.synthetic)
+        if rec.score is not None:   # a run the table scores (an unfinished synthetic one pools nothing)
+            kinds.setdefault((layout, algo), set()).add(rec.synthetic)
     mixed = [f"{algo} on {layout}" for (layout, algo), k in sorted(kinds.items()) if len(k) == 2]
     if mixed:   # the made-up curves pooled into a real learner's cell without a mark
         raise ValueError(f"{', '.join(mixed)}: the cell would pool runs of the synthetic runner (made-up figures "
