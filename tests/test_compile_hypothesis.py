@@ -25,7 +25,7 @@ def _orders(n_items, gtp, draw):
             {"mode": "poisson", "rate_per_hour": 60.0},
             {"mode": "queue", "size": 1},
         ]))
-    lines = draw(st.sampled_from([
+    lines = {"distribution": "fixed", "value": 1} if gtp else draw(st.sampled_from([   # gtp: one shelf a request
         {"distribution": "fixed", "value": 1},
         {"distribution": "shifted_poisson", "mean": 3.0},
         {"distribution": "negative_binomial", "mean": 4.0, "dispersion": 2.0},

@@ -188,6 +188,10 @@ def _partitions(spec: T.LayoutSpec, where: Where) -> list[Problem]:
         fits = "gtp" if p.by == "rack_block" else "ptg"
         out.append(where.at("/partitions/by", f"partitions by {p.by!r} only apply to {fits} layouts; this one is "
                                               f"{spec.paradigm}", "partition-paradigm"))
+    for name in ("segments", "aisles_per_zone"):   # taken without a word and ignored by the other partitions
+        if p.by != "aisle" and getattr(p, name) != 1:
+            out.append(where.at(f"/partitions/{name}", f"{name} groups aisles into zones: it applies to partitions "
+                                                       f"by 'aisle' only, not by {p.by!r}", "partition-segments"))
     if p.by == "aisle" and not gtp:
         fewest = min(s.locations_per_side for s in spec.geometry.sections)
         if p.segments > fewest:
@@ -294,6 +298,12 @@ def _orders(spec: T.LayoutSpec, where: Where) -> list[Problem]:
         out.append(where.at_orders("/lines_per_order/value", f"{o.lines_per_order.value} lines per order but only "
                                                              f"{n_items} item locations", "lines-exceed-items"))
     r = o.release
+    if spec.paradigm == "gtp":   # a request is one shelf: other counts validated and were ignored
+        for name in ("lines_per_order", "units_per_line"):
+            d = getattr(o, name)
+            if not (d.distribution == "fixed" and d.value == 1):
+                out.append(where.at_orders(f"/{name}", f"a gtp request is one shelf, one order-line of one unit: "
+                                                       f"{name} must be fixed 1 (or left out)", "gtp-single-line"))
     if spec.paradigm == "gtp" and r.mode != "queue":   # it validated, then the env lacked 'request_queue'
         out.append(where.at_orders("/release/mode", f"a gtp layout keeps a queue of requested shelves (TA-RWARE's "
                                                     f"requests): release mode 'queue' with a size, not {r.mode!r}",
