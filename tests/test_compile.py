@@ -265,11 +265,14 @@ def test_load_layout_caches_and_recompiles_corrupt_entries(tmp_path, monkeypatch
     assert not [p for p in (tmp_path / "cache").iterdir() if p.name.endswith(".tmp")]
 
 
-def test_load_layout_accepts_names_and_falls_back_without_cache(tmp_path, monkeypatch):
+def test_load_layout_accepts_names_and_falls_back_without_cache(tmp_path, monkeypatch, capsys):
     monkeypatch.setenv("WAREHOUSE_CACHE_DIR", str(tmp_path / "file-not-dir"))
     (tmp_path / "file-not-dir").write_text("x")   # an unusable cache is skipped, not fatal
     for name in ("gtp/small", "gtp_small", "gtp-small.json"):
         assert load_layout(name).n_items == 160
+    # but said, once: every run compiled the layout again without a word
+    err = capsys.readouterr().err
+    assert err.count("cannot write the compiled-layout cache") == 1 and "WAREHOUSE_CACHE_DIR" in err
 
 
 def test_load_layout_default_cache_dir(tmp_path, monkeypatch):

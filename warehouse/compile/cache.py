@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import os
+import sys
 from pathlib import Path
 
 from warehouse.compile.build import compile_spec
@@ -111,9 +112,20 @@ def load_layout(layout: str | Path | CompiledLayout, *, use_cache: bool = True) 
     try:
         entry.parent.mkdir(parents=True, exist_ok=True)
         save_compiled(compiled, entry)
-    except OSError:
-        pass
+    except OSError as exc:   # the run goes on; said once, since every later run then compiles the layout again
+        _warn_once(f"warehouse: cannot write the compiled-layout cache ({exc.filename or entry}: "
+                   f"{exc.strerror or exc}); layouts are compiled on every run (set WAREHOUSE_CACHE_DIR to a "
+                   "writable folder)")
     return compiled
+
+
+_warned: set[str] = set()
+
+
+def _warn_once(message: str) -> None:
+    if message not in _warned:
+        _warned.add(message)
+        print(message, file=sys.stderr)
 
 
 def _with_source(layout: CompiledLayout, spec) -> CompiledLayout:
