@@ -2,9 +2,10 @@
 
     PYTHONPATH=. python benchmarks/bench_eval.py CHECKPOINT [--episodes 5] [--out FILE]
 
-Both loops run the same seeded episodes with the greedy policy, so they take the
-same actions (busy agents' actions are ignored by the env) and must give the
-same pick rates; the table prints both, the steps/s of each and their ratio.
+Both loops run the same seeded episodes with the greedy policy. A flat learner's then take
+the same actions (busy agents' actions are ignored by the env) and give the same pick
+rates; a hierarchical one's may differ, since the every-agent loop also has the manager set
+busy agents' goals. The table prints both, the steps/s of each and their ratio.
 """
 
 from __future__ import annotations
@@ -29,7 +30,9 @@ def run(policy, env, seeds, deciding_only: bool) -> tuple[float, list[float]]:
         batch = env.reset(seed=seed)
         policy.reset(env, seed=seed)
         while not batch.done:
-            actions = policy.act_batch(batch) if deciding_only else policy.act(batch.obs, batch.mask)
+            # every agent as deciding, explicitly: act(obs, mask) now takes the env's own flags as act_batch does
+            everyone = {k: np.ones(env.n_agents[k], bool) for k in env.kinds}
+            actions = policy.act_batch(batch) if deciding_only else policy.act(batch.obs, batch.mask, everyone)
             batch = env.step(actions)
             steps += 1
         rates.append(env.pick_rate())

@@ -17,5 +17,5 @@ def recorded_layout_hash(config: dict[str, Any] | None) -> str | None:
 
 def layout_changed(layout: str) -> str:
     """The reason a run on ``layout`` is refused, for the callers' messages."""
-    return (f"the layout {layout} changed since the run was made (its source hash differs; any edit to the file "
-            "changes it, its name and description included)")
+    return (f"the layout {layout} changed since the run was made (its source hash differs; any edit to its values "
+            "changes it, its name and description included, but not $comment or source notes)")

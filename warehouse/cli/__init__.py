@@ -3,7 +3,8 @@
 Each subcommand lives in its own module with ``add_parser(subparsers)`` and
 ``run(args) -> int``. Exit codes: 0 ok, 1 bad input (printed as
 ``file::/pointer: message`` lines, or ``path: reason`` for a path that cannot be
-created or opened), 2 usage error.
+created or opened), 2 usage error, 3 a sweep with failed runs, 130 interrupted, 141 stdout closed by the
+reader of its pipe.
 """
 
 from __future__ import annotations

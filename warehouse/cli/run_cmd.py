@@ -1,10 +1,11 @@
 """`warehouse run LAYOUT --policy cta --episodes 100 --seed 0`: evaluate a heuristic or a checkpoint.
 
-Prints mean ± 95% CI (t-interval) of pick rate, clashes and stucks; progress goes
+Prints mean ± 95% CI (t-interval) of pick rate and the paradigm's other metrics (GTP: clashes, stucks; PTG:
+picker utilisation, AGV waits, distances, and how many episodes a cap cut short); progress goes
 to stderr; ``--out DIR`` writes per-episode results (episodes.csv, episodes.json)
 and summary.json atomically; ``--json`` prints one JSON object instead of text.
 The env is chosen by the layout's paradigm (warehouse.envs.registry), the policy
-by name (warehouse.heuristics).
+by ``cli.options.policy_by_name``: a heuristic by name, or a checkpoint (``--greedy``).
 """
 
 from __future__ import annotations

@@ -9,7 +9,7 @@ starting over. The sweep engine (``sweep.py``) only calls runners; it never know
 what is inside.
 
 Built in:
-- ``heuristic``: cta | fm | pdm | random, evaluated over ``spec.episodes`` seeded
+- ``heuristic``: any of ``HEURISTICS`` (cta, fm, pdm, nearest, coordinated, rollout, random), evaluated over ``spec.episodes`` seeded
   episodes; episode ``e`` uses ``episode_seed(spec.seed, e)``. Resumes from the
   episodes already in progress.csv.
 - ``learner``: iac | snac | seac | hiac | hsnac | hseac through

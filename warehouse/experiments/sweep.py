@@ -3,7 +3,8 @@
 ``run_sweep(grid, out_dir)`` expands the grid into ``RunSpec``s and executes each
 with its runner (``runners.py``) in ``out_dir/<layout>/<algo>/seed_<s>/``:
 
-- finished runs (``final.json`` with ``status: done``) are skipped;
+- finished runs (``final.json`` with ``status: done``) are skipped, unless made with other options or on a
+  layout file edited since: then the sweep refuses before it writes anything (``_refuse_changed_options``);
 - unfinished ones are called again and resume (runners continue from their
   checkpoint / partial progress.csv);
 - a run that raises leaves ``error.txt`` (the traceback) in its folder and is
