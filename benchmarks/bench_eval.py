@@ -2,10 +2,10 @@
 
     PYTHONPATH=. python benchmarks/bench_eval.py CHECKPOINT [--episodes 5] [--out FILE]
 
-Both loops run the same seeded episodes with the greedy policy. A flat learner's then take
-the same actions (busy agents' actions are ignored by the env) and give the same pick
-rates; a hierarchical one's may differ, since the every-agent loop also has the manager set
-busy agents' goals. The table prints both, the steps/s of each and their ratio.
+Both loops run the same seeded episodes with the greedy policy. A flat learner's mostly
+take the same actions (busy agents' actions are ignored by the env), but they may part
+where greedy play's all-wait retake counts busy agents as choosers; a hierarchical one's
+differ more, since the every-agent loop also has the manager set busy agents' goals. The table prints both, the steps/s of each and their ratio.
 """
 
 from __future__ import annotations

@@ -143,6 +143,13 @@ def test_stdout_closed_by_a_pager_stops_quietly():
                           "echo rc=${PIPESTATUS[0]}", shell=True, executable="/bin/bash", capture_output=True,
                           text=True, timeout=120)
     assert "rc=141" in done.stdout and "Traceback" not in done.stderr, done.stderr
+    # the progress on stderr piped to a reader that quits, stdout to a file: the same quiet end
+    import tempfile
+    with tempfile.TemporaryDirectory() as tmp:
+        done = subprocess.run(f"{{ {sys.executable} -m warehouse run {gtp_tiny} --episodes 20 2>&1 >{tmp}/o; "
+                              f"echo $? >{tmp}/rc; }} | true; cat {tmp}/rc", shell=True, executable="/bin/bash",
+                              capture_output=True, text=True, timeout=120)
+    assert done.stdout.strip() == "141", (done.stdout, done.stderr)
 
 
 def test_a_broken_pipe_that_is_not_stdout_keeps_its_traceback(monkeypatch):

@@ -59,10 +59,13 @@ def main(argv: list[str] | None = None) -> int:
             print(f"({hidden} more problem(s); run with --verbose to see all)", file=sys.stderr)
         return 1
     except BrokenPipeError:
-        if not _stdout_closed():   # another pipe (a dead env worker's): a bug's traceback is worth more
+        closed = [s for s in (sys.stdout, sys.stderr) if _closed_pipe(s)]
+        if not closed:   # another pipe (a dead env worker's): a bug's traceback is worth more
             raise
-        # stdout piped to head or less, which closed it: stop quietly, as the Unix tools do
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())   # the flush at exit would raise again
+        # stdout or stderr (the progress) piped to head or less, which closed it: stop quietly, as the Unix
+        # tools do, and point it at /dev/null, where the flush at exit would raise again
+        for stream in closed:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), stream.fileno())
         return 141   # 128 + SIGPIPE
     except OSError as err:
         if err.filename is None:   # not about a path the user gave: a bug's traceback is worth more
@@ -85,12 +88,12 @@ def main(argv: list[str] | None = None) -> int:
         return 130
 
 
-def _stdout_closed() -> bool:
-    """Whether stdout is a pipe whose reader has gone (poll reports an error on its write end)."""
+def _closed_pipe(stream) -> bool:
+    """Whether ``stream`` is a pipe whose reader has gone (poll reports an error on its write end)."""
     import select
     try:
         poller = select.poll()
-        poller.register(sys.stdout.fileno(), select.POLLOUT)
+        poller.register(stream.fileno(), select.POLLOUT)
         return any(events & (select.POLLERR | select.POLLHUP) for _, events in poller.poll(0))
     except (OSError, ValueError, AttributeError):   # no real stdout (captured, closed): not a closed pipe
         return False

@@ -10,8 +10,10 @@ deciding flags of the last step of the env given to ``reset`` (``env.last_decidi
 when ``mask`` is that step's (``env.last_mask``), so both play the same episode, the
 one ``warehouse eval`` plays. (Treating every agent as deciding drew the random
 stream and set the manager's goals for busy agents too: a different episode, greedy
-ones included.) Otherwise (another step's or env's mask, an env without those
-read-outs) every agent with a valid action besides the no-op chooses. Hierarchical policies read ``env.manager_obs()`` from the env given to
+ones included.) The test is equality: another env's mask, or an env without those
+read-outs, makes every agent with a valid action besides the no-op choose, but an
+older step's mask equal to the last one's is taken as the last one's; pass
+``deciding`` (or use ``act_batch``) when acting on other steps than the env's last. Hierarchical policies read ``env.manager_obs()`` from the env given to
 ``reset``. Actions are sampled from the policy, as during
 training (pick rates comparable with the training curves); ``greedy=True``
 takes the most probable action instead. One exception keeps greedy play from

@@ -302,8 +302,9 @@ def _orders(spec: T.LayoutSpec, where: Where) -> list[Problem]:
         for name in ("lines_per_order", "units_per_line"):
             d = getattr(o, name)
             if not (d.distribution == "fixed" and d.value == 1):
+                left_out = " (or left out)" if name == "units_per_line" else ""   # the schema requires lines
                 out.append(where.at_orders(f"/{name}", f"a gtp request is one shelf, one order-line of one unit: "
-                                                       f"{name} must be fixed 1 (or left out)", "gtp-single-line"))
+                                                       f"{name} must be fixed 1{left_out}", "gtp-single-line"))
     if spec.paradigm == "gtp" and r.mode != "queue":   # it validated, then the env lacked 'request_queue'
         out.append(where.at_orders("/release/mode", f"a gtp layout keeps a queue of requested shelves (TA-RWARE's "
                                                     f"requests): release mode 'queue' with a size, not {r.mode!r}",
