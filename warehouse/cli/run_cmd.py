@@ -103,9 +103,9 @@ def run(args: argparse.Namespace) -> int:
         # first, so that a kill between the writes leaves no old summary beside new episodes (a run stopped
         # before its episodes end leaves the old files whole).
         (out / "summary.json").unlink(missing_ok=True)
-        atomic_write_text(out / "episodes.csv", _episodes_csv(result.episodes), make_parents=True)
-        atomic_write_text(out / "episodes.json", json.dumps(result.episodes, indent=1), make_parents=True)
-        atomic_write_text(out / "summary.json", json.dumps(summary, indent=1), make_parents=True)
+        atomic_write_text(out / "episodes.csv", _episodes_csv(result.episodes))   # the folder was made up front
+        atomic_write_text(out / "episodes.json", json.dumps(result.episodes, indent=1))
+        atomic_write_text(out / "summary.json", json.dumps(summary, indent=1))
     if args.json:
         print(json.dumps(summary))
         return 0

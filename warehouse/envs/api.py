@@ -14,6 +14,7 @@ agents are ignored (a no-op), so a learner stores a transition only where
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -74,6 +75,16 @@ def policy_actions(policy: Policy, batch: StepBatch) -> dict[str, np.ndarray]:
     if act_batch is not None:
         return act_batch(batch)
     return policy.act(batch.obs, batch.mask)
+
+
+def check_action_kinds(actions: Any, kinds: Sequence[str]) -> None:
+    """What both array envs refuse before reading an action: not a dict (an array was an IndexError on PTG), or
+    a kind it does not have (a misspelt kind would leave its agents' actions unread without a word)."""
+    if not isinstance(actions, dict):
+        raise ValueError(f"actions must be a dict kind -> int array, got {type(actions).__name__}")  # noqa: TRY004
+    unknown = sorted(set(actions) - set(kinds), key=str)
+    if unknown:
+        raise ValueError(f"actions name unknown kind(s) {unknown}; the kinds are {list(kinds)}")
 
 
 RENDER_MODES = ("rgb_array", "ansi")

@@ -13,8 +13,9 @@ stream and set the manager's goals for busy agents too: a different episode, gre
 ones included.) The test is equality: another env's mask, or an env without those
 read-outs, makes every agent with a valid action besides the no-op choose, but an
 older step's mask equal to the last one's is taken as the last one's; pass
-``deciding`` (or use ``act_batch``) when acting on other steps than the env's last. Hierarchical policies read ``env.manager_obs()`` from the env given to
-``reset``. Actions are sampled from the policy, as during
+``deciding`` (or use ``act_batch``) when acting on other steps than the env's last.
+Hierarchical policies read ``env.manager_obs()`` from the env given to ``reset``.
+Actions are sampled from the policy, as during
 training (pick rates comparable with the training curves); ``greedy=True``
 takes the most probable action instead. One exception keeps greedy play from
 stalling: when every choosing agent waits (the no-op) and the observations are

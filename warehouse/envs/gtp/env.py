@@ -55,7 +55,7 @@ from typing import Any
 import numpy as np
 
 from warehouse.compile.compiled import CellType, CompiledLayout
-from warehouse.envs.api import KINDS, StepBatch, checked_render_mode, require_episode
+from warehouse.envs.api import KINDS, StepBatch, check_action_kinds, checked_render_mode, require_episode
 from warehouse.envs.distances import ActionDistances, normalised
 from warehouse.envs.gtp import fast
 from warehouse.envs.gtp.dynamics import GtpCore
@@ -365,11 +365,7 @@ class GtpEnv:
     # -- internals ------------------------------------------------------------------------------
     def _check_actions(self, actions: dict[str, np.ndarray], enforce: bool = True) -> tuple[np.ndarray, int]:
         """Validated flat int64 actions (AGVs first) and the number of masked-out ones zeroed."""
-        if not isinstance(actions, dict):
-            raise ValueError(f"actions must be a dict kind -> int array, got {type(actions).__name__}")  # noqa: TRY004
-        unknown = sorted(set(actions) - set(self.kinds), key=str)
-        if unknown:   # a misspelt kind would otherwise leave its agents on the no-op without a word
-            raise ValueError(f"actions name unknown kind(s) {unknown}; the kinds are {list(self.kinds)}")
+        check_action_kinds(actions, self.kinds)
         hi = self.n_actions["agv"]
         parts = []
         for kind in self.kinds:

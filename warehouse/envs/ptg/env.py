@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from warehouse.compile.compiled import CompiledLayout
-from warehouse.envs.api import KINDS, StepBatch, checked_render_mode, require_episode
+from warehouse.envs.api import KINDS, StepBatch, check_action_kinds, checked_render_mode, require_episode
 from warehouse.envs.distances import ActionDistances, normalised
 from warehouse.envs.ptg import observations as O
 from warehouse.envs.ptg.coordination import Coordination
@@ -202,7 +202,7 @@ class PTGEnv:
             raise RuntimeError("step() called on a finished episode; call reset() first")
         sim = self.sim
         if type(actions) is not dict or len(actions) != 2:
-            self._refuse_other_kinds(actions)
+            check_action_kinds(actions, self.kinds)
         a_agv = self._check_actions(actions, "agv")
         a_pk = self._check_actions(actions, "picker")
         # all of them before any move: a refused step changes nothing
@@ -243,15 +243,6 @@ class PTGEnv:
             self.done = True
             self.truncated = True
         return self._batch(elapsed, info)
-
-    def _refuse_other_kinds(self, actions) -> None:
-        """Not a dict (an array was an IndexError), or a misspelt kind, which would leave its agents' actions
-        unread without a word."""
-        if not isinstance(actions, dict):
-            raise ValueError(f"actions must be a dict kind -> int array, got {type(actions).__name__}")  # noqa: TRY004
-        unknown = sorted(set(actions) - set(self.n_agents), key=str)
-        if unknown:
-            raise ValueError(f"actions name unknown kind(s) {unknown}; the kinds are {list(self.n_agents)}")
 
     def _check_actions(self, actions: dict[str, np.ndarray], kind: str) -> np.ndarray:
         n = self.n_agents[kind]
