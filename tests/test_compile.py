@@ -225,7 +225,21 @@ def test_npz_round_trip_is_exact(compiled, tmp_path, name):
     with np.load(out, allow_pickle=False) as npz:
         meta = json.loads(str(npz["metadata"][0]))
     assert meta["format_version"] == 1 and meta["source_hash"] == compiled[name].source_hash
+    assert meta["behaviour_hash"] == compiled[name].behaviour_hash and len(meta["behaviour_hash"]) == 64
     assert meta["counts"]["item_locations"] == compiled[name].n_items
+
+
+def test_an_npz_from_before_the_behaviour_hash_loads_without_one(compiled, tmp_path):
+    out = tmp_path / "older.npz"
+    save_compiled(compiled["ptg/small"], out)
+    with np.load(out, allow_pickle=False) as npz:
+        arrays = {k: npz[k] for k in npz.files}
+    meta = json.loads(str(arrays["metadata"][0]))
+    del meta["behaviour_hash"]
+    arrays["metadata"] = np.array([json.dumps(meta)])
+    np.savez(out, **arrays)
+    older = load_compiled(out)
+    assert older.behaviour_hash == "" and older.source_hash == compiled["ptg/small"].source_hash
 
 
 def test_corrupt_or_foreign_npz_is_a_clear_error(tmp_path, compiled):

@@ -372,6 +372,27 @@ def test_a_rerun_after_the_layout_file_was_edited_is_refused(tmp_path):
         run_sweep(Grid(algos=("fm",), layouts=(str(layout),), seeds=(0,), episodes=2), out, workers=1, echo=None)
 
 
+def test_a_renamed_layout_keeps_its_finished_runs_and_an_older_record_compares_the_source_hash(tmp_path):
+    # a rename or a reworded description refused every finished run on the layout, though the simulator reads neither
+    layout = tmp_path / "mine.json"
+    data = json.loads(Path(GTP_TINY).read_text())
+    layout.write_text(json.dumps(data))
+    out = tmp_path / "sw"
+    grid = Grid(algos=("cta",), layouts=(str(layout),), seeds=(0,), episodes=2)
+    assert run_sweep(grid, out, workers=1, echo=None).ok
+    layout.write_text(json.dumps({**data, "name": "renamed", "description": "reworded"}))
+    assert run_sweep(grid, out, workers=1, echo=None).summary()["skipped"] == 1
+    longer = Grid(algos=("cta",), layouts=(str(layout),), seeds=(0,), episodes=3)   # its runner's resume check too
+    res = run_sweep(longer, out, workers=1, echo=None)
+    assert res.ok and res.summary()["done"] == 1, res.summary_text()
+    # a folder from before the behaviour hash was recorded: its source hash covers the name, so a rename refuses
+    config = out / "mine/cta/seed_0/config.json"
+    config.write_text(json.dumps({k: v for k, v in json.loads(config.read_text()).items() if k != "behaviour_hash"}))
+    layout.write_text(json.dumps({**data, "name": "renamed-again", "description": "reworded"}))
+    with pytest.raises(WarehouseError, match=r"mine/cta/seed_0 \(the layout .* changed since"):
+        run_sweep(longer, out, workers=1, echo=None)
+
+
 def test_two_layout_files_with_one_name_are_refused_before_any_run(tmp_path):
     for folder in ("a", "b"):
         (tmp_path / folder).mkdir()

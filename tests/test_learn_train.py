@@ -569,10 +569,13 @@ def test_resume_refuses_a_layout_file_edited_since_the_run_started(tmp_path):
     layout.write_text(json.dumps(data))
     cfg = TrainConfig(layout=str(layout), algo="iac", episodes=2, envs=2, progress=False, tensorboard=False)
     train(cfg, tmp_path / "run")
-    layout.write_text(json.dumps({**data, "name": "wh-edited"}))   # any edit changes the layout's source hash
+    slower = json.loads(json.dumps(data))
+    slower["workers"]["agv"]["speed_m_s"] = 0.5 * data["workers"]["agv"].get("speed_m_s", 1.0)
+    layout.write_text(json.dumps(slower))
     with pytest.raises(WarehouseError, match="the layout .*wh.json changed since the run was made"):
         train(TrainConfig(**{**cfg.to_dict(), "episodes": 4}), tmp_path / "run")
-    layout.write_text(json.dumps(data))   # as it was: resumes
+    # renamed and redescribed only: the same warehouse, so the run goes on
+    layout.write_text(json.dumps({**data, "name": "wh-renamed", "description": "reworded"}))
     assert train(TrainConfig(**{**cfg.to_dict(), "episodes": 4}), tmp_path / "run")["episodes"] == 4
 
 

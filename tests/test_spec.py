@@ -57,6 +57,20 @@ def test_hash_ignores_comments_and_notes_but_not_values():
     assert spec_from_dict(doc2).source_hash != base
 
 
+def test_behaviour_hash_ignores_names_and_description_but_not_values():
+    doc = json.loads((VALID / "ptg_tiny.json").read_text())
+    base = spec_from_dict(doc)
+    relabelled = json.loads(json.dumps(doc))
+    relabelled["name"], relabelled["description"] = "another-name", "another description"
+    if isinstance(relabelled.get("orders"), dict):
+        relabelled["orders"]["name"] = "another-orders"
+    again = spec_from_dict(relabelled)
+    assert again.behaviour_hash == base.behaviour_hash and again.source_hash != base.source_hash
+    relabelled["workers"]["picker"]["count"] += 1
+    assert spec_from_dict(relabelled).behaviour_hash != base.behaviour_hash
+    assert len(base.behaviour_hash) == 64 and base.behaviour_hash != base.source_hash
+
+
 def test_embedded_and_file_orders_hash_alike(tmp_path):
     doc = json.loads((REPO / "layouts/ptg/small.json").read_text())
     orders = json.loads((REPO / "layouts/orders/ptg-paper-5-lines.json").read_text())

@@ -100,6 +100,7 @@ def compile_spec(spec: LayoutSpec) -> CompiledLayout:
         name=spec.name,
         paradigm=spec.paradigm,
         source_hash=spec.source_hash,
+        behaviour_hash=spec.behaviour_hash,
         grid_shape=(int(rows), int(cols)),
         cell_type=np.ascontiguousarray(cell_type, dtype=np.int8),
         row_pitch_m=np.ascontiguousarray(built["row_pitch_m"], dtype=np.float64),

@@ -72,6 +72,7 @@ class CompiledLayout:
     orders: dict[str, Any] = field(default_factory=dict)       # resolved order profile
     episode: dict[str, Any] = field(default_factory=dict)      # episode settings (steps, orders, ...)
     meta: dict[str, Any] = field(default_factory=dict)         # free-form: geometry parameters, source path
+    behaviour_hash: str = ""        # source_hash without names and description ("" from older .npz files)
 
     @property
     def n_locations(self) -> int:

@@ -14,7 +14,7 @@ from warehouse.compile.compiled import FORMAT_VERSION, CompiledLayout
 from warehouse.errors import Problem, WarehouseError
 
 FORMAT_NAME = "warehouse.compiled-layout"
-_META_FIELDS = ("name", "paradigm", "source_hash", "grid_shape", "n_delivery", "zone_names",
+_META_FIELDS = ("name", "paradigm", "source_hash", "behaviour_hash", "grid_shape", "n_delivery", "zone_names",
                 "workers", "time_model", "orders", "episode", "meta")
 ARRAY_FIELDS = tuple(f.name for f in dataclasses.fields(CompiledLayout) if f.name not in _META_FIELDS)
 _DTYPES = {
@@ -95,7 +95,7 @@ def load_compiled(path: str | Path) -> CompiledLayout:
             grid_shape=(int(meta["grid_shape"][0]), int(meta["grid_shape"][1])), n_delivery=int(meta["n_delivery"]),
             zone_names=tuple(str(z) for z in meta["zone_names"]), workers=dict(meta["workers"]),
             time_model=dict(meta["time_model"]), orders=dict(meta["orders"]), episode=dict(meta["episode"]),
-            meta=dict(meta["meta"]),
+            meta=dict(meta["meta"]), behaviour_hash=str(meta.get("behaviour_hash", "")),
         )
     except (KeyError, TypeError, ValueError, IndexError) as exc:
         raise _bad(path, f"compiled layout metadata is incomplete ({type(exc).__name__}: {exc})") from None

@@ -40,6 +40,7 @@ from typing import Any
 import numpy as np
 
 from warehouse.atomic import atomic_write_json, atomic_write_text
+from warehouse.layout_record import layout_changed, layout_hashes, made_on_another_layout
 
 HEURISTICS: tuple[str, ...] = ("fm", "pdm", "cta", "nearest", "coordinated", "rollout", "random")
 LEARNERS: tuple[str, ...] = ("iac", "snac", "seac", "hiac", "hsnac", "hseac")
@@ -317,12 +318,15 @@ def heuristic_runner(spec: RunSpec, run_dir: Path) -> dict:
     config = {
         "runner": "heuristic", "algo": spec.algo, "policy": spec.algo, "layout": spec.layout,
         "layout_key": spec.layout_key, "layout_name": getattr(layout, "name", None), "paradigm": paradigm,
-        "source_hash": getattr(layout, "source_hash", None), "seed": spec.seed, "episodes": spec.episodes,
+        **layout_hashes(layout), "seed": spec.seed, "episodes": spec.episodes,
         "episode_seeds": "numpy SeedSequence([seed, episode]).generate_state(1, uint32)[0], episode 0-based",
         "options": spec.options,
     }
     # a folder from before options_read_by also recorded a mixed grid's learner options: not this run's
-    _check_same_run(run_dir, config, ignore=("episodes",),
+    # the layout is compared by what the simulator reads: a renamed one is the same warehouse
+    if made_on_another_layout(read_json(run_dir / "config.json"), layout) and (run_dir / "progress.csv").exists():
+        raise ValueError(f"{run_dir}: {layout_changed(spec.layout)}; use another --out or remove the folder")
+    _check_same_run(run_dir, config, ignore=("episodes", "layout_name", *layout_hashes(layout)),
                     normalise=lambda old: {**old, "options": options_read_by(spec.algo, old.get("options") or {}, None)})
     write_json_atomic(run_dir / "config.json", config)
     with ProgressLog(run_dir / "progress.csv", PROGRESS_FIELDS, max_rows=spec.episodes) as log:

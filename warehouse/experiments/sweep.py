@@ -57,7 +57,7 @@ from warehouse.experiments.runners import (
     resolve_runner,
     write_json_atomic,
 )
-from warehouse.layout_record import layout_changed, recorded_layout_hash
+from warehouse.layout_record import layout_changed, made_on_another_layout
 
 MANIFEST = "sweep.json"
 STATUSES = ("done", "skipped", "failed", "interrupted")
@@ -481,19 +481,18 @@ def _refuse_changed_options(jobs: list[Job]) -> None:
     not this grid's run: it would be skipped and its old numbers reported as the new options' or layout's. Say so before anything is rewritten. (An unfinished
     one is refused by its runner, which compares the configs when it resumes.)"""
     changed = []
-    hashes: dict[str, str] = {}
+    layouts: dict[str, Any] = {}
     for spec, folder in jobs:
         old = read_json(folder / "spec.json")
         if old is None or not (folder / "final.json").exists():
             continue
-        made_on = recorded_layout_hash(read_json(folder / "config.json"))
-        if made_on:   # the layout file edited since (a fleet resized): its old figures would pass for the new
-            if spec.layout not in hashes:
-                from warehouse.compile.cache import load_layout
-                hashes[spec.layout] = load_layout(spec.layout).source_hash
-            if hashes[spec.layout] != made_on:
-                changed.append(f"{spec.key} ({layout_changed(spec.layout)})")
-                continue
+        # the layout file edited since (a fleet resized): its old figures would pass for the new
+        if spec.layout not in layouts:
+            from warehouse.compile.cache import load_layout
+            layouts[spec.layout] = load_layout(spec.layout)
+        if made_on_another_layout(read_json(folder / "config.json"), layouts[spec.layout]):
+            changed.append(f"{spec.key} ({layout_changed(spec.layout)})")
+            continue
         # as its runner reads them: folders from before options_read_by hold a mixed grid's learner options too
         before = {**options_read_by(spec.algo, old.get("options", {}), old.get("runner")), "(runner)": old.get("runner")}
         now = {**spec.options, "(runner)": spec.runner}

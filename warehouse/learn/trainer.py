@@ -48,7 +48,7 @@ from warehouse import folder_lock
 from warehouse.atomic import atomic_write_json, atomic_write_text
 from warehouse.errors import WarehouseError
 from warehouse.experiments.runners import read_progress
-from warehouse.layout_record import layout_changed, recorded_layout_hash
+from warehouse.layout_record import layout_changed, layout_hashes, made_on_another_layout
 from warehouse.learn.buffers import KindBuffer
 from warehouse.learn.checkpoint import load_checkpoint, save_checkpoint
 from warehouse.learn.config import RESUMABLE_CHANGES, TrainConfig
@@ -565,11 +565,10 @@ class Trainer:
         # A layout edited since (a speed, a pick time) keeps every size, and the run would go on training on
         # another warehouse than its first episodes; config.json holds the layout's hash from the start.
         try:
-            started_on = recorded_layout_hash(json.loads((self.out / "config.json").read_text()))
+            started = json.loads((self.out / "config.json").read_text())
         except (OSError, ValueError):   # no config.json (a run from before it), or not JSON
-            started_on = None
-        now = getattr(getattr(self.pool.first_env, "layout", None), "source_hash", None)
-        if started_on and now and started_on != now:
+            started = None
+        if made_on_another_layout(started, getattr(self.pool.first_env, "layout", None)):
             raise WarehouseError(f"{self.out}: {layout_changed(self.cfg.layout)}: resume on the layout as it was, "
                                  "or start a new run in another --out")
         self.model.load_state_dict(ckpt["model"])
@@ -618,7 +617,7 @@ class Trainer:
                 "rollout_len": self.rollout_len,
                 "paradigm": getattr(env, "paradigm", None),
                 "layout_name": getattr(layout, "name", None),
-                "layout_source_hash": getattr(layout, "source_hash", None),
+                **{f"layout_{k}": v for k, v in layout_hashes(layout).items()},
                 "env_spec": {k: v for k, v in self.spec.to_dict().items() if k != "action_zone"},
                 "env_workers_resolved": self.pool.workers,
                 "torch": torch.__version__}

@@ -110,7 +110,9 @@ def spec_from_dict(doc: Any, *, label: str | None = None, path: str | Path | Non
     problems = check(spec, doc, orders_file_doc, where)
     if problems:
         raise WarehouseError(problems)
-    return dataclasses.replace(spec, source_hash=build.canonical_hash(spec.resolved()))
+    resolved = spec.resolved()
+    return dataclasses.replace(spec, source_hash=build.canonical_hash(resolved),
+                               behaviour_hash=build.behaviour_hash(resolved))
 
 
 def order_profile_problems(path: str | Path) -> list[Problem]:

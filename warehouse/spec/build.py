@@ -111,9 +111,25 @@ def _plain(value: Any) -> Any:
 
 def spec_to_dict(spec: T.LayoutSpec) -> dict[str, Any]:
     out = _plain(spec)
-    for key in ("source_hash", "path", "orders_path"):
+    for key in ("source_hash", "behaviour_hash", "path", "orders_path"):
         out.pop(key, None)
     return out
+
+
+# Names and descriptions label a layout for people; the simulator never reads them.
+_LABELS = (("name",), ("description",), ("orders", "name"))
+
+
+def behaviour_hash(resolved: dict[str, Any]) -> str:
+    """The canonical hash of what the simulator sees: ``resolved`` without its labels, so renaming a layout or
+    rewording its description leaves finished runs on it valid (``source_hash`` covers the labels too)."""
+    plain = json.loads(json.dumps(resolved))
+    for path in _LABELS:
+        holder = plain
+        for key in path[:-1]:
+            holder = holder.get(key, {})
+        holder.pop(path[-1], None)
+    return canonical_hash(plain)
 
 
 def canonical_hash(resolved: dict[str, Any]) -> str:

@@ -236,7 +236,8 @@ TimeModel = StepTimeModel | EventTimeModel
 
 @dataclass(**KW)
 class LayoutSpec:
-    """A validated layout. ``source_hash`` = sha256 of the canonical JSON of ``resolved()``."""
+    """A validated layout. ``source_hash`` = sha256 of the canonical JSON of ``resolved()``; ``behaviour_hash`` the
+    same without the names and the description, which the simulator never reads."""
 
     name: str
     description: str
@@ -247,6 +248,7 @@ class LayoutSpec:
     time_model: TimeModel
     orders: OrderProfile
     source_hash: str = ""
+    behaviour_hash: str = ""
     path: str = ""                              # the file it came from ("" if built in memory)
     orders_path: str = ""                       # the order file, "" when embedded
 
