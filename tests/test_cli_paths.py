@@ -65,3 +65,21 @@ def test_run_checks_its_out_folder_before_the_episodes_and_writes_its_summary_la
     monkeypatch.setattr(run_cmd, "atomic_write_text", killed)
     assert main(["run", GTP_TINY, "--policy", "cta", "--episodes", "1", "-q", "--out", str(out), "--seed", "5"]) == 130
     assert not (out / "summary.json").exists()   # no summary: the folder does not claim to be one run's
+
+
+@pytest.mark.parametrize("flag, argv", [
+    ("--fps", ["render", "ptg/small", "-o", "x.gif", "--fps", "0"]),
+    ("--max-frames", ["render", "ptg/small", "-o", "x.gif", "--max-frames", "0"]),
+    ("--dpi", ["render", "ptg/small", "-o", "x.png", "--dpi", "0"]),
+    ("--max-steps", ["run", "gtp/small", "--max-steps", "0"]),
+    ("--workers", ["sweep", "--algos", "cta", "--layouts", "gtp/small", "--seeds", "0", "--episodes", "1", "--out", "s",
+                   "--workers", "0"]),
+])
+def test_counts_below_one_are_usage_errors_before_any_work(flag, argv, tmp_path, capsys, monkeypatch):
+    # render --fps 0 played the whole episode, then died on a ZeroDivisionError; run --max-steps 0 printed the
+    # GTP env's whole parameter record
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2 and f"argument {flag}: must be at least 1, got 0" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())

@@ -125,3 +125,11 @@ def test_render_modes_agree_between_the_paradigms():
         text = make(env_id, render_mode="ansi")
         text.reset(seed=0)
         assert isinstance(text.render(), str) and text.render() == text.render("ansi")
+
+
+def test_a_registered_env_id_builds_its_layout_with_its_defaults():
+    from warehouse.envs.registry import env_ids, register_env
+    register_env("ptg-small-3agv-v0", "ptg/small", n_agvs=3)
+    assert "ptg-small-3agv-v0" in env_ids()
+    env = make("ptg-small-3agv-v0")
+    assert env.layout.name == make("ptg-small-v0").layout.name and env.params.n_agvs == 3

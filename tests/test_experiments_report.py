@@ -294,6 +294,10 @@ def test_a_heuristic_on_an_env_changed_by_env_kwargs_is_its_own_row_and_not_set_
     against = md.split("## Against the paper")[1].split("##")[0]
     assert "| FM | PTG Small |" in against and "env(" not in against
     assert "FM +env(n_agvs=3,n_orders=6)" in md
+    # FM on another fleet is no gain over FM, and a heuristic's flat line in the curves, not a learning curve
+    assert not [g for g in rep.gains if g.algo.startswith("fm")]
+    (resized,) = [c for c in curves.learning_curves(rep.records, reps=50)["ptg"]["ptg_small"] if c.algo != "fm"]
+    assert resized.flat
 
 
 def test_variant_labels_split_outside_parentheses_and_latex_escapes_them():
@@ -369,3 +373,22 @@ def test_the_report_writes_its_tables_atomically(tmp_path, monkeypatch):
     with pytest.raises(KeyboardInterrupt):
         report.write_report([TINY], out, reps=REPS + 1, curves=False)
     assert (out / "table.json").read_text() == before
+
+
+def test_report_md_states_the_window_and_the_confidence_level_it_was_given(written, tmp_path):
+    # it said "last 50 episodes" whatever --last, and "95%" in two paragraphs whatever --ci
+    rep = report.write_report([TINY], tmp_path, reps=200, ci=0.8, last=10, include_partial=True, curves=False)
+    md = (tmp_path / "report.md").read_text()
+    assert "95%" not in md and md.count("80%") >= 2
+    assert "(the mean of its last 10 episodes)" in md and "scored on their last 10 episodes so far" in md
+    assert rep.last == 10
+    default = (written[1] / "report.md").read_text()
+    assert "last 10" not in default and "95%" in default
+
+
+@pytest.mark.parametrize("flag", ["--last", "--reps", "--smooth"])
+def test_report_refuses_counts_below_one(flag, capsys):
+    # --last -1 averaged every episode but the first, --last 0 meant the default, without a word
+    with pytest.raises(SystemExit) as exc:
+        main(["report", str(TINY), flag, "0"])
+    assert exc.value.code == 2 and f"argument {flag}: must be at least 1, got 0" in capsys.readouterr().err

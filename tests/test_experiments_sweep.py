@@ -110,6 +110,23 @@ def test_a_failing_run_is_reported_and_does_not_stop_the_others(tmp_path):
     assert {k: v for k, v in res_all.items() if not k.startswith("ref/")} == folder_results(tmp_path / "ref")
 
 
+def test_an_extended_run_that_fails_is_not_reported_finished_with_its_old_figure(tmp_path):
+    # extending a finished run kept its final.json, so a failure (or a kill) left it "finished" at the shorter
+    # run's score in the report, while its curve showed the longer one
+    from warehouse.experiments import report
+
+    short = synthetic_grid(algos=("iac",), seeds=(0,), episodes=12)
+    assert run_sweep(short, tmp_path, workers=1, echo=None).ok
+    folder = tmp_path / "ptg_small/iac/seed_0"
+    old = json.loads((folder / "final.json").read_text())
+    longer = synthetic_grid(algos=("iac",), seeds=(0,), episodes=30, options={"fail_seeds": [0]})
+    assert run_sweep(longer, tmp_path, workers=1, echo=None).summary()["failed"] == 1
+    assert not (folder / "final.json").exists()
+    assert json.loads((folder / "final.previous.json").read_text()) == old   # kept, not lost
+    (rec,) = report.build_report([tmp_path], reps=50).records
+    assert rec.status == "failed" and rec.score is None
+
+
 def test_cli_exit_status_and_dry_run(tmp_path, capsys):
     out = tmp_path / "cli"
     args = ["sweep", "--algos", "fm,iac", "--layouts", "ptg/small", "--seeds", "0-1", "--episodes", "5",

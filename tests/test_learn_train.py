@@ -542,6 +542,42 @@ def test_the_cli_and_the_trainer_read_a_resume_by_one_rule():
         check_resumable(saved, {"lr": 0.02})
 
 
+def test_an_extended_run_is_not_finished_until_it_finishes_again(tmp_path):
+    # a finished run's final.json outlived its extension: stopped half way, the folder still read as finished
+    out = tmp_path / "run"
+    run_toy(toy_config("iac", episodes=4), out)
+    old = json.loads((out / "final.json").read_text())
+
+    def stop_at_6(trainer):
+        if trainer.episodes == 6:
+            trainer.stop_signal = signal.SIGINT
+
+    res = Trainer(toy_config("iac", episodes=8), out, env_factory=ToyEnv, on_episodes=stop_at_6).run()
+    assert res["status"] == "interrupted" and not (out / "final.json").exists()
+    assert json.loads((out / "final.previous.json").read_text()) == old
+    assert run_toy(toy_config("iac", episodes=8), out)["episodes"] == 8
+    assert json.loads((out / "final.json").read_text())["episodes"] == 8
+
+
+def test_a_damaged_final_json_is_written_anew_instead_of_a_traceback(tmp_path, capsys):
+    out = tmp_path / "run"
+    args = ("--algo", "iac", "--envs", "2", "--out", str(out), "--no-progress", "--no-tensorboard")
+    assert _cli(capsys, "train", str(GTP_TINY), "--episodes", "2", *args)[0] == 0
+    good = json.loads((out / "final.json").read_text())
+    for damage in ("{bad", "[1, 2]"):
+        (out / "final.json").write_text(damage)
+        code, stdout, _ = _cli(capsys, "train", str(GTP_TINY), "--episodes", "2", "--resume", *args)
+        assert code == 0 and json.loads(stdout)["pick_rate_final"] == good["pick_rate_final"]
+        assert json.loads((out / "final.json").read_text())["pick_rate_final"] == good["pick_rate_final"]
+
+
+def test_non_finite_settings_are_refused_by_name():
+    # --lr inf trained to the end and wrote a "done" run of NaN losses
+    for name in ("lr", "entropy_coef", "distance_prior", "lookahead_prior"):
+        with pytest.raises(WarehouseError, match=rf"{name} must be a finite number, got (inf|nan)"):
+            TrainConfig(layout="gtp/small", algo="iac", **{name: float("inf") if name == "lr" else float("nan")})
+
+
 def test_cli_resume_of_a_finished_run_says_there_is_nothing_to_train(tmp_path, capsys):
     out = tmp_path / "run"
     args = ("--algo", "iac", "--envs", "2", "--out", str(out), "--no-progress", "--no-tensorboard")

@@ -33,6 +33,19 @@ def seed_number(text: str) -> int:
     return value
 
 
+def positive_int(text: str) -> int:
+    """An argparse type for counts and sizes (episodes, frames, resamples): zero or a negative one was taken
+    without a word by some commands (``report --last -1`` averaged all but the first episode) and a traceback
+    in others (``render --fps 0``)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
 def policy_by_name(name: str, paradigm: str, *, greedy: bool = False):
     """A heuristic by name (options after a colon), or a trained checkpoint (a .pt path) through the same
     interface: what ``run --policy`` and ``render --policy`` take."""

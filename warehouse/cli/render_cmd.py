@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from warehouse.cli.options import path_text, policy_by_name, seed_number
+from warehouse.cli.options import path_text, policy_by_name, positive_int, seed_number
 from warehouse.errors import WarehouseError
 
 
@@ -21,15 +21,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("file", metavar="FILE", help="layout JSON, compiled .npz, or a shipped layout name")
     p.add_argument("-o", "--output", metavar="OUT", required=True, type=path_text, help="image file (.png, .svg, .pdf)")
-    p.add_argument("--dpi", type=int, default=150, help="resolution for raster formats (default 150)")
+    p.add_argument("--dpi", type=positive_int, default=150, help="resolution for raster formats (default 150)")
     p.add_argument("--no-labels", action="store_true", help="omit zone labels and the legend")
     p.add_argument("--policy", default=None,
                    help="for a .gif output: the policy to record, a heuristic or a trained checkpoint (.pt) "
                         "(default: fm for ptg, cta for gtp)")
     p.add_argument("--greedy", action="store_true", help="for a checkpoint: the most probable action, not sampled")
     p.add_argument("--seed", type=seed_number, default=0, help="for a .gif output: episode seed (default 0)")
-    p.add_argument("--max-frames", type=int, default=400, help="for a .gif output: frame cap (default 400)")
-    p.add_argument("--fps", type=int, default=10, help="for a .gif output: frames per second (default 10)")
+    p.add_argument("--max-frames", type=positive_int, default=400, help="for a .gif output: frame cap (default 400)")
+    p.add_argument("--fps", type=positive_int, default=10, help="for a .gif output: frames per second (default 10)")
     p.add_argument("--verbose", "-v", action="store_true", default=argparse.SUPPRESS,
                    help="print every problem, not only the best match")
     p.set_defaults(handler=run)

@@ -6,7 +6,7 @@ import argparse
 import json
 import sys
 
-from warehouse.cli.options import path_text, seed_number
+from warehouse.cli.options import path_text, positive_int, seed_number
 from warehouse.errors import WarehouseError
 
 FORMATS = ("terminal", "markdown", "csv", "json", "latex")
@@ -14,7 +14,7 @@ FORMATS = ("terminal", "markdown", "csv", "json", "latex")
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
-        "report", help="table (mean ± 95%% stratified bootstrap CI), learning curves, report.md",
+        "report", help="table (mean ± stratified bootstrap CI), learning curves, report.md",
         description="Summarise sweep results folders. Without -o, print the table; with -o, also write "
                     "report.md, table.{md,txt,csv,json,tex}, gains.csv and curves_<paradigm>.{png,svg} there.",
     )
@@ -22,14 +22,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("-o", "--out", default=None, type=path_text, help="report folder to write")
     p.add_argument("--format", choices=FORMATS, default=None,
                    help="what to print on stdout (default: terminal)")
-    p.add_argument("--reps", type=int, default=10_000, help="bootstrap resamples (default 10000)")
+    p.add_argument("--reps", type=positive_int, default=10_000, help="bootstrap resamples (default 10000)")
     p.add_argument("--seed", type=seed_number, default=0, help="bootstrap seed (default 0)")
     p.add_argument("--ci", type=float, default=0.95, help="confidence level (default 0.95)")
-    p.add_argument("--last", type=int, default=None,
+    p.add_argument("--last", type=positive_int, default=None,
                    help="score = mean of the last K episodes of progress.csv (default: final.json's value)")
     p.add_argument("--include-partial", action="store_true",
                    help="also score unfinished runs on their progress so far (flagged in report.md)")
-    p.add_argument("--smooth", type=int, default=None,
+    p.add_argument("--smooth", type=positive_int, default=None,
                    help="curve smoothing window in episodes (default 3%% of the longest run)")
     p.add_argument("--no-curves", action="store_true", help="skip the figures")
     p.set_defaults(handler=run)

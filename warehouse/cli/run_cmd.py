@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 
 from warehouse.atomic import atomic_write_text
-from warehouse.cli.options import parse_key_values, path_text, policy_by_name, seed_number
+from warehouse.cli.options import parse_key_values, path_text, policy_by_name, positive_int, seed_number
 from warehouse.heuristics import policy_names
 
 
@@ -36,7 +36,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="for a checkpoint: take the most probable action instead of sampling (as eval --greedy)")
     p.add_argument("--episodes", type=int, default=100, help="number of episodes (default 100)")
     p.add_argument("--seed", type=seed_number, default=0, help="seed of the first episode (default 0)")
-    p.add_argument("--max-steps", type=int, default=None, help="override the layout's episode length")
+    p.add_argument("--max-steps", type=positive_int, default=None, help="override the layout's episode length")
     p.add_argument("--env", metavar="KEY=VALUE", action="append", default=[],
                    help="env constructor option (repeatable), VALUE parsed as JSON when it can be, "
                         "e.g. --env enforce_mask=false --env path_search=optimal")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from warehouse.cli.options import parse_key_values, path_text
+from warehouse.cli.options import parse_key_values, path_text, positive_int
 from warehouse.experiments.runners import ALGOS
 
 EXIT_RUNS_FAILED = 3
@@ -27,7 +27,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--episodes", type=int, required=True,
                    help="training episodes per learner run; evaluation episodes per heuristic run")
     p.add_argument("--out", required=True, type=path_text, help="results folder (e.g. results/NAME)")
-    p.add_argument("--workers", type=int, default=None,
+    p.add_argument("--workers", type=positive_int, default=None,
                    help="local worker processes (default: CPU count; 1 = run in this process)")
     p.add_argument("--ray-address", default=None, metavar="ADDR",
                    help="run on a Ray cluster (ADDR = auto, local, or host:port; needs the [distributed] extra)")

@@ -12,6 +12,7 @@ from warehouse import folder_lock
 from warehouse.cli.options import path_text
 from warehouse.errors import WarehouseError
 from warehouse.learn.config import ALGOS, TrainConfig, add_config_arguments, overrides_from_args
+from warehouse.run_files import read_json
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -60,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
         refuse_unused_flags(config, overrides)
         if args.resume:  # a run killed before its first checkpoint resumes by starting over; say so, a typo looks the same
             print(f"--resume: no checkpoint in {out}; starting a new run there", file=sys.stderr)
-    finished = json.loads((out / "final.json").read_text()) if (out / "final.json").is_file() else None
+    finished = read_json(out / "final.json")   # None when missing or damaged (the trainer then writes it anew)
     if args.resume and finished and finished.get("episodes", 0) >= config.episodes:
         print(f"--resume: the run in {out} is finished ({finished['episodes']} episodes); nothing to train "
               f"(extend it with --episodes above {finished['episodes']})", file=sys.stderr)

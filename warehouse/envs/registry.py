@@ -42,6 +42,8 @@ def register_paradigm(paradigm: str, factory: Callable[..., Any] | str) -> None:
 
 
 def register_env(env_id: str, layout: str, **kwargs: Any) -> None:
+    """Name ``layout`` (a shipped name, a path) with env parameters ``kwargs`` as ``env_id`` for ``make``, as
+    ``gymnasium.register`` does: ``register_env("ptg-small-3agv-v0", "ptg/small", n_agvs=3)``."""
     _IDS[env_id] = (layout, kwargs)
 
 

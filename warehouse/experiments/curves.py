@@ -20,11 +20,12 @@ import numpy as np
 
 from warehouse.atomic import atomic_write
 from warehouse.experiments.bootstrap import DEFAULT_CI, bootstrap_curves
-from warehouse.experiments.runners import is_heuristic, paradigm_of
+from warehouse.experiments.runners import paradigm_of
 from warehouse.experiments.table import (
     ALGO_ORDER,
     algo_label,
     cell_seed,
+    is_heuristic_row,
     layout_label,
     ordered,
     ordered_layouts,
@@ -89,7 +90,7 @@ def learning_curves(records: Iterable[Record], *, points: int = DEFAULT_POINTS, 
     layouts = ordered_layouts({lay for lay, _ in groups})
     for layout in layouts:
         algos = ordered({a for lay, a in groups if lay == layout}, ALGO_ORDER)
-        learners = [a for a in algos if not is_heuristic(a)]
+        learners = [a for a in algos if not is_heuristic_row(a)]
         span_runs = [r for a in (learners or algos) for r in groups[(layout, a)]]
         x_max = max(float(np.max(r.episodes)) for r in span_runs)
         window = smooth_episodes if smooth_episodes is not None else max(1, round(SMOOTH_FRACTION * x_max))
@@ -99,7 +100,7 @@ def learning_curves(records: Iterable[Record], *, points: int = DEFAULT_POINTS, 
         for algo in algos:
             runs = groups[(layout, algo)]
             rng_seed = cell_seed(seed, "curve", algo, layout)
-            if is_heuristic(algo):
+            if is_heuristic_row(algo):
                 per_seed = np.array([[float(np.mean(r.pick_rate))] for r in runs])
                 m, lo, hi = bootstrap_curves(per_seed, reps=reps, ci=ci, seed=rng_seed)
                 x = np.array([0.0, x_max])

@@ -3,9 +3,9 @@
 ``load_results(roots)`` finds every run folder under the roots (any folder with a
 ``final.json``, ``progress.csv``, ``spec.json`` or ``config.json``), identified as
 ``<layout>/<algo>/seed_<s>`` by its ``spec.json`` (written by the sweep) or else
-its path; a learner run with options beyond the paper gets its own row
-(``hseac+dist``, ``table.variant_of``). A run's score is ``final.json``'s ``pick_rate_final`` (the mean of its
-last 50 episodes, per the run-folder contract); with ``last=K`` it is recomputed
+its path; a run with options beyond the paper gets its own row (a learner's ``hseac+dist``, a heuristic's
+``fm+env(n_agvs=3)``; ``table.variant_of``). A run's score is ``final.json``'s ``pick_rate_final`` (the mean of
+its last 50 episodes, per the run-folder contract, or a learner's ``final_window``); with ``last=K`` it is recomputed
 from the last K rows of ``progress.csv``. Unfinished runs are left out of the
 table unless ``include_partial`` (then their progress so far counts, flagged).
 
@@ -167,6 +167,7 @@ class Report:
     table: table_mod.Table
     gains: list[table_mod.Gain]
     files: list[Path] = field(default_factory=list)
+    last: int | None = None   # the episodes each score averages when recomputed from progress.csv
 
 
 def build_report(roots: Sequence[str | Path], *, reps: int = DEFAULT_REPS, ci: float = DEFAULT_CI, seed: int = 0,
@@ -174,7 +175,7 @@ def build_report(roots: Sequence[str | Path], *, reps: int = DEFAULT_REPS, ci: f
     records = load_results(roots, last=last, include_partial=include_partial)
     table = table_mod.build_table(records, reps=reps, ci=ci, seed=seed)
     gains = table_mod.relative_gains(records, table)
-    return Report(records, table, gains)
+    return Report(records, table, gains, last=last)
 
 
 def write_report(roots: Sequence[str | Path], out_dir: str | Path, *, reps: int = DEFAULT_REPS,
@@ -241,7 +242,9 @@ def render_markdown(rep: Report, roots: Sequence[str | Path], figures: dict[str,
                      "of the sweep machinery), not simulations.")
     lines.append("")
     lines += ["## Pick rate (order-lines per hour)", "",
-              (f"Mean over seeds of each run's final pick rate ± half-width of the {t.ci:.0%} percentile bootstrap "
+              ("Mean over seeds of each run's final pick rate"
+               + (f" (the mean of its last {rep.last} episodes)" if rep.last else "")
+               + f" ± half-width of the {t.ci:.0%} percentile bootstrap "
                f"CI over seeds ({t.reps} resamples, seed {t.seed}). Norm. columns: scores divided by the layout's "
                "best mean of the paper's heuristics (FM, PDM, CTA; not NL, CN or the planner), aggregated over layouts with seeds resampled within each layout "
                "(stratified bootstrap; mean of per-layout means, and IQM of all runs); (k/n) = over k of n layouts."),
@@ -263,11 +266,11 @@ def render_markdown(rep: Report, roots: Sequence[str | Path], figures: dict[str,
                                                  for (a, lay), n in sorted(seeds.items())), ""]
     partial = [r for r in rep.records if r.status != "done" and r.score is not None]
     if partial:
-        lines += [f"Includes {len(partial)} unfinished run(s), scored on their last {FINAL_WINDOW} episodes so far: "
+        lines += [f"Includes {len(partial)} unfinished run(s), scored on their last {rep.last or FINAL_WINDOW} episodes so far: "
                   + ", ".join(f"{r.layout}/{r.algo}/seed_{r.seed} ({len(r.pick_rate)} ep.)" for r in partial), ""]
     if rep.gains:
         lines += ["## Relative gains over the heuristics", "",
-                  "100 × (mean / heuristic mean − 1), with a 95% bootstrap CI (both sides resampled over seeds).", ""]
+                  f"100 × (mean / heuristic mean − 1), with a {t.ci:.0%} bootstrap CI (both sides resampled over seeds).", ""]
         for base in table_mod.BASELINES:
             gs = [g for g in rep.gains if g.baseline == base]
             if not gs:
@@ -298,7 +301,7 @@ def render_markdown(rep: Report, roots: Sequence[str | Path], figures: dict[str,
         lines.append("")
     if figures:
         lines += ["## Learning curves", "",
-                  ("Mean over seeds of the smoothed per-episode pick rate, 95% bootstrap band over seeds; "
+                  (f"Mean over seeds of the smoothed per-episode pick rate, {t.ci:.0%} bootstrap band over seeds; "
                    "heuristics dashed (mean over all their episodes)."), ""]
         for para, paths in figures.items():
             png = next((p for p in paths if p.suffix == ".png"), paths[0])

@@ -40,7 +40,9 @@ from typing import Any
 import numpy as np
 
 from warehouse.atomic import atomic_write_json, atomic_write_text
+from warehouse.episode_seeds import episode_seed
 from warehouse.layout_record import layout_changed, layout_hashes, made_on_another_layout
+from warehouse.run_files import read_json, read_progress
 
 HEURISTICS: tuple[str, ...] = ("fm", "pdm", "cta", "nearest", "coordinated", "rollout", "random")
 LEARNERS: tuple[str, ...] = ("iac", "snac", "seac", "hiac", "hsnac", "hseac")
@@ -107,22 +109,13 @@ def layout_key(layout: str) -> str:
     parent = p.parent.name
     if parent in PARADIGMS:
         return f"{parent}_{stem}"
-    return stem.replace("/", "_")
+    return stem
 
 
 def paradigm_of(key: str) -> str | None:
     """``ptg_small`` -> ``ptg``; None when the key does not say."""
     head = key.split("_", 1)[0].lower()
     return head if head in PARADIGMS else None
-
-
-def episode_seed(run_seed: int, episode: int) -> int:
-    """Seed of evaluation episode ``episode`` (0-based) of a run seeded ``run_seed``.
-
-    Derived through SeedSequence so runs with neighbouring seeds share no episodes
-    (``run_seed + episode`` would make seed 0 and seed 1 evaluate 99 of the same 100).
-    """
-    return int(np.random.SeedSequence([int(run_seed), int(episode)]).generate_state(1, np.uint32)[0])
 
 
 # ---------------------------------------------------------------------------
@@ -147,17 +140,6 @@ def _json_default(obj: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
 
 
-def read_json(path: Path) -> dict | None:
-    """A run folder's JSON object, or None when it is missing or damaged (not JSON, not UTF-8, not an object:
-    the callers read keys, and a damaged file was a traceback in them)."""
-    try:
-        with open(path, encoding="utf-8") as fh:
-            data = json.load(fh)
-    except (FileNotFoundError, NotADirectoryError, IsADirectoryError, ValueError):   # JSONDecodeError, UnicodeDecodeError
-        return None
-    return data if isinstance(data, dict) else None
-
-
 def is_finished(run_dir: Path, episodes: int | None = None) -> bool:
     """final.json says done (with at least ``episodes`` episodes, when given: a rerun asking
     for more episodes extends a finished run)."""
@@ -165,22 +147,6 @@ def is_finished(run_dir: Path, episodes: int | None = None) -> bool:
     if not final or final.get("status") != "done":
         return False
     return episodes is None or int(final.get("episodes", episodes)) >= episodes
-
-
-def read_progress(path: Path) -> list[dict[str, str]]:
-    """Rows of a progress.csv, dropping a torn last line (a run killed mid-write)."""
-    path = Path(path)
-    if not path.is_file():
-        return []
-    with open(path, newline="") as fh:
-        text = fh.read()
-    if not text:
-        return []
-    lines = text.splitlines(keepends=True)
-    if not lines[-1].endswith("\n"):
-        lines = lines[:-1]
-    # A row with too few fields gets None values, one with too many a None key: both are damage.
-    return [r for r in csv.DictReader(lines) if None not in r and None not in r.values()]
 
 
 class ProgressLog:
@@ -334,7 +300,7 @@ def heuristic_runner(spec: RunSpec, run_dir: Path) -> dict:
         env_steps = int(log.rows[-1]["env_steps"]) if log.rows else 0
         stats_path = run_dir / "episodes.jsonl"
         kept = _read_jsonl(stats_path)[:len(log.rows)]
-        _write_lines_atomic(stats_path, [json.dumps(r, default=_json_default) + "\n" for r in kept])
+        atomic_write_text(stats_path, "".join(json.dumps(r, default=_json_default) + "\n" for r in kept))
         with open(stats_path, "a") as stats_fh:
             for e in range(len(log.rows), spec.episodes):
                 seed = episode_seed(spec.seed, e)
@@ -379,10 +345,6 @@ def _read_jsonl(path: Path) -> list[dict]:
             except json.JSONDecodeError:
                 break
     return out
-
-
-def _write_lines_atomic(path: Path, lines: list[str]) -> None:
-    atomic_write_text(path, "".join(lines))
 
 
 def learner_options() -> tuple[str, ...]:

@@ -205,6 +205,8 @@ def execute_run(spec_dict: dict[str, Any], run_dir: str) -> dict[str, Any]:
     error_file = folder / "error.txt"
     if error_file.exists():
         error_file.replace(folder / "error.previous.txt")
+    if (folder / "final.json").exists():   # a finished run extended: until it finishes again, it is not finished
+        (folder / "final.json").replace(folder / "final.previous.json")
     write_json_atomic(folder / "spec.json", spec.to_dict())
     try:
         with _redirect_output(folder / "log.txt"):

@@ -145,6 +145,12 @@ def split_variant(algo: str) -> list[str]:
     return parts + [algo[start:]]
 
 
+def is_heuristic_row(algo: str) -> bool:
+    """Whether a table row is a heuristic's, its variants included (``fm+env(n_agvs=3)`` is FM on another fleet:
+    no gain over FM, and a flat line in the curves)."""
+    return is_heuristic(split_variant(algo)[0])
+
+
 def layout_label(layout: str) -> str:
     """``ptg_small`` -> ``PTG Small``."""
     head, _, rest = layout.partition("_")
@@ -249,7 +255,7 @@ def relative_gains(records: Iterable[Record], table: Table) -> list[Gain]:
     gains = []
     for base in BASELINES:
         for algo in table.algos:
-            if is_heuristic(algo):
+            if is_heuristic_row(algo):
                 continue
             for layout in table.layouts:
                 if (algo, layout) in by_cell and (base, layout) in by_cell:

@@ -97,6 +97,3 @@ class KindBuffer:
         out = {k: np.concatenate([c[k] for c in self._closed]) for k in self._closed[0]}
         self._closed = []
         return out
-
-    def reset_open(self) -> None:
-        self.open[:] = False

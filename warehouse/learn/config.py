@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import os
 from dataclasses import dataclass, field
 from typing import Any
@@ -149,6 +150,10 @@ class TrainConfig:
                 raise WarehouseError(f"{name} must be >= 1, got {getattr(self, name)}")
         if self.seed < 0:
             raise WarehouseError(f"seed must be >= 0 (numpy's seeds are non-negative), got {self.seed}")
+        for f in dataclasses.fields(self):   # --lr inf trained a "done" run of NaN losses
+            value = getattr(self, f.name)
+            if isinstance(value, float) and not math.isfinite(value):
+                raise WarehouseError(f"{f.name} must be a finite number, got {value}")
         for name in ("lr", "adam_eps", "max_grad_norm"):
             if not getattr(self, name) > 0:
                 raise WarehouseError(f"{name} must be > 0, got {getattr(self, name)}")

@@ -214,14 +214,6 @@ class Learner(nn.Module):
                 self.obs_norm[k].update(x[:, :self.spec.obs_dim[k]])
 
     # ---- network calls ---------------------------------------------------
-    def worker_forward(self, kind: str, part: str, x: torch.Tensor) -> torch.Tensor:
-        """Dense call: x [K, n, d] -> [K, n, out] (agent j of every env uses network j)."""
-        net = getattr(self.workers[kind], part)
-        K, n, d = x.shape
-        if net.members == 1:
-            return net(x.reshape(1, K * n, d)).reshape(K, n, -1)
-        return net(x.transpose(0, 1)).transpose(0, 1)
-
     def own_values(self, kind: str, x: torch.Tensor, agent: torch.Tensor) -> torch.Tensor:
         """V of each transition under its own agent's critic: x [N, d] -> [N]."""
         nets = self.workers[kind]

@@ -47,8 +47,9 @@ import torch
 from warehouse import folder_lock
 from warehouse.atomic import atomic_write_json, atomic_write_text
 from warehouse.errors import WarehouseError
-from warehouse.experiments.runners import read_progress
+from warehouse.episode_seeds import episode_seed
 from warehouse.layout_record import layout_changed, layout_hashes, made_on_another_layout
+from warehouse.run_files import read_json, read_progress
 from warehouse.learn.buffers import KindBuffer
 from warehouse.learn.checkpoint import load_checkpoint, save_checkpoint
 from warehouse.learn.config import RESUMABLE_CHANGES, TrainConfig
@@ -75,17 +76,9 @@ DEFAULT_UPDATE_EVERY = {"gtp": 250, "ptg": 100}
 SAMPLER_STREAM = 0x5A4D  # keeps the action sampler's stream apart from the episode seeds
 
 
-def episode_seed(run_seed: int, episode: int) -> int:
-    """Env seed of training episode ``episode`` (0-based); same derivation as the evaluation runners."""
-    return int(np.random.SeedSequence([int(run_seed), int(episode)]).generate_state(1, np.uint32)[0])
-
-
 def make_env_from_layout(layout: str):
     """The real env for a layout name or path (GTP or PTG), through the env registry."""
-    try:
-        from warehouse.envs.registry import make_env
-    except ImportError as exc:  # pragma: no cover - only while the registry is missing
-        raise WarehouseError(f"cannot build an env for {layout!r}: {exc}") from None
+    from warehouse.envs.registry import make_env
     return make_env(layout)
 
 
@@ -217,9 +210,10 @@ class Trainer:
     def run(self) -> dict:
         cfg = self.cfg
         final_path = self.out / "final.json"
-        if self.episodes >= cfg.episodes and final_path.exists():
+        finished = read_json(final_path)   # None when damaged too: the summary is then written anew below
+        if self.episodes >= cfg.episodes and finished is not None:
             self.close()   # nothing to train: the env workers started by __init__ must not outlive the call
-            return json.loads(final_path.read_text())
+            return finished
         self.out.mkdir(parents=True, exist_ok=True)
         try:
             if self._lock is None:
@@ -228,6 +222,8 @@ class Trainer:
         except BaseException:
             self.close()
             raise
+        if final_path.exists():   # a finished run extended: until it finishes again, it is not finished
+            final_path.replace(self.out / "final.previous.json")
         atomic_write_json(self.out / "config.json", self._config_record(), default=str)
         csv_file, writer = self._open_progress()
         bar = ProgressBar(cfg.episodes, enabled=cfg.progress)

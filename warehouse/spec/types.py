@@ -132,10 +132,6 @@ class Section:
         return None
 
     @property
-    def depth_m(self) -> float:
-        return sum(h for _, _, h in self.row_profile())
-
-    @property
     def width_m(self) -> float:
         return self.aisles * self.aisle_spacing_m
 

@@ -166,7 +166,6 @@ class GtpEnv:
             n, A = p.n_agvs + p.n_pickers, n_act
             self._M = np.zeros((n, A), dtype=np.int8)
             self._S = np.zeros(self._obs.size, dtype=np.float32)
-            self._rew = np.zeros(n, dtype=np.float32)
             self._busy = np.zeros(n, dtype=np.uint8)
             self._empty_buf = np.zeros(self.n_items, dtype=np.uint8)
         self._arange_n = np.arange(p.n_agvs + p.n_pickers)
@@ -335,9 +334,6 @@ class GtpEnv:
             return k.plan_length(k.mode(agent), k.pos[agent], self._loc_cell[loc])
         core = self._core
         return len(self.planner.plan(core.mode(agent), core.pos[agent], self._loc_cell[loc]))
-
-    def plan_length_from(self, mode: int, cell: int, loc: int) -> int:
-        return len(self.planner.plan(mode, cell, self._loc_cell[loc]))
 
     def empty_racks(self) -> np.ndarray:
         """bool [n_items]: rack locations an AGV may return a shelf to (TA-RWARE's rule)."""

@@ -98,14 +98,6 @@ def layout_from_ascii(
     )
 
 
-def tarware_layout(size: str = "small", **kw) -> CompiledLayout:
-    """TA-RWARE's Small (2x5, 8 AGVs, 4 pickers, 20 requests) or Large (4x7, 14, 7, 60)."""
-    shape, agvs, pickers, queue = {"small": ((2, 5), 8, 4, 20), "large": ((4, 7), 14, 7, 60)}[size]
-    args = {"n_agvs": agvs, "n_pickers": pickers, "request_queue": queue, "name": f"tarware-{size}"}
-    args.update(kw)
-    return layout_from_ascii(tarware_ascii(*shape), **args)
-
-
 def set_state(env, *, agvs, pickers=(), requests=None, carrying=None):
     """Put agents where a test wants them; returns the fresh StepBatch (obs, masks).
 

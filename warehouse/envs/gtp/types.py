@@ -16,10 +16,6 @@ from warehouse.option_values import as_declared
 # Micro actions an agent executes in one step.
 NOOP, LEFT, RIGHT, FORWARD, TOGGLE = 0, 1, 2, 3, 4
 
-# Headings, clockwise: index + 1 is a right turn, index - 1 a left turn.
-UP, RIGHT_DIR, DOWN, LEFT_DIR = 0, 1, 2, 3
-HEADING_DELTA = ((-1, 0), (0, 1), (1, 0), (0, -1))  # (drow, dcol) per heading
-
 # Planner modes: which cells an agent may route through.
 MODE_AGV_FREE = 0     # empty-handed AGV: every traversable cell (it drives under shelves)
 MODE_AGV_LOADED = 1   # AGV carrying a shelf: highways and delivery cells

@@ -377,10 +377,6 @@ class PTGEnv:
         return self.manager_obs()
 
     # ------------------------------------------------------------------ masks
-    def picker_options(self) -> np.ndarray:
-        """bool [n_actions]: locations a free picker may choose now (column 0 excluded)."""
-        return self.sim.pk_row.astype(bool)
-
     def _masks(self) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
         sim = self.sim
         m_agv = sim.agv_mask.copy()

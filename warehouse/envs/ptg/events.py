@@ -34,8 +34,6 @@ P_IDLE, P_WALK, P_WAIT, P_PICK = range(4)
 # Event kinds
 E_AGV_ARRIVE, E_PICKER_ARRIVE, E_PICK_DONE, E_DEPOT_DONE, E_ORDER_RELEASE = range(5)
 
-AGV_STATE_NAMES = ("idle", "travel", "queued", "picked", "depot", "retired")
-PICKER_STATE_NAMES = ("idle", "walk", "wait", "pick")
 # (busy, waiting) observation flags by state
 AGV_FLAGS = ((0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (1.0, 0.0), (1.0, 0.0), (0.0, 0.0))
 PICKER_FLAGS = ((0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (1.0, 0.0))
