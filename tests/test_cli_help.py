@@ -59,7 +59,8 @@ def test_the_seed_flag_is_found_on_the_commands_that_play_episodes():
 
 
 @pytest.mark.parametrize("name", seed_flag_commands())
-@pytest.mark.parametrize("seed, words", [("-1", "must be >= 0"), ("x", "must be an integer, got 'x'")])
+@pytest.mark.parametrize("seed, words", [("-1", "must be at least 0 (numpy's seeds are non-negative), got -1"),
+                                         ("x", "must be an integer, got 'x'")])
 def test_a_bad_seed_is_a_usage_error_naming_the_flag(name, seed, words, capsys):
     # numpy's "expected non-negative integer" (a traceback from render) named no flag
     with pytest.raises(SystemExit) as exit_info:

@@ -21,29 +21,27 @@ def parse_key_values(pairs: list[str], *, flag: str) -> dict[str, Any]:
     return options
 
 
-def seed_number(text: str) -> int:
-    """An argparse type for ``--seed``: numpy's seeds are non-negative, and its own error ("expected
-    non-negative integer", deep in the first reset) names no flag."""
+def _integer(text: str, *, at_least: int, why: str = "") -> int:
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0 (numpy's seeds are non-negative), got {value}")
+    if value < at_least:
+        raise argparse.ArgumentTypeError(f"must be at least {at_least}{why}, got {value}")
     return value
+
+
+def seed_number(text: str) -> int:
+    """An argparse type for ``--seed``: numpy's seeds are non-negative, and its own error ("expected
+    non-negative integer", deep in the first reset) names no flag."""
+    return _integer(text, at_least=0, why=" (numpy's seeds are non-negative)")
 
 
 def positive_int(text: str) -> int:
     """An argparse type for counts and sizes (episodes, frames, resamples): zero or a negative one was taken
     without a word by some commands (``report --last -1`` averaged all but the first episode) and a traceback
     in others (``render --fps 0``)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
-    return value
+    return _integer(text, at_least=1)
 
 
 def policy_by_name(name: str, paradigm: str, *, greedy: bool = False):
