@@ -164,6 +164,16 @@ def test_failed_compile_keeps_existing_output(tmp_path, capsys):
     assert "partition" in capsys.readouterr().err
 
 
+def test_compile_refuses_an_output_that_is_not_npz_and_keeps_the_layout(tmp_path, capsys):
+    # `compile my.json -o my.json` replaced the layout with a zip archive
+    layout = tmp_path / "my.json"
+    layout.write_text((VALID / "gtp_tiny.json").read_text())
+    before = layout.read_bytes()
+    assert main(["compile", str(layout), "-o", str(layout)]) == 1
+    assert layout.read_bytes() == before and "must be a .npz file (got 'my.json')" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["my.json"]
+
+
 def test_compile_to_missing_folder_is_exit_1(tmp_path, capsys):
     assert main(["compile", str(VALID / "gtp_tiny.json"), "-o", str(tmp_path / "no" / "x.npz")]) == 1
     assert "cannot write" in capsys.readouterr().err

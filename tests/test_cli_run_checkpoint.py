@@ -45,3 +45,33 @@ def test_run_with_a_corrupt_checkpoint_is_a_clear_error(tmp_path, capsys):
     assert main(["run", str(GTP_TINY), "--policy", str(bad), "--episodes", "1"]) == 1
     err = capsys.readouterr().err
     assert "model.pt" in err and "Traceback" not in err
+
+
+def test_eval_finds_the_layout_from_another_folder_and_warns_of_an_edited_one(tmp_path, capsys, monkeypatch):
+    # the layout is recorded as typed: eval from another folder failed with "no such file"
+    (tmp_path / "work").mkdir()
+    (tmp_path / "elsewhere").mkdir()
+    layout = tmp_path / "work" / "wh.json"
+    data = json.loads(GTP_TINY.read_text())
+    layout.write_text(json.dumps(data))
+    monkeypatch.chdir(tmp_path / "work")
+    assert main(["train", "wh.json", "--algo", "iac", "--episodes", "2", "--envs", "2", "--out", "run",
+                 "--no-progress", "--no-tensorboard"]) == 0
+    ckpt = str(tmp_path / "work/run/checkpoints/latest.pt")
+    capsys.readouterr()
+    monkeypatch.chdir(tmp_path / "elsewhere")
+    assert main(["eval", ckpt, "--episodes", "2"]) == 0
+    out, err = capsys.readouterr()
+    here = json.loads(out)
+    assert here["layout_arg"] == str(layout) and "warning" not in err
+    monkeypatch.chdir(tmp_path / "work")
+    assert json.loads(capsys.readouterr().out or "{}") == {} and main(["eval", ckpt, "--episodes", "2"]) == 0
+    assert json.loads(capsys.readouterr().out)["pick_rate_mean"] == here["pick_rate_mean"]   # the same layout
+    # edited since training (a longer episode keeps every size): evaluated, with a warning
+    layout.write_text(json.dumps({**data, "time_model": {**data["time_model"], "episode_steps": 150}}))
+    assert main(["eval", ckpt, "--episodes", "2"]) == 0
+    assert "warning: the layout" in capsys.readouterr().err
+    # gone from both places: the message says where it looked and what to pass
+    layout.rename(tmp_path / "work" / "moved.json")
+    assert main(["eval", ckpt, "--episodes", "2"]) == 1
+    assert "trained on the layout 'wh.json', which is not found from" in capsys.readouterr().err

@@ -42,6 +42,8 @@ def test_options_take_their_parameters_types():
     ("rollout:horizon_s=soon", ["option horizon_s must be a number"]),
     ("coordinated:soonest_pick=1", ["option soonest_pick must be true or false, got 1"]),
     ("fm:routing=3", ["option routing must be a string, got 3"]),
+    ("pdm:routing=s-shape", ["unknown routing 's-shape'", "tsp, sshape, largest_gap"]),   # was mid-episode
+    ("fm:routing=S-shape", ["unknown routing 'S-shape'"]),
 ])
 def test_bad_options_name_what_to_fix(spec, words):
     with pytest.raises(ValueError) as err:

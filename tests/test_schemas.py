@@ -24,22 +24,37 @@ def test_schema_is_valid_2020_12(name):
     assert json.loads((REPO / "schemas" / name).read_text()) == schema
 
 
-def _properties(node, path=""):
+def _schema_nodes(node, path=""):
+    """Every object of a schema with its path, except what an ``if`` holds (it only tests properties)."""
     if isinstance(node, dict):
-        for key, sub in node.get("properties", {}).items():
-            yield f"{path}/properties/{key}", sub
+        yield path, node
         for key, sub in node.items():
-            if key != "if":   # an `if` only tests properties; it declares none
-                yield from _properties(sub, f"{path}/{key}")
+            if key != "if":
+                yield from _schema_nodes(sub, f"{path}/{key}")
     elif isinstance(node, list):
         for i, sub in enumerate(node):
-            yield from _properties(sub, f"{path}/{i}")
+            yield from _schema_nodes(sub, f"{path}/{i}")
+
+
+def _properties(schema):
+    for path, node in _schema_nodes(schema):
+        for key, sub in node.get("properties", {}).items():
+            yield f"{path}/properties/{key}", sub
 
 
 @pytest.mark.parametrize("name", SCHEMA_FILES)
 def test_every_property_has_a_description(name):
     missing = [p for p, sub in _properties(load_schema(name)) if not (isinstance(sub, dict) and sub.get("description"))]
     assert not missing, missing
+
+
+@pytest.mark.parametrize("name", SCHEMA_FILES)
+def test_every_object_takes_a_comment_and_source_notes_as_docs_layouts_says(name):
+    # docs/layouts.md: "Two extra keys are allowed in every object"; depots, zones, workers, noise and others
+    # refused them as "Additional properties are not allowed"
+    lacking = [path for path, node in _schema_nodes(load_schema(name)) if node.get("additionalProperties") is False
+               and not {"$comment", "source"} <= set(node.get("properties", {}))]
+    assert not lacking, lacking
 
 
 def test_registry_resolves_orders_schema_offline():

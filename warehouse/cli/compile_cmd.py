@@ -52,6 +52,11 @@ def run(args: argparse.Namespace) -> int:
     from warehouse.spec import load_spec
     src = resolve_layout_path(args.file)
     out = Path(args.output) if args.output else Path(src.with_suffix(".npz").name)
+    # `compile my.json -o my.json` replaced the user's layout with a zip archive; loaders tell a compiled layout
+    # by its suffix, so another one could not be read back as one either
+    if out.suffix.lower() != ".npz":
+        raise WarehouseError([Problem(str(out), "", f"the output must be a .npz file (got {out.name!r}); the "
+                                                    "loaders tell a compiled layout by that suffix", "output-suffix")])
     t0 = time.perf_counter()
     layout = compile_spec(load_spec(src))
     seconds = time.perf_counter() - t0

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
+from pathlib import Path
 
 from warehouse.cli.options import path_text, seed_number
 
@@ -29,6 +31,36 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=run)
 
 
+def _run_config(checkpoint: Path) -> dict | None:
+    """config.json of the run folder holding ``checkpoint`` (OUT/checkpoints/latest.pt), if there is one."""
+    from warehouse.run_files import read_json
+    return read_json(checkpoint.resolve().parent.parent / "config.json")
+
+
+def trained_layout(checkpoint: Path, recorded: str) -> str:
+    """The layout the checkpoint was trained on: as recorded (typed relative to the folder training started in),
+    else the absolute path its run folder's config.json keeps; eval from another folder failed on the first."""
+    from warehouse.compile.cache import resolve_layout_path
+    from warehouse.errors import WarehouseError
+
+    if resolve_layout_path(recorded).exists():
+        return recorded
+    absolute = (_run_config(checkpoint) or {}).get("layout_path")
+    if absolute and Path(absolute).is_file():
+        return absolute
+    raise WarehouseError(f"{checkpoint}: it was trained on the layout {recorded!r}, which is not found from "
+                         f"{Path.cwd()} (the path is as typed where training started); pass --layout PATH")
+
+
+def warn_if_edited(checkpoint: Path, env) -> None:
+    """Say so when the layout file changed since training: the figures are then the edited warehouse's."""
+    from warehouse.layout_record import layout_changed, made_on_another_layout
+
+    if made_on_another_layout(_run_config(checkpoint), getattr(env, "layout", None)):
+        print(f"warning: {layout_changed(env.layout.meta.get('source_path') or env.layout.name)}; the policy "
+              "is evaluated on the layout as it is now", file=sys.stderr)
+
+
 def run(args: argparse.Namespace) -> int:
     from warehouse.atomic import atomic_write_json
     from warehouse.errors import WarehouseError
@@ -41,8 +73,10 @@ def run(args: argparse.Namespace) -> int:
     if args.episodes < 1:
         raise WarehouseError("--episodes must be >= 1")
     policy = load_policy(args.checkpoint, greedy=args.greedy, threads=args.threads)
-    layout = args.layout or policy.config.layout
+    layout = args.layout or trained_layout(Path(args.checkpoint), policy.config.layout)
     env = make_env_from_layout(layout)
+    if not args.layout:
+        warn_if_edited(Path(args.checkpoint), env)
     result = evaluate(env, policy, episodes=args.episodes, seed=args.seed)
     summary = {**result.summary(), "policy": str(args.checkpoint), "algo": policy.config.algo,
                "layout_arg": layout, "greedy": args.greedy}

@@ -7,7 +7,7 @@ import json
 import numpy as np
 
 from warehouse.compile import graph, gtp, ptg, zones
-from warehouse.compile.compiled import CompiledLayout
+from warehouse.compile.compiled import CellType, CompiledLayout
 from warehouse.errors import WarehouseError
 from warehouse.spec import where_of
 from warehouse.spec.build import MAX_LOCATION_NODES, spec_to_dict
@@ -21,7 +21,8 @@ def _json_ready(value):
 
 def compile_spec(spec: LayoutSpec) -> CompiledLayout:
     """Compile a validated spec. Raises WarehouseError for problems only the grid reveals
-    (unreachable item locations, partitions that do not cover or overlap)."""
+    (unreachable item locations, a building in parts, more agents than start cells, partitions that do not
+    cover or overlap)."""
     where = where_of(spec)
     is_gtp = isinstance(spec.geometry, GtpGeometry)
     built = gtp.build(spec.geometry) if is_gtp else ptg.build(spec.geometry)
@@ -37,6 +38,14 @@ def compile_spec(spec: LayoutSpec) -> CompiledLayout:
                                      f"{bad.size} item location(s) touch no highway, so no picker can reach them "
                                      f"(first: row {r}, col {c}); columns wider than 2 hide inner shelves",
                                      "unreachable-location"))
+        # the env places every agent on its own highway or delivery cell at reset (TA-RWARE's rule)
+        starts = int(((built["highway"] | (cell_type == CellType.DELIVERY)) & (cell_type != CellType.BLOCKED)).sum())
+        agents = {kind: spec.workers[kind].count for kind in ("agv", "picker")}
+        if sum(agents.values()) > starts:
+            problems.append(where.at("/workers", f"{agents['agv']} AGVs and {agents['picker']} pickers need a cell "
+                                                 f"each to start on, and the grid has {starts} highway and "
+                                                 "delivery cells; use fewer agents or a larger grid",
+                                     "too-many-agents"))
     item_zone, zone_names, zone_problems = zones.assign(spec, built, where)
     problems += zone_problems
     if problems:
@@ -79,6 +88,23 @@ def compile_spec(spec: LayoutSpec) -> CompiledLayout:
         raise WarehouseError([where.at(ptr, f"{bad.size} item location(s) cannot be reached from a delivery location "
                                             f"and back (first: item {first} at row {r}, col {c}); check cross aisles, "
                                             f"connectors and one-way aisles", "unreachable-location")])
+
+    # ... and every location from every other: an order (or a picker's walk) may join any two of them, and a
+    # building in separate parts passed, to end in a traceback in the first heuristic that routes across them.
+    apart = ~np.isfinite(dist[np.ix_(dist_index, dist_index)])
+    if apart.any():
+        a, b = (int(x) for x in np.argwhere(apart)[0])
+        parts = len({row.tobytes() for row in ~apart})
+
+        def named(loc: int) -> str:
+            r, c = location_cell[loc]
+            what = f"delivery location {loc}" if loc < n_delivery else f"item {loc - n_delivery}"
+            return f"{what} (row {r}, col {c})"
+
+        raise WarehouseError([where.at("/geometry", f"the warehouse falls into {parts} parts that cannot reach one "
+                                                    f"another (first: {named(a)} cannot reach {named(b)}); join "
+                                                    "the sections with connectors or cross aisles",
+                                       "disconnected-locations")])
 
     resolved = spec_to_dict(spec)
     tm = spec.time_model

@@ -24,6 +24,14 @@ from warehouse.heuristics import tsp
 METHODS = ("tsp", "sshape", "largest_gap")
 
 
+def check_routing(method: str) -> str:
+    """``method`` if it names a routing; the policies check theirs when built, where a typo (``s-shape``) used
+    to pass until the first route, mid-episode, as a traceback."""
+    if method not in METHODS:
+        raise ValueError(f"unknown routing {method!r}; choose one of {', '.join(METHODS)}")
+    return method
+
+
 def route(layout, locs, start_loc: int | None = None, end_loc: int | None = None,
           method: str = "tsp") -> np.ndarray:
     """Item locations ``locs`` in visiting order (int64 array)."""
@@ -34,8 +42,7 @@ def route(layout, locs, start_loc: int | None = None, end_loc: int | None = None
         return sshape_order(layout, locs, start_loc)
     if method == "largest_gap":
         return largest_gap_order(layout, locs, start_loc)
-    if method != "tsp":
-        raise ValueError(f"unknown routing method {method!r}; one of {', '.join(METHODS)}")
+    check_routing(method)
     di = layout.location_dist_index
     nodes = di[locs]
     uniq = np.unique(nodes)

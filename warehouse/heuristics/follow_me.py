@@ -22,12 +22,12 @@ from __future__ import annotations
 import numpy as np
 
 from warehouse.envs.ptg.events import A_IDLE, P_IDLE
-from warehouse.heuristics.aisle_routing import route
+from warehouse.heuristics.aisle_routing import check_routing, route
 
 
 class FollowMe:
     def __init__(self, *, routing: str = "tsp"):
-        self.routing = routing
+        self.routing = check_routing(routing)
         self.env = None
 
     def reset(self, env, seed: int | None = None) -> None:

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from warehouse.envs.ptg.events import A_IDLE, A_QUEUED, P_IDLE
-from warehouse.heuristics.aisle_routing import route
+from warehouse.heuristics.aisle_routing import check_routing, route
 from warehouse.heuristics.zone_owners import zone_owners
 
 
@@ -58,7 +58,7 @@ class _AgvRouter:
 
 class PickDontMove:
     def __init__(self, *, routing: str = "tsp", anticipate: bool = False):
-        self.routing = routing
+        self.routing = check_routing(routing)
         self.anticipate = anticipate
         self.env = None
 

@@ -82,6 +82,14 @@ def make_env_from_layout(layout: str):
     return make_env(layout)
 
 
+def _absolute_layout_path(layout: str) -> str | None:
+    """The layout file a run trains on, as an absolute path: ``layout`` is recorded as typed, relative to the
+    folder training started in, and ``warehouse eval`` run from elsewhere falls back to this."""
+    from warehouse.compile.cache import resolve_layout_path
+    path = resolve_layout_path(layout)
+    return str(path.resolve()) if path.is_file() else None
+
+
 def train(config: TrainConfig | dict, out_dir: str | Path, resume: bool = True,
           env_factory: Callable[[], Any] | None = None) -> dict:
     """Train (or resume) into ``out_dir``; returns the final metrics (final.json's content).
@@ -613,6 +621,7 @@ class Trainer:
                 "rollout_len": self.rollout_len,
                 "paradigm": getattr(env, "paradigm", None),
                 "layout_name": getattr(layout, "name", None),
+                "layout_path": _absolute_layout_path(self.cfg.layout),
                 **{f"layout_{k}": v for k, v in layout_hashes(layout).items()},
                 "env_spec": {k: v for k, v in self.spec.to_dict().items() if k != "action_zone"},
                 "env_workers_resolved": self.pool.workers,
