@@ -50,3 +50,37 @@ def test_ray_and_pool_give_the_same_metrics_and_failures_stay_local(local_ray, t
     res = run_sweep(bad, tmp_path / "bad", backend="ray", echo=None)
     assert res.summary() == {"done": 1, "skipped": 0, "failed": 1, "interrupted": 0}
     assert "synthetic failure" in (tmp_path / "bad/gtp_small/iac/seed_1/error.txt").read_text()
+
+
+def test_relative_out_and_layout_paths_are_the_drivers_on_ray(local_ray, tmp_path, monkeypatch):
+    # a Ray worker starts in the folder its cluster started in: a relative --out went there, and a relative
+    # layout path was not found (every run failed) though the driver's checks had found it
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "wh.json").write_text(Path(GTP_TINY).read_text())
+    monkeypatch.chdir(tmp_path)
+    grid = Grid(algos=("cta",), layouts=("mine/wh.json",), seeds=(0,), episodes=2)
+    res = run_sweep(grid, "rel", backend="ray", echo=None)
+    assert res.summary()["done"] == 1, res.summary_text()
+    assert (tmp_path / "rel/wh/cta/seed_0/final.json").is_file()
+
+
+def test_an_unreachable_or_missing_ray_cluster_is_one_clear_error(monkeypatch):
+    # ray.init retried an address with nothing behind it for minutes; a missing cluster was a 27-line traceback
+    import socket
+
+    from warehouse.errors import WarehouseError
+    from warehouse.experiments import sweep
+
+    with socket.socket() as probe:   # a port nothing listens on
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+
+    class NoCluster:
+        def init(self, **kwargs):
+            raise ConnectionError("Could not find any running Ray instance. Please specify the one to connect to")
+
+    with pytest.raises(WarehouseError, match=rf"--ray-address 127.0.0.1:{port}: cannot reach a Ray cluster there"):
+        sweep._connect_ray(NoCluster(), f"127.0.0.1:{port}")
+    with pytest.raises(WarehouseError, match=r"--ray-address auto: Could not find any running Ray instance.*"
+                                             r"ray start --head"):
+        sweep._connect_ray(NoCluster(), "auto")

@@ -31,6 +31,7 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 import traceback
 from collections.abc import Callable, Iterable, Iterator
@@ -136,11 +137,12 @@ def _check_cells(grid: Grid) -> None:
 
     for key in ("env_kwargs", "policy_kwargs"):   # a shell-quoting slip makes them strings
         if key in grid.options and not isinstance(grid.options[key], dict):
-            raise WarehouseError(f"{key} must be a JSON object, e.g. --set '{key}={{\"n_agvs\": 6}}', "
+            example = '{"n_agvs": 6}' if key == "env_kwargs" else '{"routing": "sshape"}'
+            raise WarehouseError(f"{key} must be a JSON object, e.g. --set '{key}={example}', "
                                  f"got {grid.options[key]!r}")
     for layout in grid.layouts:
         try:
-            paradigm = load_layout(layout).paradigm   # compiled once into the cache, which the runs then read
+            paradigm = load_layout(layout).paradigm   # compiled once into the cache, which local runs then read
         except WarehouseError as exc:
             raise WarehouseError(f"--layouts {layout}: {exc}") from None
         if grid.options.get("env_kwargs") and any(algo_name(a) not in LEARNERS for a in grid.algos):
@@ -340,23 +342,63 @@ def _stop_pool(pool: cf.ProcessPoolExecutor) -> None:
     pool.shutdown(wait=True, cancel_futures=True)
 
 
+# How long a stopped Ray sweep waits for its running tasks: learners finish the episodes in flight and checkpoint
+# (as on the process pool) before the driver's disconnect would kill them.
+RAY_STOP_GRACE_S = 300.0
+RAY_CONNECT_TIMEOUT_S = 5.0
+# passed to Ray's workers, which a cluster started elsewhere gives another environment
+_PASSED_ENV_VARS = ("WAREHOUSE_CACHE_DIR", "XDG_CACHE_HOME")
+
+
+def execute_run_from(cwd: str, spec_dict: dict[str, Any], run_dir: str) -> dict[str, Any]:
+    """``execute_run`` in the driver's working directory: a Ray worker starts in the folder ``ray start`` ran
+    in, so a relative ``--out`` or layout path went there (or was not found) instead of beside the driver."""
+    if os.path.isdir(cwd):
+        os.chdir(cwd)
+    return execute_run(spec_dict, run_dir)
+
+
+def _connect_ray(ray: Any, address: str | None) -> None:
+    hint = "start one with `ray start --head`, or run one for this sweep alone with --ray-address local"
+    host, colon, port = (address or "").rpartition(":")
+    if colon and port.isdigit() and "://" not in address:   # ray.init retries an unreachable GCS for minutes
+        try:
+            socket.create_connection((host, int(port)), timeout=RAY_CONNECT_TIMEOUT_S).close()
+        except OSError as exc:
+            raise WarehouseError(f"--ray-address {address}: cannot reach a Ray cluster there "
+                                 f"({exc.strerror or exc}); {hint}") from None
+    extra = {"include_dashboard": False} if address in (None, "local") else {}
+    # ray.init puts its own SIGTERM handler over the sweep's, which dumped a stack and killed the driver
+    # before the manifest was written or the running tasks were told to stop
+    on_terminate = signal.getsignal(signal.SIGTERM)
+    try:
+        ray.init(address=address, log_to_driver=False, **extra)
+    except (ConnectionError, ValueError) as exc:   # no cluster running (auto), a malformed address
+        raise WarehouseError(f"--ray-address {address}: {str(exc).splitlines()[0]} ({hint})") from None
+    finally:
+        if callable(on_terminate) and threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGTERM, on_terminate)
+
+
 def _run_ray(jobs: list[Job], address: str | None) -> Iterator[dict]:
     try:
         import ray
     except ImportError:
-        raise WarehouseError("the Ray backend needs ray: pip install 'warehouse-picking[distributed]'") from None
+        raise WarehouseError("the Ray backend needs ray: pip install 'warehouse-picking[distributed]' "
+                             "(from a source checkout: pip install '.[distributed]')") from None
     started_here = False
     if not ray.is_initialized():
-        extra = {"include_dashboard": False} if address in (None, "local") else {}
-        ray.init(address=address, log_to_driver=False, **extra)
+        _connect_ray(ray, address)
         started_here = True
     try:
         # Workers started from a source checkout must find the package too.
         src = str(Path(__file__).resolve().parents[2])
         pythonpath = os.pathsep.join(p for p in (src, os.environ.get("PYTHONPATH", "")) if p)
-        env = {"PYTHONPATH": pythonpath, **{v: os.environ.get(v, "1") for v in _THREAD_VARS}}
-        remote = ray.remote(num_cpus=1, max_retries=0, runtime_env={"env_vars": env})(execute_run)
-        refs = {remote.remote(spec.to_dict(), str(folder)): (spec, folder) for spec, folder in jobs}
+        env = {"PYTHONPATH": pythonpath, **{v: os.environ.get(v, "1") for v in _THREAD_VARS},
+               **{v: os.environ[v] for v in _PASSED_ENV_VARS if v in os.environ}}
+        remote = ray.remote(num_cpus=1, max_retries=0, runtime_env={"env_vars": env})(execute_run_from)
+        cwd = os.getcwd()
+        refs = {remote.remote(cwd, spec.to_dict(), str(folder)): (spec, folder) for spec, folder in jobs}
         waiting = list(refs)
         try:
             while waiting:
@@ -367,9 +409,12 @@ def _run_ray(jobs: list[Job], address: str | None) -> Iterator[dict]:
                 except Exception as exc:  # noqa: BLE001 -- worker crash, node loss
                     yield _lost(spec, folder, f"ray task failed: {type(exc).__name__}: {exc}")
         except BaseException:
+            # queued tasks are dropped; running ones get a SIGINT (learners then checkpoint) and are waited for
             for ref in waiting:
                 with contextlib.suppress(Exception):
                     ray.cancel(ref)
+            with contextlib.suppress(Exception):
+                ray.wait(waiting, num_returns=len(waiting), timeout=RAY_STOP_GRACE_S)
             raise
     finally:
         if started_here:
