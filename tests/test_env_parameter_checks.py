@@ -8,10 +8,15 @@ from warehouse.envs.registry import make
 
 
 @pytest.mark.parametrize("env_id, overrides, words", [
-    ("ptg-small-v0", {"agv_speed": 0}, "agv_speed must be > 0"),   # was a ZeroDivisionError on the first step
-    ("ptg-small-v0", {"agv_speed": -1}, "agv_speed must be > 0"),  # was a clock running backwards
-    ("ptg-small-v0", {"pick_s": -5}, "pick_s must be >= 0"),
-    ("ptg-small-v0", {"max_time_s": 0}, "max_time_s must be > 0"),
+    ("ptg-small-v0", {"agv_speed": 0}, "agv_speed must be a finite number > 0"),   # was a ZeroDivisionError
+    ("ptg-small-v0", {"agv_speed": -1}, "agv_speed must be a finite number > 0"),  # was a clock running backwards
+    ("ptg-small-v0", {"agv_speed": float("inf")}, "agv_speed must be a finite number > 0"),   # instant travel
+    ("ptg-small-v0", {"pick_s": -5}, "pick_s must be a finite number >= 0"),
+    ("ptg-small-v0", {"pick_s": float("inf")}, "pick_s must be a finite number >= 0"),   # an infinite episode
+    ("ptg-small-v0", {"depot_s": float("inf")}, "depot_s must be a finite number >= 0"),
+    ("ptg-small-v0", {"max_time_s": 0}, "max_time_s must be a finite number > 0"),
+    ("ptg-small-v0", {"noise_cv": 0.5}, "noise_cv=0.5 changes nothing while the pick-time noise is 'none'"),
+    ("ptg-small-v0", {"n_orders": 20, "episode_orders": 30}, "n_orders and episode_orders both set"),
     ("ptg-small-v0", {"episode_orders": 0}, "episode_orders must be >= 1"),
     ("ptg-small-v0", {"n_orders": 0}, "n_orders must be an integer >= 1"),
     ("ptg-small-v0", {"agv_start": "anywhere"}, "agv_start must be 'depot' or 'random'"),
@@ -21,10 +26,18 @@ from warehouse.envs.registry import make
     ("ptg-small-v0", {"max_steps": "10"}, "max_steps must be an integer"),  # int() read the string
     ("ptg-small-v0", {"n_orders": "3"}, "n_orders must be an integer"),
     ("ptg-small-v0", {"n_orders": True}, "n_orders must be an integer"),
-    ("gtp-small-v0", {"step_seconds": 0}, "step_seconds must be > 0"),
+    ("gtp-small-v0", {"step_seconds": 0}, "step_seconds must be a finite number > 0"),
     ("gtp-small-v0", {"max_steps": 2.7}, "max_steps must be an integer"),   # int() made it 2
     ("gtp-small-v0", {"max_steps": "10"}, r"max_steps must be an integer, got '10' \(str\)"),
     ("gtp-small-v0", {"delivery_lag": "no"}, "delivery_lag must be true or false"),
+    # "False" from --env was truthy: the option switched on
+    ("gtp-small-v0", {"enforce_mask": "False"}, "enforce_mask must be true or false, got 'False'"),
+    ("gtp-small-v0", {"loaded_agv_on_highway": "no"}, "loaded_agv_on_highway must be true or false"),
+    # 0 lines/h episodes without a word
+    ("gtp-small-v0", {"stuck_threshold": 0}, "stuck_threshold must be >= 1, got 0"),
+    ("gtp-small-v0", {"column_length": -20}, "column_length must be >= 1, got -20"),
+    ("gtp-small-v0", {"fixing_clash_steps": -4}, "fixing_clash_steps must be >= 0, got -4"),
+    ("gtp-small-v0", {"step_seconds": float("inf")}, "step_seconds must be a finite number > 0"),
 ])
 def test_bad_parameters_are_refused_by_name(env_id, overrides, words):
     with pytest.raises(ValueError, match=words):

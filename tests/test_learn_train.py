@@ -787,3 +787,14 @@ def test_checkpoint_whose_coordination_read_out_differs_is_refused(tmp_path):
     torch.save(raw, path)
     with pytest.raises(WarehouseError, match="different env"):
         train(TrainConfig(**{**cfg.to_dict(), "episodes": 4}), tmp_path)
+
+
+def test_threads_change_how_fast_a_run_goes_not_what_it_computes(tmp_path):
+    # the orthogonal init came out otherwise on two threads, though the sweep reuses runs across --threads
+    one, two = tmp_path / "one", tmp_path / "two"
+    run_toy(toy_config("hseac", episodes=4, threads=1), one)
+    run_toy(toy_config("hseac", episodes=4, threads=2), two)
+    assert_same_params(params(one / "checkpoints/latest.pt"), params(two / "checkpoints/latest.pt"))
+    columns = ("episode", "env_steps", "pick_rate", "loss_policy", "loss_value", "entropy")
+    rows = [[{k: r[k] for k in columns} for r in csv.DictReader(open(d / "progress.csv"))] for d in (one, two)]
+    assert rows[0] == rows[1] and len(rows[0]) == 4

@@ -163,7 +163,9 @@ class Trainer:
             cfg = dataclasses.replace(cfg, lookahead=naming_certain(cfg.lookahead, NEW_RUN_CERTAIN))
         self.cfg = cfg
         self.on_episodes = on_episodes
-        torch.set_num_threads(cfg.threads)
+        # the networks' orthogonal init comes out otherwise on two threads than on one, so --threads would
+        # change what a run computes (the sweep reuses runs across it): built on one, trained on cfg.threads
+        torch.set_num_threads(1)
         factory = env_factory or (lambda: make_env_from_layout(cfg.layout))
         self.pool = EnvPool(factory, cfg.envs, EnvSpec.of, workers=cfg.env_workers, manager_obs=cfg.hierarchical)
         self.spec = self.pool.spec
@@ -176,6 +178,7 @@ class Trainer:
 
         torch.manual_seed(cfg.seed)
         self.model = Learner(cfg, self.spec)
+        torch.set_num_threads(cfg.threads)
         # fused: the whole Adam step in one kernel per tensor, about 3x cheaper than foreach (itself about
         # 7x cheaper than the default loop) on CPU; it matters once the worker-aware heads double the parameters
         self.opt = torch.optim.Adam(self.model.parameters(), lr=cfg.lr, eps=cfg.adam_eps, fused=True)

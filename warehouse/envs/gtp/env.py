@@ -70,6 +70,7 @@ from warehouse.envs.gtp.types import (
     TOGGLE,
     gtp_params,
 )
+from warehouse.option_values import as_declared
 
 _COUNTERS = ("agv_dist", "picker_dist", "agv_moves", "picker_moves", "loads", "unloads")
 # Episode totals, in the order of the C++ kernel's counters (GtpCounters), so a step's counters add in one go.
@@ -107,7 +108,9 @@ class GtpEnv:
             param_overrides["max_steps"] = max_steps
         self.layout = layout
         self.params = p = gtp_params(layout, **param_overrides)
-        self.enforce_mask = bool(enforce_mask)
+        # as_declared: bool() took the text "False" (from --env enforce_mask=False) for true
+        self.enforce_mask = as_declared("enforce_mask", bool, enforce_mask)
+        loaded_agv_on_highway = as_declared("loaded_agv_on_highway", bool, loaded_agv_on_highway)
         self.render_mode = checked_render_mode(render_mode)
         R, C = layout.grid_shape
         self.grid_shape = (R, C)

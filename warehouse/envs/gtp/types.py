@@ -7,6 +7,7 @@ Everything tunable lives in :class:`GtpParams`, read from a CompiledLayout by
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -97,10 +98,14 @@ def gtp_params(layout: CompiledLayout, **overrides: Any) -> GtpParams:
     values = {k: as_declared(k, int if k in ints else bool if k == "delivery_lag" else float, v)
               for k, v in values.items()}
     p = GtpParams(**values)
-    if p.n_agvs < 1 or p.n_pickers < 0 or p.request_queue < 1 or p.max_steps < 1:
-        raise ValueError(f"layout {layout.name!r}: bad GTP parameters {p}")
-    if not p.step_seconds > 0:
-        raise ValueError(f"step_seconds must be > 0, got {p.step_seconds}")
+    # 0 pickers is allowed: the dynamics tests run AGVs alone
+    lowest = {"n_agvs": 1, "n_pickers": 0, "request_queue": 1, "max_steps": 1, "column_length": 1,
+              "stuck_threshold": 1, "fixing_clash_steps": 0}
+    for name, low in lowest.items():
+        if getattr(p, name) < low:   # stuck_threshold 0 or column_length -20 played episodes of 0 lines/h
+            raise ValueError(f"layout {layout.name!r}: {name} must be >= {low}, got {getattr(p, name)}")
+    if not 0 < p.step_seconds < math.inf:
+        raise ValueError(f"step_seconds must be a finite number > 0, got {p.step_seconds}")
     if p.request_queue > layout.n_items:
         raise ValueError(f"layout {layout.name!r}: request_queue {p.request_queue} > {layout.n_items} shelves")
     return p

@@ -94,6 +94,9 @@ class PTGEnv:
         check_ptg_layout(layout)
         self.layout = layout
         self.params: PTGParams = params_from_layout(layout, **param_overrides)
+        if n_orders is not None and param_overrides.get("episode_orders") is not None:
+            raise ValueError("n_orders and episode_orders both set the orders per episode; give one "
+                             f"(got {n_orders!r} and {param_overrides['episode_orders']!r})")
         if n_orders is not None:   # as_declared: int() took "3" and bool() True
             n_orders = as_declared("n_orders", int, n_orders)
             if n_orders < 1:

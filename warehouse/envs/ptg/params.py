@@ -8,6 +8,8 @@ depot, 80 orders per episode).
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass
 from typing import Any
 
@@ -90,12 +92,16 @@ def params_from_layout(layout: CompiledLayout, **overrides) -> PTGParams:
                          f"{values['n_agvs']} AGVs and {values['n_pickers']} pickers")
     if values["noise"] not in ("none", "normal", "lognormal", "uniform"):
         raise ValueError(f"unknown pick-time noise {values['noise']!r}")
+    # finite too: pick_s=inf played a 2-step episode of infinite duration, agv_speed=inf instant travel
     for key in ("agv_speed", "picker_speed", "max_time_s"):
-        if not values[key] > 0:
-            raise ValueError(f"{key} must be > 0, got {values[key]}")
+        if not 0 < values[key] < math.inf:
+            raise ValueError(f"{key} must be a finite number > 0, got {values[key]}")
     for key in ("pick_s", "pick_unit_s", "depot_s", "noise_cv"):
-        if not values[key] >= 0:
-            raise ValueError(f"{key} must be >= 0, got {values[key]}")
+        if not 0 <= values[key] < math.inf:
+            raise ValueError(f"{key} must be a finite number >= 0, got {values[key]}")
+    if overrides.get("noise_cv") and values["noise"] == "none":   # it was ignored without a word
+        raise ValueError(f"noise_cv={values['noise_cv']:g} changes nothing while the pick-time noise is 'none'; "
+                         "give the distribution too (noise=lognormal, normal or uniform)")
     if values["episode_orders"] < 1:
         raise ValueError(f"episode_orders must be >= 1, got {values['episode_orders']}")
     for key in ("agv_start", "picker_start"):
