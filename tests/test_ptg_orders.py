@@ -96,7 +96,7 @@ def test_params_from_layout_and_overrides():
     assert params_from_layout(LAY, noise="uniform", noise_cv=0.57).noise_cv == 0.57   # spans [0.01, 1.99] x base
     with pytest.raises(ValueError, match="cv 0.6 would draw negative pick times.*use lognormal"):
         params_from_layout(LAY, noise="uniform", noise_cv=0.6)
-    with pytest.raises(ValueError, match="cv must be >= 0"):
+    with pytest.raises(ValueError, match="noise_cv must be a finite number >= 0, got -0.1"):
         params_from_layout(LAY, noise="normal", noise_cv=-0.1)
 
 
