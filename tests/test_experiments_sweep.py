@@ -461,3 +461,32 @@ def test_damaged_run_files_are_read_as_missing_and_a_damaged_manifest_is_kept_as
     kept = list(out.glob("sweep.json.damaged-*"))
     assert len(kept) == 1 and kept[0].read_bytes() == damage
     assert len(json.loads((out / "sweep.json").read_text())["invocations"]) == 1
+
+
+def test_a_policy_plugin_is_sweepable_in_worker_processes(tmp_path, monkeypatch):
+    # a register_policy call is not seen by the pool's spawned workers, and the grid refused any name but the
+    # built-in heuristics; a plugin (entry-point group warehouse.policies) is read by every process
+    import importlib
+
+    from warehouse import heuristics
+
+    plugins = tmp_path / "plugins"
+    (plugins / "mine_policy-0.1.dist-info").mkdir(parents=True)
+    (plugins / "mine_policy-0.1.dist-info" / "METADATA").write_text("Metadata-Version: 2.1\nName: mine-policy\n"
+                                                                    "Version: 0.1\n")
+    (plugins / "mine_policy-0.1.dist-info" / "entry_points.txt").write_text(
+        f"[{heuristics.ENTRY_POINT_GROUP}]\nmine = mine_policy:NoNoopRandom\n")
+    (plugins / "mine_policy.py").write_text(
+        "from warehouse.heuristics.random_policy import RandomPolicy\n\n\n"
+        "class NoNoopRandom(RandomPolicy):\n    paradigms = ('gtp',)\n\n"
+        "    def __init__(self):\n        super().__init__(include_noop=False)\n")
+    monkeypatch.syspath_prepend(str(plugins))
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(plugins), os.environ.get("PYTHONPATH", "")]))
+    importlib.invalidate_caches()
+    monkeypatch.setattr(heuristics, "_plugins_loaded", False)
+    monkeypatch.setattr(heuristics, "_REGISTRY", dict(heuristics._REGISTRY))
+    grid = Grid(algos=("mine", "random"), layouts=(GTP_TINY,), seeds=(0, 1), episodes=2)
+    res = run_sweep(grid, tmp_path / "out", workers=2, echo=None)
+    assert res.summary() == {"done": 4, "skipped": 0, "failed": 0, "interrupted": 0}, res.summary_text()
+    mine, rand = (folder_results(tmp_path / "out" / f"gtp_tiny/{a}") for a in ("mine", "random"))
+    assert mine and mine != rand   # its own moves, not the random policy's

@@ -6,7 +6,7 @@ import argparse
 import sys
 
 from warehouse.cli.options import parse_key_values, path_text, positive_int
-from warehouse.experiments.runners import ALGOS
+from warehouse.experiments.runners import known_algos
 
 EXIT_RUNS_FAILED = 3
 
@@ -19,7 +19,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                     f"Exit status {EXIT_RUNS_FAILED} when some run failed (its error.txt holds the traceback).",
     )
     p.add_argument("--algos", nargs="+", required=True, metavar="ALGO",
-                   help=f"{' '.join(ALGOS)} (space- or comma-separated); a heuristic may carry options, "
+                   help=f"{' '.join(known_algos())} (space- or comma-separated); a heuristic may carry options, "
                         "e.g. rollout:candidates=2,horizon_s=300")
     p.add_argument("--layouts", nargs="+", required=True, metavar="LAYOUT",
                    help="layout files or names (ptg/small, gtp_large, ...)")

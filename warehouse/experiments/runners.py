@@ -9,7 +9,8 @@ starting over. The sweep engine (``sweep.py``) only calls runners; it never know
 what is inside.
 
 Built in:
-- ``heuristic``: any of ``HEURISTICS`` (cta, fm, pdm, nearest, coordinated, rollout, random), evaluated over ``spec.episodes`` seeded
+- ``heuristic``: any of ``heuristic_names()`` (cta, fm, pdm, nearest, coordinated, rollout, random, and policy
+  plugins), evaluated over ``spec.episodes`` seeded
   episodes; episode ``e`` uses ``episode_seed(spec.seed, e)``. Resumes from the
   episodes already in progress.csv.
 - ``learner``: iac | snac | seac | hiac | hsnac | hseac through
@@ -41,12 +42,21 @@ import numpy as np
 
 from warehouse.atomic import atomic_write_json, atomic_write_text
 from warehouse.episode_seeds import episode_seed
+from warehouse.learn.config import ALGOS as ALGOS_LEARNED
 from warehouse.layout_record import layout_changed, layout_hashes, made_on_another_layout
 from warehouse.run_files import read_json, read_progress
 
-HEURISTICS: tuple[str, ...] = ("fm", "pdm", "cta", "nearest", "coordinated", "rollout", "random")
-LEARNERS: tuple[str, ...] = ("iac", "snac", "seac", "hiac", "hsnac", "hseac")
-ALGOS: tuple[str, ...] = HEURISTICS + LEARNERS
+LEARNERS: tuple[str, ...] = ALGOS_LEARNED
+
+
+def heuristic_names() -> tuple[str, ...]:
+    """The heuristics a grid may name: the built-in ones, the policy plugins and ``register_policy``'s."""
+    from warehouse.heuristics import policy_names
+    return tuple(policy_names())
+
+
+def known_algos() -> tuple[str, ...]:
+    return heuristic_names() + LEARNERS
 PARADIGMS: tuple[str, ...] = ("ptg", "gtp")
 FINAL_WINDOW = 50  # final.json's pick_rate_final = mean of the last 50 episodes (contract)
 
@@ -62,7 +72,7 @@ def algo_name(algo: str) -> str:
 
 
 def is_heuristic(algo: str) -> bool:
-    return algo_name(algo) in HEURISTICS
+    return algo_name(algo) in heuristic_names()
 
 
 def algo_folder(algo: str) -> str:
@@ -430,7 +440,7 @@ def resolve_runner(spec: RunSpec) -> Runner:
             return heuristic_runner
         if spec.algo in LEARNERS:
             return learner_runner
-        raise ValueError(f"unknown algo {spec.algo!r}; expected one of {', '.join(ALGOS)} (or name a runner)")
+        raise ValueError(f"unknown algo {spec.algo!r}; expected one of {', '.join(known_algos())} (or name a runner)")
     if name in RUNNERS:
         return RUNNERS[name]
     if ":" in name:

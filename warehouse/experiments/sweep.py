@@ -43,13 +43,13 @@ from warehouse import folder_lock
 from warehouse.errors import WarehouseError
 from warehouse.learn.config import RESUMABLE_CHANGES
 from warehouse.experiments.runners import (
-    ALGOS,
     LEARNERS,
     RunSpec,
     algo_folder,
     algo_name,
     check_options,
     is_finished,
+    known_algos,
     layout_key,
     learner_config,
     make_env,
@@ -85,9 +85,10 @@ class Grid:
         if self.episodes < 1:
             raise WarehouseError(f"episodes must be >= 1, got {self.episodes}")
         if self.runner is None:
-            unknown = [a for a in self.algos if algo_name(a) not in ALGOS]
+            known = known_algos()
+            unknown = [a for a in self.algos if algo_name(a) not in known]
             if unknown:
-                raise WarehouseError(f"unknown algo(s) {', '.join(unknown)}; expected {', '.join(ALGOS)}")
+                raise WarehouseError(f"unknown algo(s) {', '.join(unknown)}; expected {', '.join(known)}")
             _check_policy_options(self.algos)
         folders: dict[str, str] = {}
         for a in self.algos:

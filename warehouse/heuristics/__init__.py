@@ -32,12 +32,39 @@ _REGISTRY: dict[str, tuple[Callable[..., Any] | str, tuple[str, ...]]] = {
 }
 
 
+# Other packages add policies under this entry-point group: ``name = "module:Class"``, the class naming the
+# layouts it plays in a ``paradigms`` attribute. Every process reads them, so a sweep's worker processes and
+# Ray tasks know them too, where a ``register_policy`` call made in the driver alone is not seen.
+ENTRY_POINT_GROUP = "warehouse.policies"
+_plugins_loaded = False
+
+
+def _load_plugins() -> None:
+    global _plugins_loaded
+    if _plugins_loaded:
+        return
+    _plugins_loaded = True
+    from importlib.metadata import entry_points
+
+    for entry in entry_points(group=ENTRY_POINT_GROUP):
+        if entry.name in _REGISTRY:
+            continue   # the built-in names stay the built-in policies
+        factory = entry.load()
+        paradigms = tuple(getattr(factory, "paradigms", ()))
+        if not paradigms or not set(paradigms) <= {"gtp", "ptg"}:
+            raise ValueError(f"policy plugin {entry.name!r} ({entry.value}) must name the layouts it plays in a "
+                             f"'paradigms' attribute, ('gtp',), ('ptg',) or both; got {paradigms!r}")
+        _REGISTRY[entry.name] = (f"{entry.value}", paradigms)
+
+
 def register_policy(name: str, factory: Callable[..., Any] | str, *, paradigms: tuple[str, ...]) -> None:
-    """Register ``factory`` (a callable or a ``"module:attr"`` string) under ``name``."""
+    """Register ``factory`` (a callable or a ``"module:attr"`` string) under ``name``, in this process (see
+    ``ENTRY_POINT_GROUP`` for policies a sweep's worker processes should see too)."""
     _REGISTRY[name] = (factory, tuple(paradigms))
 
 
 def policy_names(paradigm: str | None = None) -> list[str]:
+    _load_plugins()
     return sorted(n for n, (_, p) in _REGISTRY.items() if paradigm is None or paradigm in p)
 
 
@@ -59,6 +86,7 @@ def make_policy(name: str, *, paradigm: str | None = None, **kwargs: Any):
     """The heuristic ``name`` (options after a colon: ``split_policy_spec``), built with ``kwargs`` on top."""
     name, options = split_policy_spec(name)
     kwargs = {**options, **kwargs}
+    _load_plugins()
     if name not in _REGISTRY:
         raise ValueError(f"unknown policy {name!r}; known: {', '.join(policy_names())}")
     factory, paradigms = _REGISTRY[name]
@@ -97,4 +125,4 @@ def _typed_options(name: str, factory: Callable[..., Any], options: dict[str, An
     return typed
 
 
-__all__ = ["make_policy", "policy_names", "register_policy", "split_policy_spec"]
+__all__ = ["ENTRY_POINT_GROUP", "make_policy", "policy_names", "register_policy", "split_policy_spec"]
