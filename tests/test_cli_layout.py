@@ -127,6 +127,24 @@ def test_malformed_json_names_line_and_column(capsys):
     assert f"{bad}::/: invalid JSON at line" in err and "column" in err
 
 
+@pytest.mark.parametrize("edit, words", [
+    # the parser's "Expecting property name enclosed in double quotes" for all three
+    (lambda t: t.replace('"paradigm": "gtp",', '"paradigm": "gtp", // the robots', 1), 'JSON has no comments: put notes in a "$comment" key'),
+    (lambda t: t.replace('"column_width": 2\n', '"column_width": 2,\n', 1), "a comma before '}': JSON allows none after the last item"),
+    (lambda t: t.replace('"name": "gtp-tiny"', "'name': \"gtp-tiny\"", 1), "JSON strings take double quotes"),
+    # a "count" in each worker block: the key alone did not say which
+    (lambda t: t.replace('"count": 2\n    },\n    "picker"', '"count": 2,\n      "count": 3\n    },\n    "picker"', 1),
+     "duplicate key 'count' in the object that opens at line 16, column 12"),
+])
+def test_a_first_time_authors_json_slips_are_named(tmp_path, capsys, edit, words):
+    text = (VALID / "gtp_tiny.json").read_text()
+    bad = tmp_path / "bad.json"
+    bad.write_text(edit(text))
+    assert bad.read_text() != text
+    assert main(["validate", str(bad)]) == 1
+    assert words in capsys.readouterr().err
+
+
 def test_missing_file_is_exit_1(capsys, tmp_path):
     assert main(["validate", str(tmp_path / "nope.json")]) == 1
     assert "file not found" in capsys.readouterr().err

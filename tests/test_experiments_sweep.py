@@ -127,6 +127,15 @@ def test_an_extended_run_that_fails_is_not_reported_finished_with_its_old_figure
     assert rec.status == "failed" and rec.score is None
 
 
+def test_workers_with_a_ray_address_is_refused_before_anything_is_written(tmp_path, capsys):
+    # --workers was ignored without a word on Ray
+    args = ["sweep", "--algos", "fm", "--layouts", "ptg/small", "--seeds", "0", "--episodes", "1",
+            "--out", str(tmp_path / "out"), "--workers", "2", "--ray-address", "local"]
+    assert main(args) == 1
+    assert "--workers sizes the local process pool" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
 def test_cli_exit_status_and_dry_run(tmp_path, capsys):
     out = tmp_path / "cli"
     args = ["sweep", "--algos", "fm,iac", "--layouts", "ptg/small", "--seeds", "0-1", "--episodes", "5",

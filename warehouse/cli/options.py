@@ -9,6 +9,10 @@ from warehouse.errors import WarehouseError
 from warehouse.option_values import option_value
 
 
+# What run and render play when given no --policy: the paper's baseline for the paradigm
+DEFAULT_POLICY = {"gtp": "cta", "ptg": "fm"}
+
+
 def parse_key_values(pairs: list[str], *, flag: str) -> dict[str, Any]:
     """``["a=1", "b=x"]`` -> ``{"a": 1, "b": "x"}``: values are JSON where they parse
     (numbers, true/false, lists), plain strings otherwise."""

@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from warehouse.cli.options import path_text, policy_by_name, positive_int, seed_number
+from warehouse.cli.options import DEFAULT_POLICY, path_text, policy_by_name, positive_int, seed_number
 from warehouse.errors import WarehouseError
 
 
@@ -53,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
 def _record(layout, args: argparse.Namespace) -> int:
     from warehouse.envs.registry import make_env
     from warehouse.render.episode import record_episode
-    name = args.policy or {"ptg": "fm", "gtp": "cta"}.get(layout.paradigm, "random")
+    name = args.policy or DEFAULT_POLICY.get(layout.paradigm, "random")
     try:   # a checkpoint as run --policy takes it (it was "unknown policy '...latest.pt'")
         policy = policy_by_name(name, layout.paradigm, greedy=args.greedy)
     except ValueError as exc:

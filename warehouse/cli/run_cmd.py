@@ -18,7 +18,14 @@ import sys
 from pathlib import Path
 
 from warehouse.atomic import atomic_write_text
-from warehouse.cli.options import parse_key_values, path_text, policy_by_name, positive_int, seed_number
+from warehouse.cli.options import (
+    DEFAULT_POLICY,
+    parse_key_values,
+    path_text,
+    policy_by_name,
+    positive_int,
+    seed_number,
+)
 from warehouse.heuristics import policy_names
 
 
@@ -28,9 +35,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         description="Run N seeded episodes (episode i uses seed SEED+i) of a policy on a layout.",
     )
     p.add_argument("layout", metavar="LAYOUT", help="layout JSON, compiled .npz, or a shipped layout name")
-    p.add_argument("--policy", default="cta",
+    p.add_argument("--policy", default=None,
                    help=f"heuristic name (gtp: {', '.join(policy_names('gtp'))}; ptg: {', '.join(policy_names('ptg'))}; "
-                        "default cta), with options after a colon (rollout:candidates=2,horizon_s=300), "
+                        "default: cta on gtp, fm on ptg), with options after a colon (rollout:candidates=2,horizon_s=300), "
                         "or a trained checkpoint (a .pt file from warehouse train)")
     p.add_argument("--greedy", action="store_true",
                    help="for a checkpoint: take the most probable action instead of sampling (as eval --greedy)")
@@ -69,6 +76,8 @@ def run(args: argparse.Namespace) -> int:
     if args.episodes < 1:
         raise WarehouseError(f"--episodes must be >= 1, got {args.episodes}")
     layout = load_layout(args.layout)
+    if args.policy is None:   # the paradigm's paper baseline: a PTG layout with the old default (cta) was refused
+        args.policy = DEFAULT_POLICY[layout.paradigm]
     kw = {} if args.max_steps is None else {"max_steps": args.max_steps}
     kw.update(parse_key_values(args.env, flag="--env"))
     try:
@@ -113,8 +122,9 @@ def run(args: argparse.Namespace) -> int:
           f"{args.seed + args.episodes - 1}, {summary['steps']} steps in {summary['wall_seconds']:.1f} s")
     for m, label in (("pick_rate", "pick rate (lines/h)"), ("clashes", "clashes / episode"),
                      ("stucks", "stucks / episode"), ("picker_utilisation", "picker utilisation"),
-                     ("agv_wait_s_per_line", "AGV wait s / line"), ("picker_distance_m", "picker m / episode"),
-                     ("agv_distance_m", "AGV m / episode")):
+                     ("agv_wait_s_per_line", "AGV wait s / line"),
+                     # per worker: the mean over the fleet, idle workers included
+                     ("picker_distance_m", "m / picker / episode"), ("agv_distance_m", "m / AGV / episode")):
         if m + "_mean" not in summary:
             continue  # the paradigm does not report it
         print(f"  {label:22s} {summary[m + '_mean']:8.2f} ± {summary[m + '_ci95']:.2f}  (sd {summary[m + '_std']:.2f})"

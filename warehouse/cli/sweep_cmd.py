@@ -6,6 +6,7 @@ import argparse
 import sys
 
 from warehouse.cli.options import parse_key_values, path_text, positive_int
+from warehouse.errors import WarehouseError
 from warehouse.experiments.runners import known_algos
 
 EXIT_RUNS_FAILED = 3
@@ -61,6 +62,10 @@ def _split_algos(values: list[str]) -> tuple[str, ...]:
 def run(args: argparse.Namespace) -> int:
     from warehouse.experiments.runners import is_finished
     from warehouse.experiments.sweep import Grid, parse_seeds, run_sweep
+
+    if args.workers is not None and args.ray_address:   # it was ignored: Ray schedules by the cluster's CPUs
+        raise WarehouseError("--workers sizes the local process pool; with --ray-address the cluster's CPUs set "
+                             "how many runs go at once (one CPU each): leave --workers out")
 
     grid = Grid(algos=_split_algos(args.algos), layouts=_split(args.layouts),
                 seeds=parse_seeds(args.seeds), episodes=args.episodes,

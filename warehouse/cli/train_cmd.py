@@ -11,7 +11,13 @@ from pathlib import Path
 from warehouse import folder_lock
 from warehouse.cli.options import path_text
 from warehouse.errors import WarehouseError
-from warehouse.learn.config import ALGOS, TrainConfig, add_config_arguments, overrides_from_args
+from warehouse.learn.config import (
+    ALGOS,
+    RESUMABLE_CHANGES,
+    TrainConfig,
+    add_config_arguments,
+    overrides_from_args,
+)
 from warehouse.run_files import read_json
 
 
@@ -27,7 +33,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", required=True, type=path_text, help="run folder (e.g. runs/NAME)")
     p.add_argument("--resume", action="store_true",
                    help="continue the run in OUT from checkpoints/latest.pt (flags given may change "
-                        "episodes, threads, env-workers, progress, tensorboard, checkpoint-every and final-window; "
+                        f"{', '.join(name.replace('_', '-') for name in RESUMABLE_CHANGES)}; "
                         "any other that differs is refused)")
     add_config_arguments(p, skip=("layout",))
     p.set_defaults(handler=run)

@@ -388,7 +388,9 @@ def learner_config(spec: RunSpec):
     return TrainConfig.from_dict(config)
 
 
-SYNTHETIC_OPTIONS = ("sleep_s", "fail_seeds", "crash_seeds", "scale")
+# the synthetic runner's test knobs (which runs fail, how slow) and the one that changes its figures
+SYNTHETIC_TEST_KNOBS = ("sleep_s", "fail_seeds", "crash_seeds")
+SYNTHETIC_OPTIONS = (*SYNTHETIC_TEST_KNOBS, "scale")
 
 
 def options_read_by(algo: str, options: dict[str, Any], runner: str | None) -> dict[str, Any]:

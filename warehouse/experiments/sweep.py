@@ -44,6 +44,7 @@ from warehouse.errors import WarehouseError
 from warehouse.learn.config import RESUMABLE_CHANGES
 from warehouse.experiments.runners import (
     LEARNERS,
+    SYNTHETIC_TEST_KNOBS,
     RunSpec,
     algo_folder,
     algo_name,
@@ -520,8 +521,7 @@ def run_sweep(grid: Grid, out_dir: str | os.PathLike, *, backend: str = "local",
 # Options that change how a run goes, not what it computes: a finished run made with others is still this grid's.
 # A learner's are those it may resume with, but for the episode count (a longer run extends it) and the final
 # window (it changes the reported final); the synthetic runner's are its test knobs.
-RESULT_FREE_OPTIONS = (frozenset(RESUMABLE_CHANGES) - {"episodes", "final_window"}) | {"sleep_s", "fail_seeds",
-                                                                                       "crash_seeds"}
+RESULT_FREE_OPTIONS = (frozenset(RESUMABLE_CHANGES) - {"episodes", "final_window"}) | set(SYNTHETIC_TEST_KNOBS)
 
 
 def _refuse_changed_options(jobs: list[Job]) -> None:
