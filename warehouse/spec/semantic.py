@@ -144,8 +144,13 @@ def _ptg_geometry(geom: T.PtgGeometry, where: Where) -> list[Problem]:
     _, issues = place_sections(geom)
     out.extend(where.at(p, m, r) for p, m, r in issues)
     spots: dict[tuple[str, str, int], int] = {}
+    depot_names: dict[str, int] = {}
     for di, d in enumerate(geom.depots):
         base = f"/geometry/depots/{di}"
+        if d.name in depot_names:   # renders and results name depots: two of one name were told apart by nothing
+            out.append(where.at(f"{base}/name", f"depot name {d.name!r} is already used by depot "
+                                                f"{depot_names[d.name]}", "duplicate-name"))
+        depot_names.setdefault(d.name, di)
         s = names.get(d.section)
         if s is None:
             out.append(where.at(f"{base}/section", f"depot in section {d.section!r}, which does not exist "
@@ -215,7 +220,8 @@ def _partitions(spec: T.LayoutSpec, where: Where) -> list[Problem]:
                                 "partition-paradigm"))
         for k, a in enumerate(z.aisles if not gtp else ()):
             if a >= n_aisles:
-                out.append(where.at(f"{base}/aisles/{k}", f"aisle {a} does not exist (the layout has {n_aisles})",
+                out.append(where.at(f"{base}/aisles/{k}", f"aisle {a} does not exist (the layout has {n_aisles} "
+                                                          f"aisles, numbered 0 to {n_aisles - 1} across its sections)",
                                     "partition-range"))
         if z.blocks and not gtp:
             out.append(where.at(f"{base}/blocks", "ptg layouts have no rack blocks; use aisles or items",
