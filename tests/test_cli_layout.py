@@ -145,6 +145,43 @@ def test_a_first_time_authors_json_slips_are_named(tmp_path, capsys, edit, words
     assert words in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("block, field, value, words", [
+    # units slips the schema's generous bounds let through: a valid layout of a warehouse no one has
+    ("picker", "speed_m_s", 5.0, "5 is unusual for a person's walking speed (the usual range is 0.3 to 3); km/h"),
+    ("picker", "pick_time_s", 0.13, "0.13 is unusual for seconds per order-line"),
+    ("section", "aisle_spacing_m", 250.0, "250 is unusual for metres between aisle centres"),
+])
+def test_unusual_values_are_noted_without_failing(tmp_path, capsys, block, field, value, words):
+    doc = json.loads((VALID / "ptg_tiny.json").read_text())
+    target = doc["workers"][block] if block != "section" else doc["geometry"]["sections"][0]
+    target[field] = value
+    if field == "aisle_spacing_m":
+        target["aisle_width_m"] = 1.25
+    path = tmp_path / "slip.json"
+    path.write_text(json.dumps(doc))
+    assert main(["validate", str(path)]) == 0
+    out, err = capsys.readouterr()
+    assert f"{path}: ok" in out and f"note: {path}::/" in err and words in err
+    assert main(["compile", str(path), "-o", str(tmp_path / "slip.npz")]) == 0
+    assert words in capsys.readouterr().err
+
+
+def test_gtp_workers_speeds_are_noted_as_unread_and_shipped_layouts_have_no_notes(tmp_path, capsys):
+    from warehouse.compile.cache import resolve_layout_path, shipped_layouts
+    from warehouse.spec import load_spec, where_of
+    from warehouse.spec.plausibility import unusual_values
+
+    for name in shipped_layouts():
+        spec = load_spec(resolve_layout_path(name))
+        assert unusual_values(spec, where_of(spec)) == [], name
+    doc = json.loads((VALID / "gtp_tiny.json").read_text())
+    doc["workers"]["picker"]["speed_m_s"] = 1.3
+    path = tmp_path / "gtp.json"
+    path.write_text(json.dumps(doc))
+    assert main(["validate", str(path)]) == 0
+    assert "GTP moves a worker one cell a step and never reads speed_m_s" in capsys.readouterr().err
+
+
 def test_missing_file_is_exit_1(capsys, tmp_path):
     assert main(["validate", str(tmp_path / "nope.json")]) == 1
     assert "file not found" in capsys.readouterr().err

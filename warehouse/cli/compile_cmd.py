@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -49,7 +50,8 @@ def format_summary(s: dict) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from warehouse.compile import compile_spec, resolve_layout_path, save_compiled
-    from warehouse.spec import load_spec
+    from warehouse.spec import load_spec, where_of
+    from warehouse.spec.plausibility import unusual_values
     src = resolve_layout_path(args.file)
     out = Path(args.output) if args.output else Path(src.with_suffix(".npz").name)
     # `compile my.json -o my.json` replaced the user's layout with a zip archive; loaders tell a compiled layout
@@ -58,7 +60,10 @@ def run(args: argparse.Namespace) -> int:
         raise WarehouseError([Problem(str(out), "", f"the output must be a .npz file (got {out.name!r}); the "
                                                     "loaders tell a compiled layout by that suffix", "output-suffix")])
     t0 = time.perf_counter()
-    layout = compile_spec(load_spec(src))
+    spec = load_spec(src)
+    layout = compile_spec(spec)
+    for note in unusual_values(spec, where_of(spec)):
+        print(f"note: {note}", file=sys.stderr)
     seconds = time.perf_counter() - t0
     try:
         save_compiled(layout, out)

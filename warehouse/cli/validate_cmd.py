@@ -27,6 +27,17 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=run)
 
 
+def layout_notes(path: str) -> list[Problem]:
+    """Notes on a valid layout's unusual values (``spec.plausibility``): said, never refused."""
+    from warehouse.spec import load_spec, where_of
+    from warehouse.spec.plausibility import unusual_values
+    try:
+        spec = load_spec(path)
+    except WarehouseError:
+        return []
+    return unusual_values(spec, where_of(spec))
+
+
 def check_file(path: str) -> list[Problem]:
     """Problems of one file ([] if valid)."""
     from pathlib import Path
@@ -58,6 +69,9 @@ def run(args: argparse.Namespace) -> int:
         for path, problems in results.items():
             if not problems:
                 print(f"{path}: ok")
+                if not path.endswith(".npz"):
+                    for note in layout_notes(path):
+                        print(f"note: {note}", file=sys.stderr)
                 continue
             shown = problems if verbose else problems[:1]
             for problem in shown:
