@@ -85,7 +85,8 @@ def _actions(env, first, dtype):
 
 @pytest.mark.parametrize("env_id", ["gtp-small-v0", "ptg-small-v0"])
 @pytest.mark.parametrize("first, dtype, words", [
-    (2**63, np.uint64, "agv_0: action 9223372036854775808 out of range"),   # GTP's int64 cast made it negative
+    # GTP's int64 cast made it negative; both envs word the refusal alike
+    (2**63, np.uint64, "agv_0: action 9223372036854775808 out of range; valid actions are 0..\\d+$"),
     (np.inf, np.float64, r"must be (integers|an int array)"),              # PTG cast it to -2**63, with a warning
     (np.nan, np.float64, r"must be (integers|an int array)"),
     (1e300, np.float64, "agv_0: action 1e\\+300 out of range"),

@@ -87,6 +87,13 @@ def check_action_kinds(actions: Any, kinds: Sequence[str]) -> None:
         raise ValueError(f"actions name unknown kind(s) {unknown}; the kinds are {list(kinds)}")
 
 
+def out_of_range(kind: str, agent: int, action: Any, n_actions: int) -> ValueError:
+    """The refusal of an action outside 0..n_actions-1, in one wording for both envs (``action`` as given:
+    a float shows as one, a uint64 past int64 as its value)."""
+    shown = f"{action:g}" if isinstance(action, (float, np.floating)) else int(action)
+    return ValueError(f"{kind}_{agent}: action {shown} out of range; valid actions are 0..{n_actions - 1}")
+
+
 RENDER_MODES = ("rgb_array", "ansi")
 
 

@@ -55,7 +55,14 @@ from typing import Any
 import numpy as np
 
 from warehouse.compile.compiled import CellType, CompiledLayout
-from warehouse.envs.api import KINDS, StepBatch, check_action_kinds, checked_render_mode, require_episode
+from warehouse.envs.api import (
+    KINDS,
+    StepBatch,
+    check_action_kinds,
+    checked_render_mode,
+    out_of_range,
+    require_episode,
+)
 from warehouse.envs.distances import ActionDistances, normalised
 from warehouse.envs.gtp import fast
 from warehouse.envs.gtp.dynamics import GtpCore
@@ -384,9 +391,7 @@ class GtpEnv:
                 raise ValueError(f"actions[{kind!r}] must be integers, got dtype {a.dtype}")
             out = np.flatnonzero((a < 0) | (a >= hi))   # on the values as given, before any cast
             if out.size:
-                j = int(out[0])
-                shown = f"{a[j]:g}" if a.dtype.kind == "f" else int(a[j])
-                raise ValueError(f"{kind}_{j}: action {shown} out of range; valid actions are 0..{hi - 1}")
+                raise out_of_range(kind, int(out[0]), a[int(out[0])], hi)
             parts.append(a.astype(np.int64))
         flat = np.concatenate(parts)
         invalid = 0

@@ -40,7 +40,14 @@ from typing import Any
 import numpy as np
 
 from warehouse.compile.compiled import CompiledLayout
-from warehouse.envs.api import KINDS, StepBatch, check_action_kinds, checked_render_mode, require_episode
+from warehouse.envs.api import (
+    KINDS,
+    StepBatch,
+    check_action_kinds,
+    checked_render_mode,
+    out_of_range,
+    require_episode,
+)
 from warehouse.envs.distances import ActionDistances, normalised
 from warehouse.envs.ptg import observations as O
 from warehouse.envs.ptg.coordination import Coordination
@@ -260,7 +267,7 @@ class PTGEnv:
             if a.shape == (n,) and a.dtype.kind == "f" and np.all(np.isfinite(a) & (a == np.round(a))):
                 out = np.flatnonzero((a < 0) | (a >= self.n_actions[kind]))
                 if out.size:
-                    raise ValueError(f"{kind}_{out[0]}: action {a[out[0]]:g} out of range [0, {self.n_actions[kind]})")
+                    raise out_of_range(kind, int(out[0]), a[out[0]], self.n_actions[kind])
                 a = a.astype(np.int64)
             elif a.shape != (n,) or a.dtype.kind not in "iu":
                 raise ValueError(f"actions[{kind!r}] must be an int array of shape ({n},), "
@@ -281,7 +288,7 @@ class PTGEnv:
             for i in acts.nonzero()[0].tolist():
                 a = int(acts[i])
                 if not 0 < a < n:
-                    raise ValueError(f"{kind}_{i}: action {a} out of range [0, {n})")
+                    raise out_of_range(kind, i, a, n)
                 if idle[i] == idle_code and not (legal[i, a] if kind == "agv" else legal[a]):
                     if self.masked_actions == "raise":
                         raise ValueError(f"{kind}_{i}: action {a} (location {a - 1}) is masked out")
