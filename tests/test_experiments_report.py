@@ -392,3 +392,22 @@ def test_report_refuses_counts_below_one(flag, capsys):
     with pytest.raises(SystemExit) as exc:
         main(["report", str(TINY), flag, "0"])
     assert exc.value.code == 2 and f"argument {flag}: must be at least 1, got 0" in capsys.readouterr().err
+
+
+def test_a_plugin_heuristic_stays_a_heuristic_where_the_plugin_is_not_installed(tmp_path):
+    # rows were classed by the registry of the machine making the report: without the plugin, its runs were
+    # taken for a learner's, with a "gain" over FM and a learning curve
+    def record(algo, seed, level, heuristic):
+        rates = np.full(60, level + seed)
+        return report.RunRecord(tmp_path / algo / str(seed), algo, "ptg_small", seed, "done", {"episodes": 60},
+                                np.arange(1.0, 61.0), rates, score=float(rates[-50:].mean()), paradigm="ptg",
+                                heuristic=heuristic)
+
+    records = [record(a, s, lv, True) for a, lv in (("mine", 700.0), ("fm", 900.0)) for s in range(3)]
+    t = table.build_table(records, reps=100)
+    assert "mine" in t.algos and table.relative_gains(records, t) == []
+    (mine,) = [c for c in curves.learning_curves(records, reps=50)["ptg"]["ptg_small"] if c.algo == "mine"]
+    assert mine.flat
+    learner = [record("hseac", s, 1000.0, False) for s in range(3)]
+    assert {g.algo for g in table.relative_gains(records + learner, table.build_table(records + learner, reps=100))} \
+        == {"hseac"}

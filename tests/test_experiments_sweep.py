@@ -136,6 +136,42 @@ def test_workers_with_a_ray_address_is_refused_before_anything_is_written(tmp_pa
     assert not (tmp_path / "out").exists()
 
 
+def test_a_refused_extension_leaves_the_finished_run_finished(tmp_path):
+    # final.json was set aside before the runner's own checks: a refused extension lost the finished run
+    from warehouse.experiments.sweep import execute_run
+
+    layout = tmp_path / "wh.json"
+    data = json.loads(Path(GTP_TINY).read_text())
+    layout.write_text(json.dumps(data))
+    grid = Grid(algos=("cta",), layouts=(str(layout),), seeds=(0,), episodes=2)
+    assert run_sweep(grid, tmp_path / "out", workers=1, echo=None).ok
+    folder = tmp_path / "out/wh/cta/seed_0"
+    data["workers"]["agv"]["count"] += 1
+    layout.write_text(json.dumps(data))
+    (spec,) = Grid(algos=("cta",), layouts=(str(layout),), seeds=(0,), episodes=3).specs()
+    outcome = execute_run(spec.to_dict(), str(folder))
+    assert outcome["status"] == "failed" and "changed since the run was made" in outcome["error"]
+    assert (folder / "final.json").exists() and not (folder / "final.previous.json").exists()
+
+
+def test_a_rerun_of_runs_on_a_layout_that_is_no_file_is_skipped(tmp_path):
+    # the edited-layout check loaded every finished run's layout, and a synthetic run's need be no file
+    grid = Grid(algos=("iac",), layouts=("my_toy_world",), seeds=(0,), episodes=3, runner="synthetic")
+    assert run_sweep(grid, tmp_path, workers=1, echo=None).ok
+    assert run_sweep(grid, tmp_path, workers=1, echo=None).summary()["skipped"] == 1
+
+
+def test_another_spelling_of_the_same_layout_extends_its_runs(tmp_path, monkeypatch):
+    # the runner compared the layout as spelt: ptg/small's runs refused layouts/ptg/small.json
+    monkeypatch.chdir(Path(warehouse.__file__).resolve().parents[1])
+    out = tmp_path / "out"
+    assert run_sweep(Grid(algos=("fm",), layouts=("ptg/small",), seeds=(0,), episodes=1), out, workers=1,
+                     echo=None).ok
+    longer = Grid(algos=("fm",), layouts=("layouts/ptg/small.json",), seeds=(0,), episodes=2)
+    res = run_sweep(longer, out, workers=1, echo=None)
+    assert res.summary()["done"] == 1, res.summary_text()
+
+
 def test_cli_exit_status_and_dry_run(tmp_path, capsys):
     out = tmp_path / "cli"
     args = ["sweep", "--algos", "fm,iac", "--layouts", "ptg/small", "--seeds", "0-1", "--episodes", "5",
@@ -472,7 +508,7 @@ def test_damaged_run_files_are_read_as_missing_and_a_damaged_manifest_is_kept_as
     assert len(json.loads((out / "sweep.json").read_text())["invocations"]) == 1
 
 
-def test_a_policy_plugin_is_sweepable_in_worker_processes(tmp_path, monkeypatch):
+def test_a_policy_plugin_is_sweepable_in_worker_processes(tmp_path, monkeypatch, capsys):
     # a register_policy call is not seen by the pool's spawned workers, and the grid refused any name but the
     # built-in heuristics; a plugin (entry-point group warehouse.policies) is read by every process
     import importlib
@@ -483,17 +519,20 @@ def test_a_policy_plugin_is_sweepable_in_worker_processes(tmp_path, monkeypatch)
     (plugins / "mine_policy-0.1.dist-info").mkdir(parents=True)
     (plugins / "mine_policy-0.1.dist-info" / "METADATA").write_text("Metadata-Version: 2.1\nName: mine-policy\n"
                                                                     "Version: 0.1\n")
-    (plugins / "mine_policy-0.1.dist-info" / "entry_points.txt").write_text(
-        f"[{heuristics.ENTRY_POINT_GROUP}]\nmine = mine_policy:NoNoopRandom\n")
+    (plugins / "mine_policy-0.1.dist-info" / "entry_points.txt").write_text(   # a broken one first: skipped
+        f"[{heuristics.ENTRY_POINT_GROUP}]\nbroken = mine_policy:Unnamed\nmine = mine_policy:NoNoopRandom\n")
     (plugins / "mine_policy.py").write_text(
         "from warehouse.heuristics.random_policy import RandomPolicy\n\n\n"
         "class NoNoopRandom(RandomPolicy):\n    paradigms = ('gtp',)\n\n"
-        "    def __init__(self):\n        super().__init__(include_noop=False)\n")
+        "    def __init__(self):\n        super().__init__(include_noop=False)\n\n\n"
+        "class Unnamed(RandomPolicy):\n    pass\n")
     monkeypatch.syspath_prepend(str(plugins))
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(plugins), os.environ.get("PYTHONPATH", "")]))
     importlib.invalidate_caches()
     monkeypatch.setattr(heuristics, "_plugins_loaded", False)
     monkeypatch.setattr(heuristics, "_REGISTRY", dict(heuristics._REGISTRY))
+    assert "broken" not in heuristics.policy_names() and "mine" in heuristics.policy_names()
+    assert "policy plugin 'broken' (mine_policy:Unnamed) skipped" in capsys.readouterr().err
     grid = Grid(algos=("mine", "random"), layouts=(GTP_TINY,), seeds=(0, 1), episodes=2)
     res = run_sweep(grid, tmp_path / "out", workers=2, echo=None)
     assert res.summary() == {"done": 4, "skipped": 0, "failed": 0, "interrupted": 0}, res.summary_text()

@@ -71,6 +71,34 @@ def test_behaviour_hash_ignores_names_and_description_but_not_values():
     assert len(base.behaviour_hash) == 64 and base.behaviour_hash != base.source_hash
 
 
+def _with_comments_everywhere(node):
+    """``node`` with a "$comment" in every object but the source-note maps (their keys name fields)."""
+    if isinstance(node, dict):
+        return {**{k: v if k == "source" else _with_comments_everywhere(v) for k, v in node.items()},
+                "$comment": "a note"}
+    if isinstance(node, list):
+        return [_with_comments_everywhere(v) for v in node]
+    return node
+
+
+@pytest.mark.parametrize("name", ["ptg/small", "gtp/small", "examples/ptg-three-zones-building",
+                                  "examples/ptg-one-way-abc", "examples/gtp-wide-highways"])
+def test_a_comment_in_every_object_loads_and_changes_no_hash(name, tmp_path):
+    # the schema took a $comment in pick_time_noise, and the loader then died on Noise(**noise)
+    from warehouse.compile.cache import resolve_layout_path
+
+    path = resolve_layout_path(name)
+    doc = json.loads(path.read_text())
+    commented = _with_comments_everywhere(doc)
+    if isinstance(doc.get("orders"), str):   # the profile file, commented too, beside the layout
+        orders = path.parent / doc["orders"]
+        (tmp_path / doc["orders"]).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / doc["orders"]).write_text(json.dumps(_with_comments_everywhere(json.loads(orders.read_text()))))
+        commented["orders"] = doc["orders"]
+    (tmp_path / "commented.json").write_text(json.dumps(commented))
+    assert load_spec(tmp_path / "commented.json").source_hash == load_spec(path).source_hash
+
+
 def test_embedded_and_file_orders_hash_alike(tmp_path):
     doc = json.loads((REPO / "layouts/ptg/small.json").read_text())
     orders = json.loads((REPO / "layouts/orders/ptg-paper-5-lines.json").read_text())

@@ -15,6 +15,13 @@ def layout_hashes(layout: Any) -> dict[str, str | None]:
             "behaviour_hash": getattr(layout, "behaviour_hash", None) or None}
 
 
+def recorded_layout_hash(config: dict[str, Any] | None) -> str | None:
+    """Any layout hash a run folder's config.json records (None for synthetic runs and runs from before)."""
+    if not isinstance(config, dict):
+        return None
+    return next((config[key] for pair in _KEYS for key in pair if config.get(key)), None)
+
+
 def made_on_another_layout(config: dict[str, Any] | None, layout: Any) -> bool:
     """Whether a run folder's config.json says it was made on a layout that behaves otherwise than ``layout``.
     Runs that record the behaviour hash compare it, so renaming a layout or rewording its description keeps

@@ -33,3 +33,12 @@ def read_progress(path: Path) -> list[dict[str, str]]:
         lines = lines[:-1]
     # A row with too few fields gets None values, one with too many a None key: both are damage.
     return [r for r in csv.DictReader(lines) if None not in r and None not in r.values()]
+
+
+def set_final_aside(run_dir: Path) -> None:
+    """A finished run about to be extended: its final.json becomes final.previous.json, so that until the run
+    finishes again it reads as unfinished (a failed or stopped extension was reported finished at the shorter
+    run's score). Runners call it once their checks have passed: a refused extension changes nothing."""
+    final = Path(run_dir) / "final.json"
+    if final.exists():
+        final.replace(final.with_name("final.previous.json"))

@@ -25,7 +25,7 @@ from warehouse.experiments.table import (
     ALGO_ORDER,
     algo_label,
     cell_seed,
-    is_heuristic_row,
+    heuristic_rows,
     layout_label,
     ordered,
     ordered_layouts,
@@ -82,6 +82,8 @@ def learning_curves(records: Iterable[Record], *, points: int = DEFAULT_POINTS, 
     """{paradigm: {layout: [Curve per algo]}} from the runs' progress."""
     groups: dict[tuple[str, str], list[Record]] = {}
     paradigms: dict[str, str] = {}
+    records = list(records)
+    heuristic = heuristic_rows(records)
     for r in records:
         paradigms.setdefault(r.layout, getattr(r, "paradigm", None) or paradigm_of(r.layout) or "other")
         if len(r.episodes):
@@ -90,7 +92,7 @@ def learning_curves(records: Iterable[Record], *, points: int = DEFAULT_POINTS, 
     layouts = ordered_layouts({lay for lay, _ in groups})
     for layout in layouts:
         algos = ordered({a for lay, a in groups if lay == layout}, ALGO_ORDER)
-        learners = [a for a in algos if not is_heuristic_row(a)]
+        learners = [a for a in algos if a not in heuristic]
         span_runs = [r for a in (learners or algos) for r in groups[(layout, a)]]
         x_max = max(float(np.max(r.episodes)) for r in span_runs)
         window = smooth_episodes if smooth_episodes is not None else max(1, round(SMOOTH_FRACTION * x_max))
@@ -100,7 +102,7 @@ def learning_curves(records: Iterable[Record], *, points: int = DEFAULT_POINTS, 
         for algo in algos:
             runs = groups[(layout, algo)]
             rng_seed = cell_seed(seed, "curve", algo, layout)
-            if is_heuristic_row(algo):
+            if algo in heuristic:
                 per_seed = np.array([[float(np.mean(r.pick_rate))] for r in runs])
                 m, lo, hi = bootstrap_curves(per_seed, reps=reps, ci=ci, seed=rng_seed)
                 x = np.array([0.0, x_max])

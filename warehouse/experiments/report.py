@@ -58,6 +58,7 @@ class RunRecord:
     error: str | None = None
     paradigm: str | None = None  # from config.json, else from the layout name
     synthetic: bool = False      # made by the synthetic runner: made-up figures that test the sweep machinery
+    heuristic: bool = False      # made by the heuristic runner (a plugin's runs too, wherever the report is made)
 
     @property
     def n_episodes(self) -> int:
@@ -98,7 +99,7 @@ def load_run(folder: Path, *, last: int | None = None, include_partial: bool = F
     config = read_json(folder / "config.json") or {}
     paradigm = config.get("paradigm") if config.get("paradigm") in PARADIGMS else paradigm_of(layout)
     rec = RunRecord(folder, algo, layout, seed, status, final, episodes, rates, paradigm=paradigm,
-                    synthetic=config.get("runner") == "synthetic")
+                    synthetic=config.get("runner") == "synthetic", heuristic=config.get("runner") == "heuristic")
     if (folder / "error.txt").exists() and not done:
         lines = (folder / "error.txt").read_text().strip().splitlines()
         rec.error = lines[-1] if lines else "error"

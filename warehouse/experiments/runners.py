@@ -5,8 +5,9 @@ writes the run-folder contract (docs/CONTRACTS.md): ``config.json``,
 ``progress.csv`` (one row per finished episode), and, last and atomically,
 ``final.json`` with ``status: done``. It must resume: when called on a folder
 that holds partial results (no ``final.json``) it continues from them instead of
-starting over. The sweep engine (``sweep.py``) only calls runners; it never knows
-what is inside.
+starting over; asked for more episodes than a finished folder holds, it extends it,
+calling ``run_files.set_final_aside`` once its own checks pass. The sweep engine
+(``sweep.py``) only calls runners; it never knows what is inside.
 
 Built in:
 - ``heuristic``: any of ``heuristic_names()`` (cta, fm, pdm, nearest, coordinated, rollout, random, and policy
@@ -43,8 +44,8 @@ import numpy as np
 from warehouse.atomic import atomic_write_json, atomic_write_text
 from warehouse.episode_seeds import episode_seed
 from warehouse.learn.config import ALGOS as ALGOS_LEARNED
-from warehouse.layout_record import layout_changed, layout_hashes, made_on_another_layout
-from warehouse.run_files import read_json, read_progress
+from warehouse.layout_record import layout_changed, layout_hashes, made_on_another_layout, recorded_layout_hash
+from warehouse.run_files import read_json, read_progress, set_final_aside
 
 LEARNERS: tuple[str, ...] = ALGOS_LEARNED
 
@@ -237,6 +238,7 @@ def synthetic_runner(spec: RunSpec, run_dir: Path) -> dict:
     level = _SYNTHETIC_LEVEL.get(algo_name(spec.algo), 0.5) * scale
     learns = not is_heuristic(spec.algo)
     tau = max(1.0, spec.episodes / 4)
+    set_final_aside(run_dir)
     write_json_atomic(run_dir / "config.json", {"runner": "synthetic", **spec.to_dict(), "layout_key": spec.layout_key})
     rates: list[float] = []
     with ProgressLog(run_dir / "progress.csv", ["episode", "env_steps", "pick_rate", "seed"],
@@ -302,8 +304,11 @@ def heuristic_runner(spec: RunSpec, run_dir: Path) -> dict:
     # the layout is compared by what the simulator reads: a renamed one is the same warehouse
     if made_on_another_layout(read_json(run_dir / "config.json"), layout) and (run_dir / "progress.csv").exists():
         raise ValueError(f"{run_dir}: {layout_changed(spec.layout)}; use another --out or remove the folder")
-    _check_same_run(run_dir, config, ignore=("episodes", "layout_name", *layout_hashes(layout)),
+    # the file as spelt (ptg/small or layouts/ptg/small.json) when the hashes compared what it holds
+    spelling = ("layout",) if recorded_layout_hash(read_json(run_dir / "config.json")) else ()
+    _check_same_run(run_dir, config, ignore=("episodes", "layout_name", *layout_hashes(layout), *spelling),
                     normalise=lambda old: {**old, "options": options_read_by(spec.algo, old.get("options") or {}, None)})
+    set_final_aside(run_dir)
     write_json_atomic(run_dir / "config.json", config)
     with ProgressLog(run_dir / "progress.csv", PROGRESS_FIELDS, max_rows=spec.episodes) as log:
         rates = [float(r["pick_rate"]) for r in log.rows]

@@ -59,7 +59,7 @@ from warehouse.experiments.runners import (
     resolve_runner,
     write_json_atomic,
 )
-from warehouse.layout_record import layout_changed, made_on_another_layout
+from warehouse.layout_record import layout_changed, made_on_another_layout, recorded_layout_hash
 
 MANIFEST = "sweep.json"
 STATUSES = ("done", "skipped", "failed", "interrupted")
@@ -209,8 +209,6 @@ def execute_run(spec_dict: dict[str, Any], run_dir: str) -> dict[str, Any]:
     error_file = folder / "error.txt"
     if error_file.exists():
         error_file.replace(folder / "error.previous.txt")
-    if (folder / "final.json").exists():   # a finished run extended: until it finishes again, it is not finished
-        (folder / "final.json").replace(folder / "final.previous.json")
     write_json_atomic(folder / "spec.json", spec.to_dict())
     try:
         with _redirect_output(folder / "log.txt"):
@@ -364,8 +362,8 @@ def _connect_ray(ray: Any, address: str | None) -> None:
     hint = "start one with `ray start --head`, or run one for this sweep alone with --ray-address local"
     host, colon, port = (address or "").rpartition(":")
     if colon and port.isdigit() and "://" not in address:   # ray.init retries an unreachable GCS for minutes
-        try:
-            socket.create_connection((host, int(port)), timeout=RAY_CONNECT_TIMEOUT_S).close()
+        try:   # an IPv6 host is written [::1]:6379
+            socket.create_connection((host.strip("[]"), int(port)), timeout=RAY_CONNECT_TIMEOUT_S).close()
         except OSError as exc:
             raise WarehouseError(f"--ray-address {address}: cannot reach a Ray cluster there "
                                  f"({exc.strerror or exc}); {hint}") from None
@@ -534,13 +532,16 @@ def _refuse_changed_options(jobs: list[Job]) -> None:
         old = read_json(folder / "spec.json")
         if old is None or not (folder / "final.json").exists():
             continue
-        # the layout file edited since (a fleet resized): its old figures would pass for the new
-        if spec.layout not in layouts:
-            from warehouse.compile.cache import load_layout
-            layouts[spec.layout] = load_layout(spec.layout)
-        if made_on_another_layout(read_json(folder / "config.json"), layouts[spec.layout]):
-            changed.append(f"{spec.key} ({layout_changed(spec.layout)})")
-            continue
+        # the layout file edited since (a fleet resized): its old figures would pass for the new. Only runs that
+        # record a layout hash load theirs: a synthetic or custom runner's "layout" need be no file at all
+        config = read_json(folder / "config.json")
+        if recorded_layout_hash(config):
+            if spec.layout not in layouts:
+                from warehouse.compile.cache import load_layout
+                layouts[spec.layout] = load_layout(spec.layout)
+            if made_on_another_layout(config, layouts[spec.layout]):
+                changed.append(f"{spec.key} ({layout_changed(spec.layout)})")
+                continue
         # as its runner reads them: folders from before options_read_by hold a mixed grid's learner options too
         before = {**options_read_by(spec.algo, old.get("options", {}), old.get("runner")), "(runner)": old.get("runner")}
         now = {**spec.options, "(runner)": spec.runner}

@@ -151,6 +151,12 @@ def is_heuristic_row(algo: str) -> bool:
     return is_heuristic(split_variant(algo)[0])
 
 
+def heuristic_rows(records: Iterable[Record]) -> set[str]:
+    """The rows of heuristic runs: by what each run recorded (``RunRecord.heuristic``: a policy plugin's runs
+    stay heuristics on a machine without the plugin), else by name."""
+    return {r.algo for r in records if getattr(r, "heuristic", False) or is_heuristic_row(r.algo)}
+
+
 def layout_label(layout: str) -> str:
     """``ptg_small`` -> ``PTG Small``."""
     head, _, rest = layout.partition("_")
@@ -248,6 +254,8 @@ class Gain:
 
 def relative_gains(records: Iterable[Record], table: Table) -> list[Gain]:
     """Every non-heuristic algo against every paper heuristic on the layouts both ran."""
+    records = list(records)
+    heuristic = heuristic_rows(records)
     by_cell: dict[tuple[str, str], list[float]] = {}
     for r in records:
         if r.score is not None and np.isfinite(r.score):
@@ -255,7 +263,7 @@ def relative_gains(records: Iterable[Record], table: Table) -> list[Gain]:
     gains = []
     for base in BASELINES:
         for algo in table.algos:
-            if is_heuristic_row(algo):
+            if algo in heuristic:
                 continue
             for layout in table.layouts:
                 if (algo, layout) in by_cell and (base, layout) in by_cell:

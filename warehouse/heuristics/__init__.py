@@ -40,21 +40,28 @@ _plugins_loaded = False
 
 
 def _load_plugins() -> None:
+    """Register the installed policy plugins, once per process. A broken one is skipped with a line on stderr:
+    the registry is read while every command's parser is built, so it must not stop `warehouse validate`."""
     global _plugins_loaded
     if _plugins_loaded:
         return
     _plugins_loaded = True
+    import sys
     from importlib.metadata import entry_points
 
     for entry in entry_points(group=ENTRY_POINT_GROUP):
         if entry.name in _REGISTRY:
             continue   # the built-in names stay the built-in policies
-        factory = entry.load()
-        paradigms = tuple(getattr(factory, "paradigms", ()))
-        if not paradigms or not set(paradigms) <= {"gtp", "ptg"}:
-            raise ValueError(f"policy plugin {entry.name!r} ({entry.value}) must name the layouts it plays in a "
-                             f"'paradigms' attribute, ('gtp',), ('ptg',) or both; got {paradigms!r}")
-        _REGISTRY[entry.name] = (f"{entry.value}", paradigms)
+        try:
+            paradigms = tuple(getattr(entry.load(), "paradigms", ()))
+            if not paradigms or not set(paradigms) <= {"gtp", "ptg"}:
+                raise ValueError(f"it must name the layouts it plays in a 'paradigms' attribute, ('gtp',), "
+                                 f"('ptg',) or both; got {paradigms!r}")
+        except Exception as exc:  # noqa: BLE001 - any import failure of someone else's package
+            print(f"warehouse: policy plugin {entry.name!r} ({entry.value}) skipped: {type(exc).__name__}: {exc}",
+                  file=sys.stderr)
+            continue
+        _REGISTRY[entry.name] = (entry.value, paradigms)
 
 
 def register_policy(name: str, factory: Callable[..., Any] | str, *, paradigms: tuple[str, ...]) -> None:

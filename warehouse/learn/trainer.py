@@ -49,7 +49,7 @@ from warehouse.atomic import atomic_write_json, atomic_write_text
 from warehouse.errors import WarehouseError
 from warehouse.episode_seeds import episode_seed
 from warehouse.layout_record import layout_changed, layout_hashes, made_on_another_layout
-from warehouse.run_files import read_json, read_progress
+from warehouse.run_files import read_json, read_progress, set_final_aside
 from warehouse.learn.buffers import KindBuffer
 from warehouse.learn.checkpoint import load_checkpoint, save_checkpoint
 from warehouse.learn.config import RESUMABLE_CHANGES, TrainConfig
@@ -233,8 +233,7 @@ class Trainer:
         except BaseException:
             self.close()
             raise
-        if final_path.exists():   # a finished run extended: until it finishes again, it is not finished
-            final_path.replace(self.out / "final.previous.json")
+        set_final_aside(self.out)   # a finished run extended (its resume checks passed in __init__)
         atomic_write_json(self.out / "config.json", self._config_record(), default=str)
         csv_file, writer = self._open_progress()
         bar = ProgressBar(cfg.episodes, enabled=cfg.progress)

@@ -89,7 +89,7 @@ def partitions(raw: dict) -> T.Partitions:
 def worker_kind(raw: dict) -> T.WorkerKind:
     noise = raw.get("pick_time_noise")
     return T.WorkerKind(**_fields(
-        T.WorkerKind, raw, pick_time_noise=T.Noise(**noise) if noise else T.Noise(),
+        T.WorkerKind, raw, pick_time_noise=T.Noise(**_fields(T.Noise, noise)) if noise else T.Noise(),
     ))
 
 
