@@ -48,6 +48,9 @@ T* buffer_of(const char* where, const char* name, const py::object& obj, py::ssi
         if (optional) return nullptr;
         throw py::value_error(std::string(where) + ": " + name + " is required");
     }
+    if (!py::isinstance<py::array>(obj))   // reinterpret_borrow took any object for an array and read its dtype
+        throw py::value_error(std::string(where) + ": " + name + " must be a numpy array, got " +
+                              py::str(py::type::of(obj).attr("__name__")).cast<std::string>());
     py::array a = py::reinterpret_borrow<py::array>(obj);
     const char kind = a.dtype().kind();
     const bool one_byte = sizeof(T) == 1;
@@ -64,7 +67,9 @@ T* buffer_of(const char* where, const char* name, const py::object& obj, py::ssi
 // GtpBatch with the Python objects whose memory it writes kept alive beside it.
 struct PyGtpBatch {
     PyGtpBatch(const py::list& kernels, const py::list& sources, const py::list& empties, const py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>& manager_idx)
-        : keep(py::make_tuple(kernels, sources, empties)), batch(make(kernels, sources, empties, manager_idx)) {}
+        // tuples of the items, not the lists: a caller clearing its list freed the buffers the batch writes
+        : keep(py::make_tuple(py::tuple(kernels), py::tuple(sources), py::tuple(empties))),
+          batch(make(kernels, sources, empties, manager_idx)) {}
 
     static GtpBatch make(const py::list& kernels, const py::list& sources, const py::list& empties,
                          const py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>& manager_idx) {
@@ -74,6 +79,8 @@ struct PyGtpBatch {
         if (sources.size() != kernels.size() || empties.size() != kernels.size())
             throw py::value_error("GtpBatch: one source vector and one empty-rack buffer per kernel");
         for (std::size_t e = 0; e < kernels.size(); ++e) {
+            if (!py::isinstance<GtpKernel>(kernels[e]))   // None cast to a null kernel, read before any check
+                throw py::value_error("GtpBatch: kernels[" + std::to_string(e) + "] is not a GtpKernel");
             GtpKernel* k = kernels[e].cast<GtpKernel*>();
             ks.push_back(k);
             src.push_back(buffer_of<float>("GtpBatch", "sources[e]", sources[e], k->cfg.source_size, true));

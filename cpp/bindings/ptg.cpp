@@ -87,6 +87,9 @@ PtgState state_from(const PtgModel& m, const py::dict& d) {
     if (qo.size() != static_cast<std::size_t>(m.L) + 1 || qo.front() != 0 ||
         static_cast<std::size_t>(qo.back()) != qa.size())
         throw py::value_error("ptg rollout state: queue_offsets must hold L + 1 offsets into queue_agents");
+    for (int l = 0; l < m.L; ++l)   // every one before any is used: decreasing ones were a memmove of a null range
+        if (qo[l + 1] < qo[l] || qo[l + 1] > static_cast<std::int64_t>(qa.size()))
+            throw py::value_error("ptg rollout state: queue_offsets must not decrease nor pass queue_agents' end");
     s.queues.resize(m.L);
     for (int l = 0; l < m.L; ++l) s.queues[l].assign(qa.begin() + qo[l], qa.begin() + qo[l + 1]);
     s.loc_blocked_until = field<double>(d, "loc_blocked_until");

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <climits>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -18,6 +19,14 @@ constexpr std::int32_t MODE_FREE = 0, MODE_LOADED = 1, MODE_PICKER = 2;
 // kTurn[heading][wanted]: headings clockwise up, right, down, left; a half turn is two rights.
 constexpr std::int32_t kTurnOf[4] = {FORWARD, LEFT, RIGHT, RIGHT};
 
+// rows * cols as an int32 cell count, refused when it does not fit (65536 x 65536 wrapped to 0)
+std::int32_t grid_cells(std::int32_t rows, std::int32_t cols) {
+    if (rows <= 0 || cols <= 0) throw std::invalid_argument("GtpKernel: empty grid");
+    const std::int64_t cells = static_cast<std::int64_t>(rows) * cols;
+    if (cells > std::numeric_limits<std::int32_t>::max()) throw std::invalid_argument("GtpKernel: grid too large");
+    return static_cast<std::int32_t>(cells);
+}
+
 }  // namespace
 
 GtpKernel::GtpKernel(GtpConfig c)
@@ -25,8 +34,7 @@ GtpKernel::GtpKernel(GtpConfig c)
       n(cfg.n_agvs + cfg.n_pickers),
       n_items(static_cast<std::int32_t>(cfg.loc_cell.size()) - cfg.n_delivery),
       n_actions(static_cast<std::int32_t>(cfg.loc_cell.size()) + 1),
-      n_cells(cfg.rows * cfg.cols) {
-    if (cfg.rows <= 0 || cfg.cols <= 0) throw std::invalid_argument("GtpKernel: empty grid");
+      n_cells(grid_cells(cfg.rows, cfg.cols)) {
     for (const auto& p : cfg.passable)
         if (static_cast<std::int32_t>(p.size()) != n_cells)
             throw std::invalid_argument("GtpKernel: passable grids must have rows*cols cells");
@@ -93,6 +101,7 @@ void GtpKernel::reset(const std::vector<std::int32_t>& cells, const std::vector<
     requested.assign(n_items, 0);
     for (auto s : requests) requested[s] = 1;
     reward.assign(n, 0.0);
+    has_state_ = true;
     pos_start_ = pos;
     rebuild_occupancy();
 }
@@ -100,8 +109,17 @@ void GtpKernel::reset(const std::vector<std::int32_t>& cells, const std::vector<
 void GtpKernel::set_state(const std::vector<std::int32_t>& cells, const std::vector<std::int32_t>& headings,
                           const std::vector<std::int32_t>& reqs, const std::vector<std::int32_t>& carry_agv,
                           const std::vector<std::int32_t>& carry_item) {
+    require_state("set_state");   // it edits a reset episode (its shelves, its occupancy)
     if (static_cast<std::int32_t>(cells.size()) != n || static_cast<std::int32_t>(headings.size()) != n)
         throw std::invalid_argument("GtpKernel.set_state: need one cell and heading per agent");
+    for (auto c : cells) if (c < 0 || c >= n_cells) throw std::invalid_argument("GtpKernel.set_state: cell out of range");
+    for (auto h : headings) if (h < 0 || h > 3) throw std::invalid_argument("GtpKernel.set_state: heading out of range");
+    for (auto s : reqs) if (s < 0 || s >= n_items) throw std::invalid_argument("GtpKernel.set_state: shelf out of range");
+    if (carry_agv.size() != carry_item.size())
+        throw std::invalid_argument("GtpKernel.set_state: one carried item per carrying AGV");
+    for (std::size_t k = 0; k < carry_agv.size(); ++k)
+        if (carry_agv[k] < 0 || carry_agv[k] >= cfg.n_agvs || carry_item[k] < 0 || carry_item[k] >= n_items)
+            throw std::invalid_argument("GtpKernel.set_state: carrying AGV or item out of range");
     for (auto p : pos) agv_at_[p] = picker_at_[p] = -1;
     pos = cells;
     head = headings;
@@ -136,12 +154,19 @@ void GtpKernel::rebuild_occupancy() {
 }
 
 void GtpKernel::end_step() {
+    require_state("end_step");
     // agv_at_/picker_at_ still hold the start-of-step cells (pos_start_)
     rebuild_occupancy();
     pos_start_ = pos;
 }
 
+void GtpKernel::require_state(const char* call) const {
+    if (!has_state_) throw std::logic_error(std::string("GtpKernel.") + call + ": no episode yet; call reset() first");
+}
+
 std::int32_t GtpKernel::mode(std::int32_t i) const {
+    require_state("mode");
+    if (i < 0 || i >= n) throw std::out_of_range("GtpKernel.mode: agent " + std::to_string(i) + " out of range");
     if (kind[i] == PICKER) return MODE_PICKER;
     return carrying[i] >= 0 ? MODE_LOADED : MODE_FREE;
 }
@@ -447,6 +472,7 @@ void GtpKernel::execute(GtpCounters& c) {
 }
 
 GtpCounters GtpKernel::step(const std::int64_t* in, bool enforce_mask) {
+    require_state("step");
     GtpCounters c;
     std::vector<std::int64_t> actions(in, in + n);
     for (std::int32_t i = 0; i < n; ++i) {
@@ -483,6 +509,7 @@ GtpCounters GtpKernel::step(const std::int64_t* in, bool enforce_mask) {
 
 // -- phase 5 ----------------------------------------------------------------------------------
 std::vector<std::int32_t> GtpKernel::deliverers() const {
+    require_state("deliverers");
     std::vector<std::pair<std::int32_t, std::int32_t>> at_goal;
     for (std::int32_t i = 0; i < cfg.n_agvs; ++i) {
         const std::int32_t at = cfg.delivery_lag ? pos_start_[i] : pos[i];
@@ -496,6 +523,7 @@ std::vector<std::int32_t> GtpKernel::deliverers() const {
 }
 
 std::vector<std::int32_t> GtpKernel::free_shelves() const {
+    require_state("free_shelves");
     std::vector<std::uint8_t> ok(n_items, 1);
     for (std::int32_t s = 0; s < n_items; ++s) ok[s] = !requested[s];
     for (std::int32_t i = 0; i < cfg.n_agvs; ++i) if (carrying[i] >= 0) ok[carrying[i]] = 0;
@@ -505,6 +533,7 @@ std::vector<std::int32_t> GtpKernel::free_shelves() const {
 }
 
 void GtpKernel::deliver(std::int32_t agv, std::int32_t new_shelf) {
+    require_state("deliver");
     if (agv < 0 || agv >= cfg.n_agvs || carrying[agv] < 0)
         throw std::invalid_argument("GtpKernel.deliver: agent carries nothing");
     if (new_shelf < 0 || new_shelf >= n_items) throw std::invalid_argument("GtpKernel.deliver: shelf out of range");
@@ -537,6 +566,7 @@ void GtpKernel::write_outputs(float* S, float* obs_agv, float* obs_picker, std::
 }
 
 void GtpKernel::write_outputs(const GtpOutputs& out) {
+    require_state("write_outputs");
     if (!out.source || !out.mask_agv || !out.mask_picker || !out.empty)
         throw std::invalid_argument("GtpKernel.write_outputs: source, masks and empty racks are required");
     const std::int32_t C = cfg.cols, nd = cfg.n_delivery, A = n_actions, na = cfg.n_agvs;

@@ -107,6 +107,8 @@ OrderLocations draw_order_locations(BitGen& bits, const std::int64_t* counts, st
     draw.offsets.assign(static_cast<std::size_t>(n_orders) + 1, 0);
     for (std::int64_t i = 0; i < n_orders; ++i) {
         if (counts[i] < 0) throw std::invalid_argument("draw_order_locations: a negative line count");
+        if (counts[i] > n_items)   // more lines than items cannot be drawn without replacement; the sum then overflowed
+            throw std::invalid_argument("draw_order_locations: an order of more lines than items");
         draw.offsets[static_cast<std::size_t>(i) + 1] = draw.offsets[static_cast<std::size_t>(i)] + counts[i];
     }
     draw.locations.resize(static_cast<std::size_t>(draw.offsets.back()));

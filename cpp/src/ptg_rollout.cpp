@@ -49,6 +49,9 @@ public:
         need(!offsets.empty() && offsets.front() == 0 && static_cast<std::size_t>(offsets.back()) == locs.size() &&
                  units.size() == locs.size(),
              "future orders: offsets must start at 0 and end at the number of lines, one unit count per line");
+        for (std::size_t o = 0; o + 1 < offsets.size(); ++o)   // all of them before any line is read
+            need(offsets[o + 1] > offsets[o] && static_cast<std::size_t>(offsets[o + 1]) <= locs.size(),
+                 "future orders: offsets must increase (no order without lines) up to the number of lines");
         const int k = s_.next_order;
         const std::int64_t keep = s_.order_offsets[k];
         s_.order_offsets.resize(k + 1);
@@ -447,13 +450,22 @@ void PtgState::check(const PtgModel& m) const {
     need_size(queues, L, "state.queues");
     need_size(agv_mask, V * (L + 1), "state.agv_mask");
     need_size(pk_row, L + 1, "state.pk_row");
-    // Ids index arrays without bounds checks later: every one is checked here, once per snapshot.
+    // Ids index arrays without bounds checks later: every one is checked here, once per snapshot, and so is
+    // what each event's handler indexes with them (ASan found a pick done by a picker serving no AGV).
+    need(std::isfinite(t), "state: the clock must be finite");
     for (const auto& e : heap) {
         const bool agv_event = e.kind == E_AGV_ARRIVE || e.kind == E_DEPOT_DONE;
         const bool picker_event = e.kind == E_PICKER_ARRIVE || e.kind == E_PICK_DONE;
         need((agv_event && e.agent >= 0 && e.agent < m.V) || (picker_event && e.agent >= 0 && e.agent < m.P) ||
                  e.kind == E_ORDER_RELEASE,
              "state: an event of an unknown kind or agent");
+        need(std::isfinite(e.t), "state: an event at a time that is not finite (the event loop would never reach it)");
+        if (e.kind == E_AGV_ARRIVE) need(tgt[e.agent] >= 0, "state: an AGV arriving with no target");
+        if (e.kind == E_PICKER_ARRIVE) need(tgt[V + e.agent] >= 0, "state: a picker arriving with no target");
+        if (e.kind == E_PICK_DONE)
+            need(pk_serving[e.agent] >= 0 && pk_serving[e.agent] < m.V && tgt[V + e.agent] >= 0 &&
+                     !queues[static_cast<std::size_t>(tgt[V + e.agent])].empty(),
+                 "state: a pick done by a picker serving no queued AGV");
     }
     for (std::size_t j = 0; j < order_locs.size(); ++j)
         need(order_locs[j] >= m.n_delivery && order_locs[j] < m.L, "state: an order line outside the item locations");

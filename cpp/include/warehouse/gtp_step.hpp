@@ -109,6 +109,10 @@ private:
                                      std::int32_t goal) const;
     std::int32_t micro(std::int32_t i, std::int32_t next) const;
     void rebuild_occupancy();
+    // The per-agent state exists from the first reset(); a call that reads it before threw nothing and read
+    // empty vectors (found by ASan through the Python bindings).
+    void require_state(const char* call) const;
+    bool has_state_ = false;
     void assign(const std::int64_t* actions, GtpCounters& c);
     void resolve_moves(GtpCounters& c);
     void clash_rules(const std::vector<std::int32_t>& want, std::vector<std::uint8_t>& committed, GtpCounters& c);
