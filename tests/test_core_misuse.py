@@ -129,3 +129,15 @@ def test_a_ptg_try_refuses_future_offsets_past_its_lines(ptg_snapshot):
     future = (np.array([0, 50, 2], I64), np.array([nd, nd], I32), np.array([1, 1], I32))   # read locs[2..49]
     with pytest.raises(ValueError, match="offsets must increase"):
         tries.model.play(state, [0] * env.params.n_agvs, [0] * env.params.n_pickers, future, 10.0)
+
+
+def test_a_batch_with_an_env_never_reset_moves_no_env():
+    # the check came from inside the stepping loop: env 0 had moved when env 1 refused
+    ready, fresh = gtp_kernel(), gtp_kernel()
+    reset(ready)
+    batch = core.GtpBatch([ready, fresh], [np.zeros(13, np.float32)] * 2, [np.zeros(1, U8), np.zeros(1, U8)],
+                          np.array([], I64))
+    before = (list(ready.target), list(ready.req), list(ready.pos))
+    with pytest.raises(RuntimeError, match="no episode yet"):
+        batch.step(np.ones(2, U8), np.array([2, 2], I64), np.zeros(2, I64), False, np.zeros(24, I64))
+    assert (list(ready.target), list(ready.req), list(ready.pos)) == before

@@ -154,6 +154,39 @@ def test_a_refused_extension_leaves_the_finished_run_finished(tmp_path):
     assert (folder / "final.json").exists() and not (folder / "final.previous.json").exists()
 
 
+def test_a_custom_runners_failed_extension_is_not_reported_finished(tmp_path, monkeypatch):
+    # the built-in runners set final.json aside themselves; a custom one's failed extension kept the old final
+    from warehouse.experiments import report
+
+    (tmp_path / "my_runner.py").write_text(
+        "from warehouse.experiments.runners import final_summary, write_json_atomic\n"
+        "def run(spec, run_dir):\n"
+        "    if spec.episodes > 2:\n"
+        "        raise RuntimeError('cannot extend')\n"
+        "    final = final_summary([100.0] * spec.episodes, algo=spec.algo, layout=spec.layout_key, seed=spec.seed)\n"
+        "    write_json_atomic(run_dir / 'final.json', final)\n"
+        "    (run_dir / 'progress.csv').write_text('episode,pick_rate\\n1,100\\n2,100\\n')\n"
+        "    return final\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    grid = Grid(algos=("fm",), layouts=("ptg/small",), seeds=(0,), episodes=2, runner="my_runner:run")
+    assert run_sweep(grid, tmp_path / "out", workers=1, echo=None).ok
+    longer = Grid(algos=("fm",), layouts=("ptg/small",), seeds=(0,), episodes=4, runner="my_runner:run")
+    assert run_sweep(longer, tmp_path / "out", workers=1, echo=None).summary()["failed"] == 1
+    folder = tmp_path / "out/ptg_small/fm/seed_0"
+    assert not (folder / "final.json").exists() and (folder / "final.previous.json").exists()
+    assert all(r.status != "done" for r in report.build_report([tmp_path / "out"], reps=50).records)
+
+
+def test_a_policy_plugin_cannot_take_a_learners_name(monkeypatch):
+    from warehouse import heuristics
+    from warehouse.experiments.runners import known_algos, resolve_runner, RunSpec, learner_runner
+
+    monkeypatch.setattr(heuristics, "_REGISTRY", dict(heuristics._REGISTRY))
+    heuristics.register_policy("iac", "warehouse.heuristics.random_policy:RandomPolicy", paradigms=("gtp",))
+    assert known_algos().count("iac") == 1
+    assert resolve_runner(RunSpec(algo="iac", layout="gtp/small", seed=0, episodes=1)) is learner_runner
+
+
 def test_a_rerun_of_runs_on_a_layout_that_is_no_file_is_skipped(tmp_path):
     # the edited-layout check loaded every finished run's layout, and a synthetic run's need be no file
     grid = Grid(algos=("iac",), layouts=("my_toy_world",), seeds=(0,), episodes=3, runner="synthetic")

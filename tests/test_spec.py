@@ -130,3 +130,15 @@ def test_a_missing_order_profile_names_the_absolute_path_it_looked_for():
     ref = json.loads(bad.read_text())["orders"]
     message = str(err.value)
     assert str((bad.parent / ref).resolve()) in message and "relative to the layout file's folder" in message
+
+
+def test_an_unnamed_depot_whose_default_name_is_taken_is_pointed_at_as_a_whole():
+    # depot 0 named "depot_1" and depot 1 unnamed: the refusal pointed at /geometry/depots/1/name, not in the file
+    doc = json.loads((VALID / "ptg_tiny.json").read_text())
+    section = doc["geometry"]["sections"][0]["name"]
+    doc["geometry"]["depots"] = [{"section": section, "name": "depot_1"}, {"section": section, "aisle": 1}]
+    with pytest.raises(WarehouseError) as err:
+        spec_from_dict(doc)
+    (problem,) = [p for p in err.value.problems if p.rule == "duplicate-name"]
+    assert problem.pointer == "/geometry/depots/1" and "a depot without a name is called depot_<its index>" in \
+        problem.message

@@ -37,6 +37,7 @@ std::vector<std::int32_t> GtpBatch::step(const std::uint8_t* active, const std::
     const std::int64_t K = size();
     for (std::int64_t e = 0; e < K; ++e) {  // check everything first: a bad action moves no env
         if (!active[e]) continue;
+        kernels_[e]->require_state("step");   // an env never reset, before any other env moves
         for (std::int32_t i = 0; i < n_agvs_ + n_pickers_; ++i) {
             const bool agv = i < n_agvs_;
             const std::int64_t a = agv ? agv_actions[e * n_agvs_ + i] : picker_actions[e * n_pickers_ + i - n_agvs_];

@@ -51,9 +51,10 @@ LEARNERS: tuple[str, ...] = ALGOS_LEARNED
 
 
 def heuristic_names() -> tuple[str, ...]:
-    """The heuristics a grid may name: the built-in ones, the policy plugins and ``register_policy``'s."""
+    """The heuristics a grid may name: the built-in ones, the policy plugins and ``register_policy``'s, but for
+    the learners' names (a plugin named iac would have taken `--algos iac` over)."""
     from warehouse.heuristics import policy_names
-    return tuple(policy_names())
+    return tuple(n for n in policy_names() if n not in LEARNERS)
 
 
 def known_algos() -> tuple[str, ...]:
@@ -437,6 +438,9 @@ RUNNERS: dict[str, Runner] = {
     "heuristic": heuristic_runner,
     "learner": learner_runner,
 }
+# They call run_files.set_final_aside themselves, once their checks pass; for any other runner the sweep does it
+# before the call (a custom runner's failed extension was otherwise reported finished at its shorter score).
+BUILT_IN_RUNNERS = frozenset(RUNNERS.values())
 
 
 def resolve_runner(spec: RunSpec) -> Runner:

@@ -43,6 +43,7 @@ from warehouse import folder_lock
 from warehouse.errors import WarehouseError
 from warehouse.learn.config import RESUMABLE_CHANGES
 from warehouse.experiments.runners import (
+    BUILT_IN_RUNNERS,
     LEARNERS,
     SYNTHETIC_TEST_KNOBS,
     RunSpec,
@@ -60,6 +61,7 @@ from warehouse.experiments.runners import (
     write_json_atomic,
 )
 from warehouse.layout_record import layout_changed, made_on_another_layout, recorded_layout_hash
+from warehouse.run_files import set_final_aside
 
 MANIFEST = "sweep.json"
 STATUSES = ("done", "skipped", "failed", "interrupted")
@@ -213,6 +215,8 @@ def execute_run(spec_dict: dict[str, Any], run_dir: str) -> dict[str, Any]:
     try:
         with _redirect_output(folder / "log.txt"):
             runner = resolve_runner(spec)
+            if runner not in BUILT_IN_RUNNERS:   # the built-in ones set it aside after their own checks
+                set_final_aside(folder)
             result = runner(spec, folder)
         if not is_finished(folder, spec.episodes):
             if not isinstance(result, dict):

@@ -148,8 +148,11 @@ def _ptg_geometry(geom: T.PtgGeometry, where: Where) -> list[Problem]:
     for di, d in enumerate(geom.depots):
         base = f"/geometry/depots/{di}"
         if d.name in depot_names:   # renders and results name depots: two of one name were told apart by nothing
-            out.append(where.at(f"{base}/name", f"depot name {d.name!r} is already used by depot "
-                                                f"{depot_names[d.name]}", "duplicate-name"))
+            unnamed = d.name == f"depot_{di}"   # the name given to a depot without one
+            out.append(where.at(base if unnamed else f"{base}/name",
+                                f"depot name {d.name!r} is already used by depot {depot_names[d.name]}"
+                                + (" (a depot without a name is called depot_<its index>)" if unnamed else ""),
+                                "duplicate-name"))
         depot_names.setdefault(d.name, di)
         s = names.get(d.section)
         if s is None:

@@ -86,6 +86,9 @@ public:
                    const std::vector<std::int32_t>& requests, const std::vector<std::int32_t>& carry_agv,
                    const std::vector<std::int32_t>& carry_item);
     std::int32_t mode(std::int32_t i) const;
+    // The per-agent state exists from the first reset(); a call that reads it before threw nothing and read
+    // empty vectors (found by ASan through the Python bindings). GtpBatch asks before it moves any env.
+    void require_state(const char* call) const;
     std::int32_t plan_length(std::int32_t mode, std::int32_t start, std::int32_t goal);
 
     const GtpConfig cfg;
@@ -109,9 +112,6 @@ private:
                                      std::int32_t goal) const;
     std::int32_t micro(std::int32_t i, std::int32_t next) const;
     void rebuild_occupancy();
-    // The per-agent state exists from the first reset(); a call that reads it before threw nothing and read
-    // empty vectors (found by ASan through the Python bindings).
-    void require_state(const char* call) const;
     bool has_state_ = false;
     void assign(const std::int64_t* actions, GtpCounters& c);
     void resolve_moves(GtpCounters& c);
