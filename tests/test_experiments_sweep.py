@@ -196,7 +196,7 @@ def test_a_rerun_of_runs_on_a_layout_that_is_no_file_is_skipped(tmp_path):
 
 def test_another_spelling_of_the_same_layout_extends_its_runs(tmp_path, monkeypatch):
     # the runner compared the layout as spelt: ptg/small's runs refused layouts/ptg/small.json
-    monkeypatch.chdir(Path(warehouse.__file__).resolve().parents[1])
+    monkeypatch.chdir(Path(__file__).resolve().parents[1])   # the repository: layouts/ptg/small.json
     out = tmp_path / "out"
     assert run_sweep(Grid(algos=("fm",), layouts=("ptg/small",), seeds=(0,), episodes=1), out, workers=1,
                      echo=None).ok
