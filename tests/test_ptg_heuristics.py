@@ -70,6 +70,35 @@ def test_pdm_with_more_pickers_than_zones_puts_every_picker_to_work():
     assert rates[8] > rates[4] * 1.05
 
 
+def test_pdm_agvs_end_at_the_depot_their_route_was_planned_for_the_shortest_over_depots():
+    # the route was planned to the depot nearest the order's start, and the AGV then went to the one nearest its
+    # last stop: on a two-depot building 196 of 465 routes ended elsewhere than planned
+    from warehouse.heuristics.aisle_routing import route
+
+    layout = load_layout("layouts/examples/ptg-three-zones-building.json")
+    assert layout.n_delivery == 2
+    env, pdm = PTGEnv(layout, n_orders=40), PickDontMove()
+    b = env.reset(seed=0)
+    pdm.reset(env, 0)
+    checked = 0
+    while not b.done:
+        a = pdm.act(b.obs, b.mask)
+        for v in np.flatnonzero(b.deciding["agv"]):   # an AGV done with the order it planned heads to its depot
+            if env.sim.agv_remaining[v] == 0 and pdm.router.order_of_route[v] == env.sim.agv_order[v]:
+                assert a["agv"][v] - 1 == pdm.router.end_depot[v]
+                checked += 1
+        b = env.step(a)
+    assert checked > 20
+    # each plan's depot gives the shortest route: replan the last AGV's order to both depots
+    locs = np.flatnonzero(env.sim.agv_need[0]) if env.sim.agv_need[0].any() else np.array([10, 20, 30])
+    lengths = []
+    for end in range(layout.n_delivery):
+        order = route(layout, locs, 5, end, "tsp").tolist()
+        stops = [5, *order, end]
+        lengths.append(float(layout.location_distance(np.array(stops[:-1]), np.array(stops[1:])).sum()))
+    assert pdm.router._plan(locs, 5)[1] == int(np.argmin(lengths))
+
+
 def test_heuristics_are_deterministic():
     env = PTGEnv(load_layout("layouts/ptg/small.json"), n_orders=20)
     for pol in (FollowMe(), PickDontMove(), NearestLocation(), CoordinatedNearest()):

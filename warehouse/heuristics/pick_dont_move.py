@@ -33,6 +33,7 @@ class _AgvRouter:
         V = env.n_agents["agv"]
         self.route: list[list[int]] = [[] for _ in range(V)]
         self.order_of_route = np.full(V, -1, dtype=np.int64)
+        self.end_depot = np.full(V, -1, dtype=np.int64)   # where the planned route ends
         dep = np.arange(lay.n_delivery)
         items = np.arange(lay.n_locations)
         self.nearest_depot = dep[np.argmin(lay.location_distance(items[:, None], dep[None, :]), axis=1)]
@@ -41,19 +42,32 @@ class _AgvRouter:
         """Location AGV ``v`` should head to now (it is idle)."""
         sim = self.env.sim
         cur = int(sim.agv_loc[v])
-        if sim.agv_remaining[v] == 0:
-            return int(self.nearest_depot[cur])
         k = int(sim.agv_order[v])
+        if sim.agv_remaining[v] == 0:   # to the depot its route was planned to end at
+            return int(self.end_depot[v]) if self.order_of_route[v] == k else int(self.nearest_depot[cur])
         if self.order_of_route[v] != k:
-            locs = np.flatnonzero(sim.agv_need[v])
-            end = int(self.nearest_depot[cur])
-            self.route[v] = route(self.env.layout, locs, cur, end, self.routing).tolist()
+            self.route[v], self.end_depot[v] = self._plan(np.flatnonzero(sim.agv_need[v]), cur)
             self.order_of_route[v] = k
         r = self.route[v]
         need = sim.agv_need[v]
         while r and not need[r[0]]:
             r.pop(0)
         return r[0]
+
+
+    def _plan(self, locs: np.ndarray, start: int) -> tuple[list[int], int]:
+        """The order's visiting order and the depot it ends at, the shortest over the depots: the route was
+        planned to end at the depot nearest the order's start, and the AGV then went to the one nearest its
+        last stop (the same depot on every shipped layout, which has one)."""
+        lay = self.env.layout
+        best: tuple[float, list[int], int] | None = None
+        for end in range(lay.n_delivery):
+            order = route(lay, locs, start, end, self.routing).tolist()
+            stops = [start, *order, end]
+            length = float(lay.location_distance(np.array(stops[:-1]), np.array(stops[1:])).sum())
+            if best is None or length < best[0]:
+                best = (length, order, end)
+        return best[1], best[2]
 
 
 class PickDontMove:

@@ -7,10 +7,11 @@ augmented matrix.
 * open path from ``start`` to ``end``;
 * closed tour from ``start`` back to it: the end node is a copy of ``start``.
 
-Small instances (``len(stops) <= exact_max``, 9 by default) are solved exactly
-with a layer-vectorised Held-Karp DP; larger ones with nearest neighbour, then
-best-improvement 2-opt and Or-opt (segments of 1-3 stops, both orientations)
-until neither improves, all in numpy.
+Small instances (``len(stops) <= exact_max``, 8 by default) are solved exactly
+with a layer-vectorised Held-Karp DP; larger ones by nearest neighbour and by
+cheapest insertion, each then improved by best-improvement 2-opt and Or-opt
+(segments of 1-3 stops, both orientations) until neither improves, the better
+of the two kept, all in numpy.
 
 2-opt and reversed-segment Or-opt moves are exact only on a symmetric matrix (a
 reversed segment costs the same); on an asymmetric one (one-way aisles) the
