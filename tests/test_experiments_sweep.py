@@ -229,14 +229,16 @@ def test_a_second_sweep_on_the_same_folder_is_refused(tmp_path):
 
 def test_resume_after_a_killed_sweep_matches_an_uninterrupted_one(tmp_path):
     out = tmp_path / "killed"
-    proc = start_slow_sweep(out, episodes=20, sleep_s=0.04, stdout=subprocess.DEVNULL)
+    proc = start_slow_sweep(out, episodes=20, sleep_s=0.1, stdout=subprocess.DEVNULL)
     deadline = time.monotonic() + 60
     try:
         while time.monotonic() < deadline:
             # the same "finished" as the checks after the kill: a runner's final.json can precede the sweep's stamp
             finished = [p for p in out.rglob("final.json") if is_finished(p.parent)]
+            # a partial run far from its end: the one beside the first to finish was one episode from its own, and
+            # on a loaded machine it finished before the kill (a second of episodes to spare now)
             partial = [p for p in out.rglob("progress.csv")
-                       if not (p.parent / "final.json").exists() and len(read_progress(p)) >= 3]
+                       if not (p.parent / "final.json").exists() and 3 <= len(read_progress(p)) <= 10]
             if finished and partial:
                 break
             if proc.poll() is not None:
