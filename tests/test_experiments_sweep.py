@@ -319,6 +319,27 @@ def test_sigterm_stops_the_sweep_cleanly_and_a_rerun_finishes(tmp_path):
     assert folder_results(out) == folder_results(ref)
 
 
+def test_a_stopped_sweep_counts_the_learners_that_checkpointed(tmp_path):
+    # the pool waited for its learners to checkpoint, then reported "0 of 2 runs reported" and no interrupted run
+    pytest.importorskip("torch")
+    out = tmp_path / "learners"
+    cmd = [sys.executable, "-m", "warehouse", "sweep", "--algos", "iac", "--layouts", GTP_TINY, "--seeds", "0-1",
+           "--episodes", "5000", "--out", str(out), "--workers", "2", "--set", "envs=1", "--set", "tensorboard=false"]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (SRC, os.environ.get("PYTHONPATH")) if p)}
+    proc = subprocess.Popen(cmd, cwd=tmp_path, env=env, start_new_session=True, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and sum(len(read_progress(p)) >= 2 for p in out.rglob("progress.csv")) < 2:
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGTERM)   # the driver alone: it stops its workers, which checkpoint
+    stdout, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err.decode()
+    summary = json.loads((out / "sweep.json").read_text())["invocations"][-1]["summary"]
+    assert summary["interrupted"] == 2, (summary, stdout.decode())
+    assert "2 of 2 runs reported" in stdout.decode()
+    assert all((out / f"gtp_tiny/iac/seed_{s}/checkpoints/latest.pt").is_file() for s in (0, 1))
+
+
 def test_more_episodes_extend_finished_runs_and_fewer_skip_them(tmp_path):
     short = Grid(algos=("cta",), layouts=(GTP_TINY,), seeds=(1,), episodes=3)
     long = Grid(algos=("cta",), layouts=(GTP_TINY,), seeds=(1,), episodes=5)

@@ -278,6 +278,16 @@ def _worker_init() -> None:
 Job = tuple[RunSpec, Path]
 
 
+class SweepStopped(KeyboardInterrupt):
+    """A stop (Ctrl-C, SIGTERM) from inside a backend, with the outcomes of the runs that ended while it waited
+    for them (learners that checkpointed, runs that finished): the summary said "0 of N runs reported" and
+    counted no interrupted run."""
+
+    def __init__(self, ended: list[dict]):
+        super().__init__()
+        self.ended = ended
+
+
 def _run_serial(jobs: list[Job]) -> Iterator[dict]:
     for spec, folder in jobs:
         yield execute_run(spec.to_dict(), str(folder))
@@ -295,8 +305,10 @@ def _run_pool(jobs: list[Job], workers: int) -> Iterator[dict]:
     with cf.ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx,
                                 initializer=_worker_init) as pool:
         futures = {pool.submit(execute_run, spec.to_dict(), str(folder)): (spec, folder) for spec, folder in jobs}
+        reported: set[cf.Future] = set()
         try:
             for fut in cf.as_completed(futures):
+                reported.add(fut)
                 try:
                     yield fut.result()
                 except cf.process.BrokenProcessPool:
@@ -306,6 +318,10 @@ def _run_pool(jobs: list[Job], workers: int) -> Iterator[dict]:
                         yield asdict(Outcome(spec.key, "done", 0.0, final.get("pick_rate_final")))
                     else:
                         suspects.append((spec, folder))
+        except KeyboardInterrupt:
+            _stop_pool(pool)
+            raise SweepStopped([f.result() for f in futures if f not in reported and f.done() and not f.cancelled()
+                                and f.exception() is None]) from None
         except BaseException:
             _stop_pool(pool)
             raise
@@ -412,13 +428,19 @@ def _run_ray(jobs: list[Job], address: str | None) -> Iterator[dict]:
                     yield ray.get(ready[0])
                 except Exception as exc:  # noqa: BLE001 -- worker crash, node loss
                     yield _lost(spec, folder, f"ray task failed: {type(exc).__name__}: {exc}")
-        except BaseException:
+        except BaseException as stop:
             # queued tasks are dropped; running ones get a SIGINT (learners then checkpoint) and are waited for
             for ref in waiting:
                 with contextlib.suppress(Exception):
                     ray.cancel(ref)
+            ended: list[dict] = []
             with contextlib.suppress(Exception):
-                ray.wait(waiting, num_returns=len(waiting), timeout=RAY_STOP_GRACE_S)
+                done, _ = ray.wait(waiting, num_returns=len(waiting), timeout=RAY_STOP_GRACE_S)
+                for ref in done:
+                    with contextlib.suppress(Exception):   # a cancelled task's get raises
+                        ended.append(ray.get(ref))
+            if isinstance(stop, KeyboardInterrupt):
+                raise SweepStopped(ended) from None
             raise
     finally:
         if started_here:
@@ -501,7 +523,12 @@ def run_sweep(grid: Grid, out_dir: str | os.PathLike, *, backend: str = "local",
                     by_key[outcome.key] = outcome
                     if echo:
                         echo(f"[{i}/{len(jobs)}] {outcome.line()}")
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as stop:
+            for raw in getattr(stop, "ended", ()):   # runs that ended while the backend stopped
+                outcome = Outcome(**raw)
+                by_key[outcome.key] = outcome
+                if echo:
+                    echo(f"[{len(by_key)}/{len(jobs)}] {outcome.line()}")
             result = SweepResult(out, list(by_key.values()))
             invocation.update(stopped=_now(), summary=result.summary(), interrupted=True)
             manifest["invocations"][-1] = invocation
