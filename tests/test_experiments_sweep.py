@@ -319,12 +319,16 @@ def test_sigterm_stops_the_sweep_cleanly_and_a_rerun_finishes(tmp_path):
     assert folder_results(out) == folder_results(ref)
 
 
-def test_a_stopped_sweep_counts_the_learners_that_checkpointed(tmp_path):
-    # the pool waited for its learners to checkpoint, then reported "0 of 2 runs reported" and no interrupted run
+@pytest.mark.parametrize("algos, interrupted", [("iac", 2), ("cta,iac", 1)])
+def test_a_stopped_sweep_counts_the_learners_that_checkpointed(tmp_path, algos, interrupted):
+    # the pool waited for its learners to checkpoint, then reported "0 of 2 runs reported" and no interrupted run;
+    # beside a heuristic, whose worker died of its SIGTERM and broke the pool, the learner got a second SIGTERM
+    # and stopped without its checkpoint
     pytest.importorskip("torch")
-    out = tmp_path / "learners"
-    cmd = [sys.executable, "-m", "warehouse", "sweep", "--algos", "iac", "--layouts", GTP_TINY, "--seeds", "0-1",
-           "--episodes", "5000", "--out", str(out), "--workers", "2", "--set", "envs=1", "--set", "tensorboard=false"]
+    out = tmp_path / "runs"
+    cmd = [sys.executable, "-m", "warehouse", "sweep", "--algos", algos, "--layouts", GTP_TINY, "--seeds",
+           "0-1" if algos == "iac" else "0", "--episodes", "20000", "--out", str(out), "--workers", "2",
+           "--set", "envs=1", "--set", "tensorboard=false"]
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (SRC, os.environ.get("PYTHONPATH")) if p)}
     proc = subprocess.Popen(cmd, cwd=tmp_path, env=env, start_new_session=True, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE)
@@ -335,9 +339,12 @@ def test_a_stopped_sweep_counts_the_learners_that_checkpointed(tmp_path):
     stdout, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err.decode()
     summary = json.loads((out / "sweep.json").read_text())["invocations"][-1]["summary"]
-    assert summary["interrupted"] == 2, (summary, stdout.decode())
-    assert "2 of 2 runs reported" in stdout.decode()
-    assert all((out / f"gtp_tiny/iac/seed_{s}/checkpoints/latest.pt").is_file() for s in (0, 1))
+    assert summary["interrupted"] == interrupted, (summary, stdout.decode())
+    learners = list(out.glob("gtp_tiny/iac/seed_*"))
+    assert len(learners) == interrupted
+    for run in learners:   # one signal: finished the episodes in flight and saved, not stopped on a second
+        assert (run / "checkpoints/latest.pt").is_file()
+        assert "signal 2: finishing the episodes in flight" in (run / "log.txt").read_text()
 
 
 def test_more_episodes_extend_finished_runs_and_fewer_skip_them(tmp_path):

@@ -262,7 +262,7 @@ def _worker_init() -> None:
     for var in _THREAD_VARS:
         os.environ.setdefault(var, "1")
     # Own process group: a signal to the sweep's group (Ctrl-C, `timeout`) reaches only the
-    # sweep, which then sends each worker exactly one SIGTERM (a second one would make a
+    # sweep, which then sends each worker exactly one SIGINT (a second signal would make a
     # learner stop without its checkpoint). And die with the sweep if it is killed outright.
     with contextlib.suppress(OSError):
         os.setpgid(0, 0)
@@ -270,6 +270,12 @@ def _worker_init() -> None:
         with contextlib.suppress(Exception):
             import ctypes
             ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    # The sweep stops its workers with SIGINT, which ends a heuristic's run (KeyboardInterrupt) but not its
+    # worker: stopped with SIGTERM, a heuristic's worker died, the pool broke and sent every other worker a
+    # second SIGTERM, and the learners stopped without their checkpoint. A learner's trainer puts its own
+    # handler over this one while it trains. Set explicitly: a worker started from a background job inherits
+    # SIGINT ignored. SIGTERM stays deadly: the pool's own terminate() of a broken pool must end its workers.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 # ---------------------------------------------------------------------------
@@ -347,18 +353,21 @@ def _run_isolated(jobs: list[Job], workers: int, ctx) -> Iterator[dict]:
                 except cf.process.BrokenProcessPool:
                     yield _lost(spec, folder, "the worker process died (also when retried alone): "
                                               "a crash in native code or an out-of-memory kill?")
-    except BaseException:
+    except BaseException as stop:
         for _, _, pool in running.values():
             _stop_pool(pool)
+        if isinstance(stop, KeyboardInterrupt):   # count what ended while they stopped, as _run_pool does
+            raise SweepStopped([f.result() for f in running if f.done() and not f.cancelled()
+                                and f.exception() is None]) from None
         raise
 
 
 def _stop_pool(pool: cf.ProcessPoolExecutor) -> None:
-    """Stopping (signal, Ctrl-C): queued runs are dropped; running ones get one SIGTERM
-    (learners then checkpoint) and are waited for."""
+    """Stopping (signal, Ctrl-C): queued runs are dropped; running ones get one SIGINT (learners then
+    checkpoint, heuristics end their run and their worker lives on: ``_worker_init``) and are waited for."""
     for proc in list((getattr(pool, "_processes", None) or {}).values()):
         with contextlib.suppress(OSError):
-            os.kill(proc.pid, signal.SIGTERM)
+            os.kill(proc.pid, signal.SIGINT)
     pool.shutdown(wait=True, cancel_futures=True)
 
 

@@ -5,8 +5,8 @@
   over the zones instead, and a zone's pickers share it (one picker per zone left
   the others idle: 5 pickers on 3 zones picked what 3 did).
 * An AGV visits its order's item locations in route order (TSP from where it is
-  when the order starts, ending at the nearest delivery location; ``routing``
-  picks an aisle routing instead), then goes to the nearest delivery location.
+  when the order starts to a delivery location, of several the one that makes the
+  route shortest; ``routing`` picks an aisle routing instead), then goes to that one.
 * A free picker serves the AGVs already waiting in its zones, the nearest first
   (shortest walk; ties: lower location id). With ``anticipate=True`` it also
   walks to AGVs still on their way into its zones (nearest first).
