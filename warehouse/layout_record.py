@@ -10,7 +10,8 @@ _KEYS = (("behaviour_hash", "source_hash"), ("layout_behaviour_hash", "layout_so
 
 
 def layout_hashes(layout: Any) -> dict[str, str | None]:
-    """What a run records of the layout it is made on (``prefix`` + these keys go into its config.json)."""
+    """What a run records of the layout it is made on: heuristic runs put these keys in their config.json,
+    learner runs the same with a ``layout_`` prefix (``_KEYS``)."""
     return {"source_hash": getattr(layout, "source_hash", None) or None,
             "behaviour_hash": getattr(layout, "behaviour_hash", None) or None}
 

@@ -301,12 +301,13 @@ def heuristic_runner(spec: RunSpec, run_dir: Path) -> dict:
         "episode_seeds": "numpy SeedSequence([seed, episode]).generate_state(1, uint32)[0], episode 0-based",
         "options": spec.options,
     }
-    # a folder from before options_read_by also recorded a mixed grid's learner options: not this run's
     # the layout is compared by what the simulator reads: a renamed one is the same warehouse
-    if made_on_another_layout(read_json(run_dir / "config.json"), layout) and (run_dir / "progress.csv").exists():
+    recorded = read_json(run_dir / "config.json")
+    if made_on_another_layout(recorded, layout) and (run_dir / "progress.csv").exists():
         raise ValueError(f"{run_dir}: {layout_changed(spec.layout)}; use another --out or remove the folder")
-    # the file as spelt (ptg/small or layouts/ptg/small.json) when the hashes compared what it holds
-    spelling = ("layout",) if recorded_layout_hash(read_json(run_dir / "config.json")) else ()
+    # the file as spelt (ptg/small or layouts/ptg/small.json) when the hashes compared what it holds; a folder
+    # from before options_read_by also recorded a mixed grid's learner options: not this run's
+    spelling = ("layout",) if recorded_layout_hash(recorded) else ()
     _check_same_run(run_dir, config, ignore=("episodes", "layout_name", *layout_hashes(layout), *spelling),
                     normalise=lambda old: {**old, "options": options_read_by(spec.algo, old.get("options") or {}, None)})
     set_final_aside(run_dir)

@@ -324,12 +324,10 @@ def _run_pool(jobs: list[Job], workers: int) -> Iterator[dict]:
                         yield asdict(Outcome(spec.key, "done", 0.0, final.get("pick_rate_final")))
                     else:
                         suspects.append((spec, folder))
-        except KeyboardInterrupt:
+        except BaseException as stop:
             _stop_pool(pool)
-            raise SweepStopped([f.result() for f in futures if f not in reported and f.done() and not f.cancelled()
-                                and f.exception() is None]) from None
-        except BaseException:
-            _stop_pool(pool)
+            if isinstance(stop, KeyboardInterrupt):
+                raise SweepStopped(_ended([f for f in futures if f not in reported])) from None
             raise
     if suspects:
         yield from _run_isolated(sorted(suspects, key=lambda j: jobs.index(j)), workers, ctx)
@@ -356,10 +354,15 @@ def _run_isolated(jobs: list[Job], workers: int, ctx) -> Iterator[dict]:
     except BaseException as stop:
         for _, _, pool in running.values():
             _stop_pool(pool)
-        if isinstance(stop, KeyboardInterrupt):   # count what ended while they stopped, as _run_pool does
-            raise SweepStopped([f.result() for f in running if f.done() and not f.cancelled()
-                                and f.exception() is None]) from None
+        if isinstance(stop, KeyboardInterrupt):
+            raise SweepStopped(_ended(running)) from None
         raise
+
+
+def _ended(futures: Iterable[cf.Future]) -> list[dict]:
+    """The outcomes of the runs among ``futures`` that ended while the sweep stopped them (a learner that
+    checkpointed, a run that finished); not those dropped from the queue or whose worker died or was stopped."""
+    return [f.result() for f in futures if f.done() and not f.cancelled() and f.exception() is None]
 
 
 def _stop_pool(pool: cf.ProcessPoolExecutor) -> None:

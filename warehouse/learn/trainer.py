@@ -32,7 +32,6 @@ from __future__ import annotations
 import csv
 import dataclasses
 import io
-import json
 import math
 import signal
 import sys
@@ -570,10 +569,7 @@ class Trainer:
                                  "(agents, observation or action sizes differ)")
         # A layout edited since (a speed, a pick time) keeps every size, and the run would go on training on
         # another warehouse than its first episodes; config.json holds the layout's hash from the start.
-        try:
-            started = json.loads((self.out / "config.json").read_text())
-        except (OSError, ValueError):   # no config.json (a run from before it), or not JSON
-            started = None
+        started = read_json(self.out / "config.json")   # None without one (a run from before it) or damaged
         if made_on_another_layout(started, getattr(self.pool.first_env, "layout", None)):
             raise WarehouseError(f"{self.out}: {layout_changed(self.cfg.layout)}: resume on the layout as it was, "
                                  "or start a new run in another --out")
