@@ -275,6 +275,36 @@ def test_ray_backend_without_ray_says_how_to_install(tmp_path, monkeypatch):
         run_sweep(synthetic_grid(), tmp_path, backend="ray", echo=None)
 
 
+
+def test_finished_runs_are_reported_without_starting_a_backend(tmp_path, monkeypatch):
+    # each finished run was sent to the backend, which only read its final.json: on Ray a task per run (about
+    # 18 s for a small rerun against 3 s locally)
+    from warehouse.experiments import sweep
+
+    grid = synthetic_grid()
+    first = run_sweep(grid, tmp_path, workers=2, echo=None)
+    assert first.ok and first.count("done") == len(grid.specs())
+    sent: list[int] = []
+
+    def counting_backend(jobs, *args):
+        sent.append(len(jobs))
+        return sweep._run_serial(jobs)
+
+    monkeypatch.setattr(sweep, "_run_ray", counting_backend)
+    monkeypatch.setattr(sweep, "_run_pool", counting_backend)
+    again = run_sweep(grid, tmp_path, backend="ray", echo=None)
+    assert again.summary() == {"done": 0, "skipped": len(grid.specs()), "failed": 0, "interrupted": 0}
+    assert sent == []
+    # one run left unfinished: only it goes to the backend, and every run is reported in the grid's order
+    victim = tmp_path / grid.specs()[1].key
+    (victim / "final.json").unlink()
+    lines: list[str] = []
+    mixed = run_sweep(grid, tmp_path, workers=2, echo=lines.append)
+    assert sent == [1]
+    assert mixed.summary() == {"done": 1, "skipped": len(grid.specs()) - 1, "failed": 0, "interrupted": 0}
+    assert [o.key for o in mixed.outcomes] == [s.key for s in grid.specs()]
+    assert sum(line.startswith("[") for line in lines) == len(grid.specs())
+
 GTP_TINY = str(Path(__file__).parent / "data" / "layouts" / "valid" / "gtp_tiny.json")
 PTG_TINY = str(Path(__file__).parent / "data" / "layouts" / "valid" / "ptg_tiny.json")
 

@@ -327,6 +327,15 @@ def test_a_torn_or_damaged_progress_row_is_dropped_on_resume(tmp_path, tail):
     assert [int(r["episode"]) for r in csv.DictReader(path.open(newline=""))] == [1, 2]
 
 
+
+def test_progress_rows_end_in_lf_like_the_sweeps_and_an_older_runs_crlf_is_rewritten_on_resume(tmp_path):
+    run_toy(toy_config("iac", episodes=2), tmp_path)
+    path = tmp_path / "progress.csv"
+    assert b"\r" not in path.read_bytes() and path.read_bytes().count(b"\n") == 3
+    path.write_bytes(path.read_bytes().replace(b"\n", b"\r\n"))   # as runs made before this change wrote it
+    run_toy(toy_config("iac", episodes=4), tmp_path)
+    assert b"\r" not in path.read_bytes() and [int(r["episode"]) for r in csv.DictReader(path.open(newline=""))] == [1, 2, 3, 4]
+
 def test_a_resumed_run_killed_before_its_first_flush_keeps_its_progress_rows(tmp_path):
     run_toy(toy_config("iac", episodes=4, checkpoint_every=1000), tmp_path)
     before = (tmp_path / "progress.csv").read_text()

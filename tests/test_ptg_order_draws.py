@@ -57,6 +57,18 @@ def test_cpp_choice_refuses_what_numpy_refuses():
         core.choose_without_replacement(bits, 3, 1, np.array([1.5, -0.5, 0.0]))
     with pytest.raises(TypeError, match="expected a numpy BitGenerator"):
         core.choose_without_replacement(np.random.default_rng(0), 4, 2)
+    # a size past the population was allocated before it was refused (a MemoryError for 10^12 items)
+    with pytest.raises(ValueError, match="cannot take 1000000000000 distinct items from 5"):
+        core.choose_without_replacement(bits, 5, 10**12)
+
+
+def test_cpp_order_draws_refuse_line_counts_that_are_not_whole_numbers():
+    # numpy's forcecast truncated 1.7 lines to 1 and drew an order of one line
+    bits = np.random.default_rng(0).bit_generator
+    with pytest.raises(TypeError, match="counts must be integers .* got dtype float64"):
+        core.draw_order_locations(bits, np.array([1.7, 2.0]), None, 10, 0)
+    offsets, locations = core.draw_order_locations(bits, np.array([1, 2], np.int32), None, 10, 0)
+    assert offsets.tolist() == [0, 1, 3] and len(set(locations[1:].tolist())) == 2
 
 
 PROFILES = {

@@ -3,6 +3,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <cstring>
 #include <optional>
 #include <string>
@@ -57,7 +58,9 @@ void bind_order_draws(py::module_& m) {
         "choose_without_replacement",
         [](const py::object& bit_generator, std::int64_t population, std::int64_t size, std::optional<Doubles> p) {
             const double* w = weights_of(p, population);
-            py::array_t<std::int64_t> out(size < 0 ? 0 : size);
+            // sized within [0, population], so a size past the population is refused by the draw's own check
+            // rather than first allocated
+            py::array_t<std::int64_t> out(std::max<std::int64_t>(0, std::min(size, population)));
             LockedBits locked(bit_generator);
             if (w == nullptr) warehouse::choose_uniform(locked.bits(), population, size, out.mutable_data());
             else warehouse::choose_weighted(locked.bits(), w, population, size, out.mutable_data());
@@ -67,8 +70,15 @@ void bind_order_draws(py::module_& m) {
         "numpy's Generator.choice(population, size, replace=False, p=p), drawn on the same bit generator");
     m.def(
         "draw_order_locations",
-        [](const py::object& bit_generator, Int64s counts, std::optional<Doubles> weights, std::int64_t n_items,
-           std::int32_t offset) {
+        [](const py::object& bit_generator, const py::array& counts_in, std::optional<Doubles> weights,
+           std::int64_t n_items, std::int32_t offset) {
+            // forcecast alone truncated 1.7 lines to 1: only whole numbers are counts
+            const char kind = counts_in.dtype().kind();
+            if (kind != 'i' && kind != 'u')
+                throw py::type_error(std::string("counts must be integers (one line count per order), got dtype ") +
+                                     std::string(py::str(counts_in.dtype())));
+            const auto counts = Int64s::ensure(counts_in);
+            if (!counts) throw py::error_already_set();
             if (counts.ndim() != 1) throw py::value_error("counts must be one line count per order");
             const double* w = weights_of(weights, n_items);
             warehouse::OrderLocations draw;

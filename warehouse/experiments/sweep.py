@@ -23,6 +23,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import contextlib
 import datetime as _dt
+import itertools
 import multiprocessing
 import os
 import platform
@@ -517,16 +518,24 @@ def run_sweep(grid: Grid, out_dir: str | os.PathLike, *, backend: str = "local",
             "grid": grid.to_dict(),
         }
         manifest = _update_manifest(out, grid, invocation)
-        n_done = sum(is_finished(folder, spec.episodes) for spec, folder in jobs)
+        # Finished runs are reported here, not sent to the backend: on Ray each was a task that only read its
+        # final.json (about 18 s for a small rerun against 3 s locally), and a rerun with nothing left to do
+        # needs no pool or cluster at all.
+        finished = [(spec, folder) for spec, folder in jobs if is_finished(folder, spec.episodes)]
+        finished_folders = {folder for _, folder in finished}
+        todo = [(spec, folder) for spec, folder in jobs if folder not in finished_folders]
         if echo:
-            echo(f"sweep {out}: {len(jobs)} runs ({n_done} already finished), backend {backend}"
+            echo(f"sweep {out}: {len(jobs)} runs ({len(finished)} already finished), backend {backend}"
                  + (f", {workers} worker(s)" if backend == "local" else ""))
-        if backend == "ray":
-            stream: Iterable[dict] = _run_ray(jobs, ray_address)
+        if not todo:
+            stream: Iterable[dict] = iter(())
+        elif backend == "ray":
+            stream = _run_ray(todo, ray_address)
         elif workers <= 1:
-            stream = _run_serial(jobs)
+            stream = _run_serial(todo)
         else:
-            stream = _run_pool(jobs, workers)
+            stream = _run_pool(todo, workers)
+        stream = itertools.chain((execute_run(spec.to_dict(), str(folder)) for spec, folder in finished), stream)
         by_key: dict[str, Outcome] = {}
         try:
             with _terminate_as_interrupt():

@@ -635,12 +635,14 @@ class Trainer:
         # The rows up to the checkpoint are rewritten atomically (the rows after it, if any, are replayed by
         # the resumed run): a run killed before its next flush keeps every row it had.
         kept = io.StringIO(newline="")
-        writer = csv.DictWriter(kept, fieldnames=CSV_FIELDS, extrasaction="ignore")
+        # LF as the sweep's heuristic runs write theirs (csv's default CRLF made a sweep's folders differ by kind);
+        # an older run's CRLF rows are rewritten here on resume
+        writer = csv.DictWriter(kept, fieldnames=CSV_FIELDS, extrasaction="ignore", lineterminator="\n")
         writer.writeheader()
         writer.writerows(rows)
         atomic_write_text(path, kept.getvalue())
         fh = open(path, "a", newline="")
-        return fh, csv.DictWriter(fh, fieldnames=CSV_FIELDS, extrasaction="ignore")
+        return fh, csv.DictWriter(fh, fieldnames=CSV_FIELDS, extrasaction="ignore", lineterminator="\n")
 
     def _open_tensorboard(self):
         if not self.cfg.tensorboard:
