@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from warehouse.experiments.runners import layout_key
+from warehouse.experiments.run_spec import layout_key
 
 from eval_final_policies import final_policy_rates, paired, seed_number
 import record  # benchmarks/, the script's folder, is first on sys.path

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from warehouse.experiments.runners import read_progress
+from warehouse.run_files import read_progress
 
 import record  # benchmarks/, the script's folder, is first on sys.path
 

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from warehouse.experiments.evaluate import run_episode
-from warehouse.experiments.runners import read_progress
+from warehouse.run_files import read_progress
 from warehouse.heuristics import make_policy
 from warehouse.learn.trainer import episode_seed, make_env_from_layout
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from warehouse.experiments.runners import read_progress
+from warehouse.run_files import read_progress
 from warehouse.experiments.sweep import Grid, run_sweep
 
 ray = pytest.importorskip("ray", reason="ray is an optional extra: pip install '.[distributed]'")

@@ -17,7 +17,10 @@ import pytest
 import warehouse
 from warehouse.cli import main
 from warehouse.errors import WarehouseError
-from warehouse.experiments.runners import episode_seed, is_finished, layout_key, read_progress
+from warehouse.episode_seeds import episode_seed
+from warehouse.experiments.run_folder import is_finished
+from warehouse.experiments.run_spec import layout_key
+from warehouse.run_files import read_progress
 from warehouse.experiments.sweep import Grid, parse_seeds, run_sweep
 
 SRC = str(Path(warehouse.__file__).resolve().parents[1])
@@ -159,7 +162,7 @@ def test_a_custom_runners_failed_extension_is_not_reported_finished(tmp_path, mo
     from warehouse.experiments import report
 
     (tmp_path / "my_runner.py").write_text(
-        "from warehouse.experiments.runners import final_summary, write_json_atomic\n"
+        "from warehouse.experiments.run_folder import final_summary, write_json_atomic\n"
         "def run(spec, run_dir):\n"
         "    if spec.episodes > 2:\n"
         "        raise RuntimeError('cannot extend')\n"
@@ -179,7 +182,8 @@ def test_a_custom_runners_failed_extension_is_not_reported_finished(tmp_path, mo
 
 def test_a_policy_plugin_cannot_take_a_learners_name(monkeypatch):
     from warehouse import heuristics
-    from warehouse.experiments.runners import known_algos, resolve_runner, RunSpec, learner_runner
+    from warehouse.experiments.run_spec import RunSpec, known_algos
+    from warehouse.experiments.runners import learner_runner, resolve_runner
 
     monkeypatch.setattr(heuristics, "_REGISTRY", dict(heuristics._REGISTRY))
     heuristics.register_policy("iac", "warehouse.heuristics.random_policy:RandomPolicy", paradigms=("gtp",))

@@ -7,7 +7,7 @@ import sys
 
 from warehouse.cli.options import parse_key_values, path_text, positive_int
 from warehouse.errors import WarehouseError
-from warehouse.experiments.runners import known_algos
+from warehouse.experiments.run_spec import known_algos
 
 EXIT_RUNS_FAILED = 3
 
@@ -60,7 +60,7 @@ def _split_algos(values: list[str]) -> tuple[str, ...]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from warehouse.experiments.runners import is_finished
+    from warehouse.experiments.run_folder import is_finished
     from warehouse.experiments.sweep import Grid, parse_seeds, run_sweep
 
     if args.workers is not None and args.ray_address:   # it was ignored: Ray schedules by the cluster's CPUs

@@ -20,7 +20,7 @@ import numpy as np
 
 from warehouse.atomic import atomic_write
 from warehouse.experiments.bootstrap import DEFAULT_CI, bootstrap_curves
-from warehouse.experiments.runners import paradigm_of
+from warehouse.experiments.run_spec import paradigm_of
 from warehouse.experiments.table import (
     ALGO_ORDER,
     algo_label,

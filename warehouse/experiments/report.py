@@ -30,14 +30,9 @@ from warehouse.atomic import atomic_write_text
 from warehouse.experiments import curves as curves_mod
 from warehouse.experiments import table as table_mod
 from warehouse.experiments.bootstrap import DEFAULT_CI, DEFAULT_REPS
-from warehouse.experiments.runners import (
-    FINAL_WINDOW,
-    PARADIGMS,
-    layout_key,
-    paradigm_of,
-    read_json,
-    read_progress,
-)
+from warehouse.experiments.run_folder import FINAL_WINDOW
+from warehouse.experiments.run_spec import PARADIGMS, layout_key, paradigm_of
+from warehouse.run_files import read_json, read_progress
 from warehouse.experiments.table import algo_label, layout_label, variant_of
 
 RUN_FILES = ("final.json", "progress.csv", "spec.json", "config.json")

@@ -17,253 +17,34 @@ Built in:
 - ``learner``: iac | snac | seac | hiac | hsnac | hseac through
   ``warehouse.learn.trainer.train(config, run_dir, resume=True)``.
 - ``synthetic``: a deterministic pure-Python stand-in (no env, no torch) with a
-  learning-curve shape, for tests and dry runs of the sweep machinery.
+  learning-curve shape, for tests and dry runs of the sweep machinery (``synthetic_runner.py``).
+
+What a run is (``RunSpec``, algo names, folder names) is ``run_spec.py``; the files a runner writes
+(``write_json_atomic``, ``ProgressLog``, ``final_summary``) are ``run_folder.py``.
 
 A spec can name any other runner as ``"package.module:function"``.
 """
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import importlib
-import io
 import json
-import math
-import os
-import re
-import time
-import zlib
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from warehouse.atomic import atomic_write_json, atomic_write_text
+from warehouse.atomic import atomic_write_text
 from warehouse.episode_seeds import episode_seed
-from warehouse.learn.config import ALGOS as ALGOS_LEARNED
+from warehouse.experiments.run_folder import ProgressLog, final_summary, json_default, write_json_atomic
+from warehouse.experiments.run_spec import LEARNERS, RunSpec, is_heuristic, known_algos
+from warehouse.experiments.synthetic_runner import SYNTHETIC_OPTIONS, synthetic_runner
 from warehouse.layout_record import layout_changed, layout_hashes, made_on_another_layout, recorded_layout_hash
-from warehouse.run_files import read_json, read_progress, set_final_aside
+from warehouse.run_files import read_json, set_final_aside
 
-LEARNERS: tuple[str, ...] = ALGOS_LEARNED
-
-
-def heuristic_names() -> tuple[str, ...]:
-    """The heuristics a grid may name: the built-in ones, the policy plugins and ``register_policy``'s, but for
-    the learners' names (a plugin named iac would have taken `--algos iac` over)."""
-    from warehouse.heuristics import policy_names
-    return tuple(n for n in policy_names() if n not in LEARNERS)
-
-
-def known_algos() -> tuple[str, ...]:
-    return heuristic_names() + LEARNERS
-PARADIGMS: tuple[str, ...] = ("ptg", "gtp")
-FINAL_WINDOW = 50  # final.json's pick_rate_final = mean of the last 50 episodes (contract)
-
-Runner = Callable[["RunSpec", Path], dict]
-# Characters a run folder's name cannot hold on some file system (Windows: a colon, as in "rollout:candidates=2").
-_UNSAFE_IN_FOLDER = re.compile(r'[<>:"/\\|?*\s]')
-
-
-def algo_name(algo: str) -> str:
-    """The algorithm a grid entry names: a heuristic's options ride on its name after a colon
-    (``rollout:candidates=2`` -> ``rollout``; ``warehouse.heuristics.split_policy_spec``)."""
-    return algo.partition(":")[0]
-
-
-def is_heuristic(algo: str) -> bool:
-    return algo_name(algo) in heuristic_names()
-
-
-def algo_folder(algo: str) -> str:
-    """The run folder's name for an algo: ``rollout:candidates=2`` -> ``rollout_candidates=2``."""
-    return _UNSAFE_IN_FOLDER.sub("_", algo)
-
-
-# ---------------------------------------------------------------------------
-# run specs
-
-@dataclass(frozen=True)
-class RunSpec:
-    """One cell of a sweep grid: what to run, not where."""
-
-    algo: str
-    layout: str                 # a layout name ("ptg/small", "ptg_small") or a path to a layout file
-    seed: int
-    episodes: int
-    options: dict[str, Any] = field(default_factory=dict)   # runner-specific, JSON-able
-    runner: str | None = None   # None: chosen from the algo; else a name or "module:function"
-
-    @property
-    def layout_key(self) -> str:
-        return layout_key(self.layout)
-
-    @property
-    def key(self) -> str:
-        """Relative run folder: ``<layout>/<algo>/seed_<s>`` (the algo made folder-safe: ``algo_folder``)."""
-        return f"{self.layout_key}/{algo_folder(self.algo)}/seed_{self.seed}"
-
-    def to_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> RunSpec:
-        names = {f.name for f in dataclasses.fields(cls)}
-        return cls(**{k: v for k, v in data.items() if k in names})
-
-
-def layout_key(layout: str) -> str:
-    """Folder-safe layout id: ``layouts/ptg/small.json``, ``ptg/small`` and ``ptg_small`` -> ``ptg_small``."""
-    p = Path(layout)
-    stem = p.stem if p.suffix == ".json" else p.name
-    parent = p.parent.name
-    if parent in PARADIGMS:
-        return f"{parent}_{stem}"
-    return stem
-
-
-def paradigm_of(key: str) -> str | None:
-    """``ptg_small`` -> ``ptg``; None when the key does not say."""
-    head = key.split("_", 1)[0].lower()
-    return head if head in PARADIGMS else None
-
-
-# ---------------------------------------------------------------------------
-# run-folder I/O
-
-def write_json_atomic(path: Path, data: Any) -> None:
-    """Run-folder JSON: numpy scalars and arrays allowed."""
-    atomic_write_json(path, data, default=_json_default)
-
-
-def _json_default(obj: Any) -> Any:
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, (np.floating,)):
-        return float(obj)
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, Path):
-        return str(obj)
-    if dataclasses.is_dataclass(obj):
-        return dataclasses.asdict(obj)
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
-
-
-def is_finished(run_dir: Path, episodes: int | None = None) -> bool:
-    """final.json says done (with at least ``episodes`` episodes, when given: a rerun asking
-    for more episodes extends a finished run)."""
-    final = read_json(Path(run_dir) / "final.json")
-    if not final or final.get("status") != "done":
-        return False
-    return episodes is None or int(final.get("episodes", episodes)) >= episodes
-
-
-class ProgressLog:
-    """Append-only progress.csv that survives being killed: each row is flushed as written.
-
-    Opening it repairs the file (drops a torn last line) and returns the rows kept,
-    so a resuming runner knows where to continue. ``max_rows`` keeps only the first rows
-    (a rerun asking for fewer episodes gives what an uninterrupted shorter run gives).
-    """
-
-    def __init__(self, path: Path, fields: list[str], *, max_rows: int | None = None):
-        self.path = Path(path)
-        self.fields = list(fields)
-        self.rows = read_progress(self.path)[:max_rows]   # a run asked for fewer episodes than it has
-        if self.rows and list(self.rows[0].keys()) != self.fields:
-            raise ValueError(f"{self.path}: columns {list(self.rows[0])} differ from {self.fields}")
-        text = io.StringIO()
-        w = csv.DictWriter(text, fieldnames=self.fields, lineterminator="\n")
-        w.writeheader()
-        w.writerows(self.rows)
-        atomic_write_text(self.path, text.getvalue())
-        self._fh = open(self.path, "a", newline="")  # noqa: SIM115 -- closed by close() / __exit__
-        self._writer = csv.DictWriter(self._fh, fieldnames=self.fields, lineterminator="\n")
-
-    def append(self, row: dict[str, Any]) -> None:
-        self._writer.writerow({k: _fmt(row[k]) for k in self.fields})
-        self._fh.flush()
-        self.rows.append({k: str(_fmt(row[k])) for k in self.fields})
-
-    def close(self) -> None:
-        self._fh.close()
-
-    def __enter__(self) -> ProgressLog:  # noqa: PYI034
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
-
-def _fmt(value: Any) -> Any:
-    if isinstance(value, (float, np.floating)):
-        return repr(float(value))  # round-trips exactly
-    return value
-
-
-def final_summary(pick_rates: list[float], **extra: Any) -> dict[str, Any]:
-    """The contract's final.json body from the per-episode pick rates."""
-    rates = np.asarray(pick_rates, dtype=np.float64)
-    last = rates[-FINAL_WINDOW:]
-    return {
-        "status": "done",
-        "episodes": int(rates.size),
-        "pick_rate_final": float(last.mean()) if last.size else math.nan,
-        "pick_rate_final_window": int(last.size),
-        "pick_rate_mean": float(rates.mean()) if rates.size else math.nan,
-        **extra,
-    }
-
-
-# ---------------------------------------------------------------------------
-# the synthetic runner (tests, dry runs)
-
-_SYNTHETIC_LEVEL = {"fm": 0.85, "pdm": 0.80, "cta": 0.80, "nearest": 0.83, "coordinated": 0.86, "rollout": 0.9, "random": 0.30,
-                    "iac": 1.00, "snac": 0.95, "seac": 1.00, "hiac": 1.05, "hsnac": 1.05, "hseac": 1.06}
-
-
-def synthetic_runner(spec: RunSpec, run_dir: Path) -> dict:
-    """Deterministic fake run: pick rate = level * (1 - exp(-e / tau)) + noise, from (seed, episode) only.
-
-    Options: ``sleep_s`` (per episode, to make it killable mid-way), ``fail_seeds``
-    (seeds that raise after half their episodes), ``crash_seeds`` (seeds whose process
-    dies outright after half their episodes; only sensible in a worker pool),
-    ``scale`` (pick-rate scale, default 1000 for PTG layouts and 60 otherwise).
-    """
-    run_dir = Path(run_dir)
-    opts = spec.options
-    scale = float(opts.get("scale", 1000.0 if paradigm_of(spec.layout_key) == "ptg" else 60.0))
-    level = _SYNTHETIC_LEVEL.get(algo_name(spec.algo), 0.5) * scale
-    learns = not is_heuristic(spec.algo)
-    tau = max(1.0, spec.episodes / 4)
-    set_final_aside(run_dir)
-    write_json_atomic(run_dir / "config.json", {"runner": "synthetic", **spec.to_dict(), "layout_key": spec.layout_key})
-    rates: list[float] = []
-    with ProgressLog(run_dir / "progress.csv", ["episode", "env_steps", "pick_rate", "seed"],
-                     max_rows=spec.episodes) as log:
-        rates = [float(r["pick_rate"]) for r in log.rows]
-        for e in range(len(log.rows), spec.episodes):
-            if spec.seed in opts.get("fail_seeds", ()) and e >= spec.episodes // 2:
-                raise RuntimeError(f"synthetic failure of seed {spec.seed} at episode {e}")
-            if spec.seed in opts.get("crash_seeds", ()) and e >= spec.episodes // 2:
-                os._exit(17)  # a hard crash (segfault, OOM kill) of the process running the run
-            rng = np.random.default_rng([episode_seed(spec.seed, e), zlib.crc32(spec.key.encode())])
-            trend = 1.0 - math.exp(-(e + 1) / tau) if learns else 1.0
-            rate = level * (0.4 + 0.6 * trend) + rng.normal(0.0, 0.02 * scale)
-            if opts.get("sleep_s"):
-                time.sleep(float(opts["sleep_s"]))
-            log.append({"episode": e + 1, "env_steps": (e + 1) * 500, "pick_rate": rate, "seed": spec.seed})
-            rates.append(rate)
-    final = final_summary(rates, algo=spec.algo, layout=spec.layout_key, seed=spec.seed)
-    write_json_atomic(run_dir / "final.json", final)
-    return final
-
-
-# ---------------------------------------------------------------------------
-# registry
+Runner = Callable[[RunSpec, Path], dict]
 
 HEURISTIC_OPTIONS = ("policy_kwargs", "env_kwargs")
 
@@ -317,7 +98,7 @@ def heuristic_runner(spec: RunSpec, run_dir: Path) -> dict:
         env_steps = int(log.rows[-1]["env_steps"]) if log.rows else 0
         stats_path = run_dir / "episodes.jsonl"
         kept = _read_jsonl(stats_path)[:len(log.rows)]
-        atomic_write_text(stats_path, "".join(json.dumps(r, default=_json_default) + "\n" for r in kept))
+        atomic_write_text(stats_path, "".join(json.dumps(r, default=json_default) + "\n" for r in kept))
         with open(stats_path, "a") as stats_fh:
             for e in range(len(log.rows), spec.episodes):
                 seed = episode_seed(spec.seed, e)
@@ -325,7 +106,7 @@ def heuristic_runner(spec: RunSpec, run_dir: Path) -> dict:
                 steps = int(stats.get("steps", 0))
                 env_steps += steps
                 rate = float(stats["pick_rate"])
-                stats_fh.write(json.dumps({"episode": e + 1, **stats}, default=_json_default) + "\n")
+                stats_fh.write(json.dumps({"episode": e + 1, **stats}, default=json_default) + "\n")
                 stats_fh.flush()
                 log.append({"episode": e + 1, "env_steps": env_steps, "pick_rate": rate, "episode_seed": seed,
                             "episode_steps": steps, "order_lines": stats.get("deliveries", stats.get("lines", "")),
@@ -393,11 +174,6 @@ def learner_config(spec: RunSpec):
     config = {**LEARNER_SWEEP_DEFAULTS, **{k: v for k, v in spec.options.items() if k in known},
               "layout": spec.layout, "algo": spec.algo, "episodes": spec.episodes, "seed": spec.seed}
     return TrainConfig.from_dict(config)
-
-
-# the synthetic runner's test knobs (which runs fail, how slow) and the one that changes its figures
-SYNTHETIC_TEST_KNOBS = ("sleep_s", "fail_seeds", "crash_seeds")
-SYNTHETIC_OPTIONS = (*SYNTHETIC_TEST_KNOBS, "scale")
 
 
 def options_read_by(algo: str, options: dict[str, Any], runner: str | None) -> dict[str, Any]:

@@ -43,26 +43,19 @@ from typing import Any
 from warehouse import folder_lock
 from warehouse.errors import WarehouseError
 from warehouse.learn.config import RESUMABLE_CHANGES
+from warehouse.experiments.run_folder import is_finished, write_json_atomic
+from warehouse.experiments.run_spec import LEARNERS, RunSpec, algo_folder, algo_name, known_algos, layout_key
 from warehouse.experiments.runners import (
     BUILT_IN_RUNNERS,
-    LEARNERS,
-    SYNTHETIC_TEST_KNOBS,
-    RunSpec,
-    algo_folder,
-    algo_name,
     check_options,
-    is_finished,
-    known_algos,
-    layout_key,
     learner_config,
     make_env,
     options_read_by,
-    read_json,
     resolve_runner,
-    write_json_atomic,
 )
+from warehouse.experiments.synthetic_runner import SYNTHETIC_TEST_KNOBS
 from warehouse.layout_record import layout_changed, made_on_another_layout, recorded_layout_hash
-from warehouse.run_files import set_final_aside
+from warehouse.run_files import read_json, set_final_aside
 
 MANIFEST = "sweep.json"
 STATUSES = ("done", "skipped", "failed", "interrupted")

@@ -33,7 +33,7 @@ from warehouse.experiments.bootstrap import (
     bootstrap_ratio,
     stratified_bootstrap,
 )
-from warehouse.experiments.runners import LEARNERS, algo_name, is_heuristic
+from warehouse.experiments.run_spec import LEARNERS, algo_name, is_heuristic
 
 ALGO_ORDER: tuple[str, ...] = ("fm", "pdm", "cta", "nearest", "coordinated", "rollout", "random") + LEARNERS
 LAYOUT_ORDER: tuple[str, ...] = ("ptg_small", "ptg_medium", "ptg_large", "ptg_disjoint", "gtp_small", "gtp_large")
