@@ -27,7 +27,7 @@ import numpy as np
 
 from warehouse.experiments.curves import smooth
 from warehouse.experiments.sooner import SAMPLED_SPLITS, SoonerTest, first_crossing, sooner_test
-from warehouse.experiments.table import ALGO_ORDER, algo_label, ordered, variant_of
+from warehouse.experiments.row_names import ALGO_ORDER, algo_label, ordered, variant_of
 
 import record  # benchmarks/, the script's folder, is first on sys.path
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from warehouse.cli import main
-from warehouse.experiments import curves, report, table
+from warehouse.experiments import curves, paper_table, report, row_names, table
 
 TINY = Path(__file__).parent / "data" / "results" / "tiny"
 REPS = 1000
@@ -64,7 +64,7 @@ def test_written_table_parses_back_to_the_computed_cells(written):
     cells = json.loads((out / "table.json").read_text())["cells"]
     assert len(cells) == len(rep.table.cells) == 7
     for c in cells:
-        mean, half = parsed[(table.algo_label(c["algo"]), table.layout_label(c["layout"]))]
+        mean, half = parsed[(row_names.algo_label(c["algo"]), row_names.layout_label(c["layout"]))]
         assert mean == pytest.approx(c["mean"], abs=0.051)
         assert half == pytest.approx(c["halfwidth"], abs=0.051)
     # report.md carries the same table, the gains and the failed run.
@@ -168,28 +168,28 @@ def test_runs_with_options_beyond_the_paper_get_their_own_rows(tmp_path):
     t = report.build_report([root], reps=REPS).table
     assert t.algos == ["hseac", "hseac+dist", "hseac+dist+zone"]
     assert t.cell("hseac+dist", "gtp_small").point == pytest.approx(_finals("gtp_small", "hseac")[0])
-    assert table.algo_label("hseac+dist+zone") == "HSEAC +dist +zone"
-    assert table.variant_of("iac", {"distance_features": True, "zone_distance_features": True}) == "iac+dist"
-    assert table.variant_of("hiac", {"goal_noop": False, "distance_features": True}) == "hiac+dist+nowait"
-    assert table.variant_of("hiac", {"goal_noop": True}) == table.variant_of("hiac", {}) == "hiac"
-    assert table.variant_of("iac", {"goal_noop": False}) == "iac"   # flat learners have no goals
-    assert table.variant_of("hseac", {"expert": "coordinated", "distance_features": True}) == "hseac+dist+fromCN"
-    assert (table.variant_of("hseac", {"lookahead": "rollout:future_samples=16", "lookahead_prior": 40.0})
+    assert row_names.algo_label("hseac+dist+zone") == "HSEAC +dist +zone"
+    assert row_names.variant_of("iac", {"distance_features": True, "zone_distance_features": True}) == "iac+dist"
+    assert row_names.variant_of("hiac", {"goal_noop": False, "distance_features": True}) == "hiac+dist+nowait"
+    assert row_names.variant_of("hiac", {"goal_noop": True}) == row_names.variant_of("hiac", {}) == "hiac"
+    assert row_names.variant_of("iac", {"goal_noop": False}) == "iac"   # flat learners have no goals
+    assert row_names.variant_of("hseac", {"expert": "coordinated", "distance_features": True}) == "hseac+dist+fromCN"
+    assert (row_names.variant_of("hseac", {"lookahead": "rollout:future_samples=16", "lookahead_prior": 40.0})
             == "hseac+lookahead(future_samples=16)+lprior40")   # planning as an input: never pooled with a learner
-    assert (table.variant_of("hseac", {"lookahead": "rollout", "lookahead_prior": 2000.0})
-            != table.variant_of("hseac", {"lookahead": "rollout", "lookahead_prior": 80.0}))   # nor two priors
-    assert table.variant_of("hseac", {"lookahead": "", "lookahead_prior": 0.0}) == "hseac"
-    assert table.variant_of("iac", {"expert": "rollout"}) == "iac+fromRollout"
-    assert table.variant_of("iac", {"expert": "rollout:candidates=2,horizon_s=300"}) == "iac+fromRollout(candidates=2,horizon_s=300)"
-    assert table.variant_of("hseac", {"expert": "rollout", "init_from": "runs/a/checkpoints/latest.pt"}) == "hseac+fromRollout+warm"
-    assert table.variant_of("iac", {"expert": ""}) == "iac"
-    assert table.variant_of("iac", {"worker_noop": False, "distance_features": True}) == "iac+dist+nowait"
-    assert table.variant_of("hseac", {"distance_features": True, "distance_prior": 50.0, "zone_distance_features": True,
+    assert (row_names.variant_of("hseac", {"lookahead": "rollout", "lookahead_prior": 2000.0})
+            != row_names.variant_of("hseac", {"lookahead": "rollout", "lookahead_prior": 80.0}))   # nor two priors
+    assert row_names.variant_of("hseac", {"lookahead": "", "lookahead_prior": 0.0}) == "hseac"
+    assert row_names.variant_of("iac", {"expert": "rollout"}) == "iac+fromRollout"
+    assert row_names.variant_of("iac", {"expert": "rollout:candidates=2,horizon_s=300"}) == "iac+fromRollout(candidates=2,horizon_s=300)"
+    assert row_names.variant_of("hseac", {"expert": "rollout", "init_from": "runs/a/checkpoints/latest.pt"}) == "hseac+fromRollout+warm"
+    assert row_names.variant_of("iac", {"expert": ""}) == "iac"
+    assert row_names.variant_of("iac", {"worker_noop": False, "distance_features": True}) == "iac+dist+nowait"
+    assert row_names.variant_of("hseac", {"distance_features": True, "distance_prior": 50.0, "zone_distance_features": True,
                                       "goal_noop": False}) == "hseac+dist+prior+zone+nowait"
-    assert table.variant_of("iac", {"distance_features": True, "distance_prior": 0.0}) == "iac+dist"
-    assert table.variant_of("iac", {"distance_features": True, "coordination_features": True, "coordination_prior": 50.0,
+    assert row_names.variant_of("iac", {"distance_features": True, "distance_prior": 0.0}) == "iac+dist"
+    assert row_names.variant_of("iac", {"distance_features": True, "coordination_features": True, "coordination_prior": 50.0,
                                     "worker_noop": False}) == "iac+dist+coord+cprior+nowait"
-    assert table.ordered({"hseac+dist", "fm", "iac", "iac+dist", "hseac"}, table.ALGO_ORDER) == [
+    assert row_names.ordered({"hseac+dist", "fm", "iac", "iac+dist", "hseac"}, row_names.ALGO_ORDER) == [
         "fm", "iac", "iac+dist", "hseac", "hseac+dist"]
 
 
@@ -265,7 +265,7 @@ def test_cli_formats(fmt, probe, capsys):
 
 
 def test_the_papers_table_in_the_code_is_the_one_docs_facts_cites():
-    """table.PAPER_TABLE (what report.md sets our cells beside) and docs/FACTS.md §2 hold the same means."""
+    """paper_table.PAPER_TABLE (what report.md sets our cells beside) and docs/FACTS.md §2 hold the same means."""
     text = (Path(__file__).resolve().parents[1] / "docs" / "FACTS.md").read_text()
     section = text.split("## §2.")[1].split("## §3.")[0]
     rows = [line.strip("|").split("|") for line in section.splitlines() if line.startswith("| ")]
@@ -278,7 +278,7 @@ def test_the_papers_table_in_the_code_is_the_one_docs_facts_cites():
             if value.strip() != "–":
                 cells[(algo, lay)] = float(value)
     assert len(cells) == 46   # FM and PDM on 4 layouts, CTA on 2, six learners on 6
-    assert cells == {k: v[0] for k, v in table.PAPER_TABLE.items()}
+    assert cells == {k: v[0] for k, v in paper_table.PAPER_TABLE.items()}
 
 
 def test_a_heuristic_on_an_env_changed_by_env_kwargs_is_its_own_row_and_not_set_beside_the_paper(tmp_path):
@@ -301,9 +301,9 @@ def test_a_heuristic_on_an_env_changed_by_env_kwargs_is_its_own_row_and_not_set_
 
 
 def test_variant_labels_split_outside_parentheses_and_latex_escapes_them():
-    assert table.algo_label("fm+env(n_agvs=3,x=1e+20)+dist") == "FM +env(n_agvs=3,x=1e+20) +dist"
-    assert table.variant_of("fm", {"options": {"policy_kwargs": {"routing": "sshape"}}}) == "fm+policy(routing=sshape)"
-    assert table.variant_of("fm", {"options": {"env_kwargs": {"order_profile": {"a": [1, 2]}}}}) == \
+    assert row_names.algo_label("fm+env(n_agvs=3,x=1e+20)+dist") == "FM +env(n_agvs=3,x=1e+20) +dist"
+    assert row_names.variant_of("fm", {"options": {"policy_kwargs": {"routing": "sshape"}}}) == "fm+policy(routing=sshape)"
+    assert row_names.variant_of("fm", {"options": {"env_kwargs": {"order_profile": {"a": [1, 2]}}}}) == \
         'fm+env(order_profile={"a":[1,2]})'
     from warehouse.experiments.bootstrap import Interval
     cell = {("rollout:horizon_s=300", "ptg_small"): Interval(point=1.0, lo=0.5, hi=1.5, n=2, ci=0.95)}

@@ -21,15 +21,8 @@ import numpy as np
 from warehouse.atomic import atomic_write
 from warehouse.experiments.bootstrap import DEFAULT_CI, bootstrap_curves
 from warehouse.experiments.run_spec import paradigm_of
-from warehouse.experiments.table import (
-    ALGO_ORDER,
-    algo_label,
-    cell_seed,
-    heuristic_rows,
-    layout_label,
-    ordered,
-    ordered_layouts,
-)
+from warehouse.experiments.row_names import ALGO_ORDER, algo_label, heuristic_rows, layout_label, ordered, ordered_layouts
+from warehouse.experiments.table import cell_seed
 
 DEFAULT_POINTS = 100
 SMOOTH_FRACTION = 0.03

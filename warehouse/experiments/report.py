@@ -4,7 +4,7 @@
 ``final.json``, ``progress.csv``, ``spec.json`` or ``config.json``), identified as
 ``<layout>/<algo>/seed_<s>`` by its ``spec.json`` (written by the sweep) or else
 its path; a run with options beyond the paper gets its own row (a learner's ``hseac+dist``, a heuristic's
-``fm+env(n_agvs=3)``; ``table.variant_of``). A run's score is ``final.json``'s ``pick_rate_final`` (the mean of
+``fm+env(n_agvs=3)``; ``row_names.variant_of``). A run's score is ``final.json``'s ``pick_rate_final`` (the mean of
 its last 50 episodes, per the run-folder contract, or a learner's ``final_window``); with ``last=K`` it is recomputed
 from the last K rows of ``progress.csv``. Unfinished runs are left out of the
 table unless ``include_partial`` (then their progress so far counts, flagged).
@@ -33,7 +33,8 @@ from warehouse.experiments.bootstrap import DEFAULT_CI, DEFAULT_REPS
 from warehouse.experiments.run_folder import FINAL_WINDOW
 from warehouse.experiments.run_spec import PARADIGMS, layout_key, paradigm_of
 from warehouse.run_files import read_json, read_progress
-from warehouse.experiments.table import algo_label, layout_label, variant_of
+from warehouse.experiments.paper_table import PAPER_TABLE
+from warehouse.experiments.row_names import ALGO_ORDER, LAYOUT_ORDER, algo_label, layout_label, ordered, variant_of
 
 RUN_FILES = ("final.json", "progress.csv", "spec.json", "config.json")
 _SEED_DIR = re.compile(r"^seed_(\d+)$")
@@ -271,8 +272,8 @@ def render_markdown(rep: Report, roots: Sequence[str | Path], figures: dict[str,
             gs = [g for g in rep.gains if g.baseline == base]
             if not gs:
                 continue
-            lays = table_mod.ordered({g.layout for g in gs}, table_mod.LAYOUT_ORDER)
-            algos = table_mod.ordered({g.algo for g in gs}, table_mod.ALGO_ORDER)
+            lays = ordered({g.layout for g in gs}, LAYOUT_ORDER)
+            algos = ordered({g.algo for g in gs}, ALGO_ORDER)
             cell = {(g.algo, g.layout): g for g in gs}
             lines += [f"vs {algo_label(base)}:", "",
                       "| | " + " | ".join(layout_label(x) for x in lays) + " |",
@@ -285,13 +286,13 @@ def render_markdown(rep: Report, roots: Sequence[str | Path], figures: dict[str,
         if headline:
             lines += ["Headline (HSEAC vs the best of the paper's heuristics per layout): " + "; ".join(
                 f"{layout_label(g.layout)} vs {algo_label(g.baseline)} {g.percent.point:+.1f}%" for g in headline), ""]
-    compare = [(a, lay) for (a, lay) in t.cells if (a, lay) in table_mod.PAPER_TABLE]
+    compare = [(a, lay) for (a, lay) in t.cells if (a, lay) in PAPER_TABLE]
     if compare:
         lines += ["## Against the paper (Table I)", "", "| | layout | ours | paper | ours / paper |",
                   "|:---|:---|---:|---:|---:|"]
         for a, lay in sorted(compare, key=lambda k: (t.algos.index(k[0]), t.layouts.index(k[1]))):
             ours = t.cells[(a, lay)]
-            paper = table_mod.PAPER_TABLE[(a, lay)]
+            paper = PAPER_TABLE[(a, lay)]
             lines.append(f"| {algo_label(a)} | {layout_label(lay)} | {table_mod.fmt_cell(ours)} | "
                          f"{paper[0]:.1f} ± {paper[1]:.1f} | {ours.point / paper[0]:.3f} |")
         lines.append("")
