@@ -259,3 +259,26 @@ def test_max_steps_truncates():
         b = env.step({"agv": np.zeros(4, np.int64), "picker": np.zeros(2, np.int64)})
         n += 1
     assert n == 5 and b.info["truncated"] and b.info["episode"]["truncated"]
+
+
+def test_a_truncated_episodes_busy_wait_and_distance_figures_count_only_the_time_played():
+    # walks, travel and picks were booked in full when they started and AGV waits only when their pick started:
+    # FM cut at 10 s on PTG Medium reported pickers busy 1.43 of the time and no AGV waiting
+    from warehouse.envs.registry import make_env
+    from warehouse.experiments.evaluate import run_episode
+    from warehouse.heuristics import make_policy
+
+    def spent(cap):
+        env = make_env("ptg/medium", max_time_s=cap)
+        st = run_episode(env, make_policy("fm", paradigm="ptg"), 0)
+        P, V, T = env.sim.P, env.sim.V, st["duration_s"]
+        busy = st["picker_busy_fraction"] * P * T
+        assert st["truncated"] and st["picker_utilisation"] <= st["picker_busy_fraction"] <= 1 + 1e-12
+        return T, busy, st["agv_wait_s_mean"] * V, st["picker_distance_m_total"], st["agv_distance_m_total"], P, V
+
+    runs = [spent(cap) for cap in (10, 20, 60, 300)]
+    assert runs[0][2] > 0   # AGVs queued at the cut have waited
+    for (t0, *a, P, V), (t1, *b, _, _) in zip(runs, runs[1:]):   # one episode, cut later: each figure grows,
+        limits = (P * (t1 - t0), V * (t1 - t0), 1.3 * P * (t1 - t0), 2.0 * V * (t1 - t0))   # within the time added
+        for before, after, most in zip(a, b, limits):
+            assert -1e-9 <= after - before <= most + 1e-9, (t0, t1, before, after)

@@ -428,6 +428,12 @@ class PTGEnv:
         require_episode(self)
         sim = self.sim
         T = max(sim.t, 1e-9)
+        # as spent by the clock: a truncated episode's walks and picks in progress were booked in full when they
+        # started (a picker busy 1.43 of a 10 s episode), its queued AGVs' waits not at all
+        ahead = sim.booked_ahead()
+        pick_s, walk_s = sim.pk_pick_s - ahead["pick_s"], sim.pk_walk_s - ahead["walk_s"]
+        agv_wait_s = sim.agv_wait_s - ahead["wait_s"]
+        picker_m, agv_m = sim.pk_dist_m - ahead["picker_m"], sim.agv_dist_m - ahead["agv_m"]
         return {
             "pick_rate": self.pick_rate(),
             "lines": int(sim.lines_done),
@@ -435,14 +441,14 @@ class PTGEnv:
             "duration_s": float(sim.t),
             "steps": int(self.steps),
             "truncated": bool(self.truncated),
-            "picker_utilisation": float(sim.pk_pick_s.sum() / (sim.P * T)),
-            "picker_busy_fraction": float((sim.pk_pick_s.sum() + sim.pk_walk_s.sum()) / (sim.P * T)),
-            "agv_wait_s_per_line": float(sim.agv_wait_s.sum() / max(sim.lines_done, 1)),
-            "agv_wait_s_mean": float(sim.agv_wait_s.mean()),
-            "picker_distance_m": float(sim.pk_dist_m.mean()),
-            "agv_distance_m": float(sim.agv_dist_m.mean()),
-            "picker_distance_m_total": float(sim.pk_dist_m.sum()),
-            "agv_distance_m_total": float(sim.agv_dist_m.sum()),
+            "picker_utilisation": float(pick_s.sum() / (sim.P * T)),
+            "picker_busy_fraction": float((pick_s.sum() + walk_s.sum()) / (sim.P * T)),
+            "agv_wait_s_per_line": float(agv_wait_s.sum() / max(sim.lines_done, 1)),
+            "agv_wait_s_mean": float(agv_wait_s.mean()),
+            "picker_distance_m": float(picker_m.mean()),
+            "agv_distance_m": float(agv_m.mean()),
+            "picker_distance_m_total": float(picker_m.sum()),
+            "agv_distance_m_total": float(agv_m.sum()),
             "replenishments": int(sim.replenishments),
             "replenish_wait_s": float(sim.blocked_wait_s),
             "invalid_actions": int(self.invalid_actions),   # as GTP's episode totals

@@ -153,6 +153,8 @@ class PTGSim:
         self.pk_serving = np.full(P, -1, dtype=np.int32)
         self.pk_depart_t = np.zeros(P)
         self.pk_arrive_t = np.zeros(P)
+        self.pk_work_from_t = np.zeros(P)   # the current pick: its work starts (after any replenishment wait)
+        self.pk_done_t = np.zeros(P)        # and ends
 
         self.loc_agv_count = np.zeros(L, dtype=np.int32)   # AGVs targeting (travel/queued/picked)
         self.loc_picker = np.full(L, -1, dtype=np.int32)   # picker targeting the location
@@ -319,6 +321,8 @@ class PTGSim:
         self.agv_wait_s[v] += self.t - self.agv_wait_since[v]
         self.loc_queue_len[loc] -= 1
         self.pk_pick_s[p] += dur - max(blocked, 0.0)
+        self.pk_work_from_t[p] = self.t + max(blocked, 0.0)
+        self.pk_done_t[p] = self.t + dur
         self._row(v)
         self._row(self.V + p)
         self._push(self.t + dur, E_PICK_DONE, p)
@@ -406,6 +410,22 @@ class PTGSim:
             self.fresh = True
 
     # ------------------------------------------------------------------ views
+    def booked_ahead(self) -> dict[str, np.ndarray]:
+        """What the metrics hold that has not happened by ``t``, per agent: walks, travel and picks are booked
+        in full when they start, and an AGV's wait when its pick starts. At an episode's end (a truncation
+        above all) the walk and pick seconds and the distances still to come are to be taken off, and the waits
+        of the AGVs still queued added (``wait_s`` is negative: time not yet booked)."""
+        t = self.t
+        walking = self.pk_state == P_WALK
+        walk_s = np.where(walking, np.maximum(self.pk_arrive_t - t, 0.0), 0.0)
+        picking = self.pk_state == P_PICK
+        pick_s = np.where(picking, np.maximum(self.pk_done_t - np.maximum(self.pk_work_from_t, t), 0.0), 0.0)
+        travelling = self.agv_state == A_TRAVEL
+        agv_m = np.where(travelling, np.maximum(self.agv_arrive_t - t, 0.0), 0.0) * self.p.agv_speed
+        queued = self.agv_state == A_QUEUED
+        return {"pick_s": pick_s, "walk_s": walk_s, "picker_m": walk_s * self.p.picker_speed, "agv_m": agv_m,
+                "wait_s": np.where(queued, self.agv_wait_since - t, 0.0)}
+
     @property
     def all_done(self) -> bool:
         return self.orders_done >= self.n_orders
