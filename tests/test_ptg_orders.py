@@ -98,6 +98,9 @@ def test_params_from_layout_and_overrides():
         params_from_layout(LAY, noise="uniform", noise_cv=0.6)
     with pytest.raises(ValueError, match="noise_cv must be a finite number >= 0, got -0.1"):
         params_from_layout(LAY, noise="normal", noise_cv=-0.1)
+    assert params_from_layout(LAY, noise="normal", noise_cv=0.5).noise_cv == 0.5   # mean +0.4%, cv 0.49
+    with pytest.raises(ValueError, match="normal takes cv up to 0.5; use lognormal"):   # clamped draws: cv 1 = mean +8%
+        params_from_layout(LAY, noise="normal", noise_cv=1.0)
 
 
 def test_per_unit_pick_time():

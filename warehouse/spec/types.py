@@ -183,6 +183,9 @@ class Partitions:
 
 # A uniform time with its base as mean and this cv spans [0, 2 x base]; a larger cv would draw negative times.
 UNIFORM_MAX_CV = 3.0 ** -0.5
+# A normal factor 1 + cv z is clamped at 0 (a pick cannot take negative time); at cv 0.5 that moves the mean by
+# 0.4% and the cv to 0.49, past it the clamp takes over (cv 1: mean +8%, cv 0.80), so it is refused there.
+NORMAL_MAX_CV = 0.5
 
 
 def noise_problem(distribution: str, cv: float) -> str | None:
@@ -193,6 +196,10 @@ def noise_problem(distribution: str, cv: float) -> str | None:
     if distribution == "uniform" and cv > UNIFORM_MAX_CV:
         return (f"uniform pick-time noise with cv {cv:g} would draw negative pick times: a uniform with its time as "
                 f"mean has cv at most 1/sqrt(3) = {UNIFORM_MAX_CV:.3f}; use lognormal for more spread")
+    if distribution == "normal" and cv > NORMAL_MAX_CV:
+        return (f"normal pick-time noise with cv {cv:g} clamps too many draws at 0 s to keep its mean and cv (cv 1: "
+                f"16% of picks take 0 s, the mean is 8% long and the cv 0.80); normal takes cv up to "
+                f"{NORMAL_MAX_CV:g}; use lognormal for more spread")
     return None
 
 
