@@ -94,7 +94,8 @@ class ArrayParallelEnv(ParallelEnv):
         obs, infos = self._obs(batch), self._infos(batch)
         rewards = {a: float(batch.reward[k][i]) for a, k, i in self._slots}
         # A PTG episode that picks its last order terminates; one stopped by the clock or the step cap (and every
-        # fixed-length GTP episode, which has no "truncated" flag) is truncated: a learner bootstraps only there.
+        # fixed-length GTP episode, which has no "truncated" flag) is truncated: a learner that bootstraps at time
+        # limits does it only there (warehouse.learn's trainer does not: docs/learners.md, "Time limits").
         cut = bool(batch.done) and bool(batch.info.get("episode", {}).get("truncated", True))
         terminations = dict.fromkeys(self.possible_agents, bool(batch.done) and not cut)
         truncations = dict.fromkeys(self.possible_agents, cut)
