@@ -263,7 +263,7 @@ def test_max_steps_truncates():
 
 def test_a_truncated_episodes_busy_wait_and_distance_figures_count_only_the_time_played():
     # walks, travel and picks were booked in full when they started and AGV waits only when their pick started:
-    # FM cut at 10 s on PTG Medium reported pickers busy 1.43 of the time and no AGV waiting
+    # FM cut at 10 s on PTG Medium reported pickers busy 1.43 of the time and AGVs waiting 1.29 s each (3.15)
     from warehouse.envs.registry import make_env
     from warehouse.experiments.evaluate import run_episode
     from warehouse.heuristics import make_policy
@@ -282,3 +282,29 @@ def test_a_truncated_episodes_busy_wait_and_distance_figures_count_only_the_time
         limits = (P * (t1 - t0), V * (t1 - t0), 1.3 * P * (t1 - t0), 2.0 * V * (t1 - t0))   # within the time added
         for before, after, most in zip(a, b, limits):
             assert -1e-9 <= after - before <= most + 1e-9, (t0, t1, before, after)
+
+
+def test_a_truncated_episodes_replenishment_wait_counts_only_the_blocks_time_played(monkeypatch):
+    # a pick that waits out a replenishment booked the whole block when it started: cut at 966 s, this episode
+    # read 63.81 s of replenishment wait, 49.71 of them after its clock
+    from warehouse.envs.ptg.events import PTGSim
+    from warehouse.envs.registry import make_env
+    from warehouse.experiments.evaluate import run_episode
+    from warehouse.heuristics import make_policy
+
+    blocks: list[tuple[float, float]] = []   # (pick start, block seconds) over the uncut episode
+    start_pick = PTGSim._start_pick
+
+    def logged(self, p, v, loc):
+        blocks.append((self.t, max(self.loc_blocked_until[loc] - self.t, 0.0)))
+        start_pick(self, p, v, loc)
+
+    monkeypatch.setattr(PTGSim, "_start_pick", logged)
+    run_episode(make_env("examples/ptg-one-way-abc"), make_policy("fm", paradigm="ptg"), 1)
+    monkeypatch.setattr(PTGSim, "_start_pick", start_pick)
+    assert sum(b for _, b in blocks) > 0
+    for cap in (966, 979, 992):
+        st = run_episode(make_env("examples/ptg-one-way-abc", max_time_s=cap), make_policy("fm", paradigm="ptg"), 1)
+        T = st["duration_s"]
+        played = sum(min(t + b, T) - t for t, b in blocks if t <= T)
+        assert st["truncated"] and abs(st["replenish_wait_s"] - played) < 1e-6, (cap, st["replenish_wait_s"], played)

@@ -69,6 +69,8 @@ def test_cpp_order_draws_refuse_line_counts_that_are_not_whole_numbers():
         core.draw_order_locations(bits, np.array([1.7, 2.0]), None, 10, 0)
     offsets, locations = core.draw_order_locations(bits, np.array([1, 2], np.int32), None, 10, 0)
     assert offsets.tolist() == [0, 1, 3] and len(set(locations[1:].tolist())) == 2
+    with pytest.raises(TypeError, match="counts must be integers"):   # nor through the module's wrapper
+        order_draws.draw_locations(np.random.default_rng(0), [1.7, 2.0], None, 10, 0)
 
 
 PROFILES = {

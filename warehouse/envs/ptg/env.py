@@ -450,7 +450,7 @@ class PTGEnv:
             "picker_distance_m_total": float(picker_m.sum()),
             "agv_distance_m_total": float(agv_m.sum()),
             "replenishments": int(sim.replenishments),
-            "replenish_wait_s": float(sim.blocked_wait_s),
+            "replenish_wait_s": float(sim.blocked_wait_s - ahead["block_s"].sum()),
             "invalid_actions": int(self.invalid_actions),   # as GTP's episode totals
         }
 

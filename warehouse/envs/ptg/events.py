@@ -414,7 +414,8 @@ class PTGSim:
         """What the metrics hold that has not happened by ``t``, per agent: walks, travel and picks are booked
         in full when they start, and an AGV's wait when its pick starts. At an episode's end (a truncation
         above all) the walk and pick seconds and the distances still to come are to be taken off, and the waits
-        of the AGVs still queued added (``wait_s`` is negative: time not yet booked)."""
+        of the AGVs still queued added (``wait_s`` is negative: time not yet booked); ``block_s`` is the replenishment
+        wait still to come of a pick waiting out a block."""
         t = self.t
         walking = self.pk_state == P_WALK
         walk_s = np.where(walking, np.maximum(self.pk_arrive_t - t, 0.0), 0.0)
@@ -423,7 +424,9 @@ class PTGSim:
         travelling = self.agv_state == A_TRAVEL
         agv_m = np.where(travelling, np.maximum(self.agv_arrive_t - t, 0.0), 0.0) * self.p.agv_speed
         queued = self.agv_state == A_QUEUED
-        return {"pick_s": pick_s, "walk_s": walk_s, "picker_m": walk_s * self.p.picker_speed, "agv_m": agv_m,
+        # a pick waiting out a replenishment booked the whole block when it started
+        block_s = np.where(picking, np.maximum(self.pk_work_from_t - t, 0.0), 0.0)
+        return {"pick_s": pick_s, "block_s": block_s, "walk_s": walk_s, "picker_m": walk_s * self.p.picker_speed, "agv_m": agv_m,
                 "wait_s": np.where(queued, self.agv_wait_since - t, 0.0)}
 
     @property

@@ -66,4 +66,5 @@ def draw_locations(rng: np.random.Generator, counts: np.ndarray, weights: np.nda
     """(offsets, locations): for each order in turn ``counts[i]`` distinct item indices drawn from ``rng``
     as ``rng.choice(n_items, counts[i], replace=False, p=weights)`` draws them, sorted, plus ``offset``
     (int32). Call only when ``native_draws_agree()``."""
-    return draw_order_locations(rng.bit_generator, np.asarray(counts, np.int64), weights, int(n_items), int(offset))
+    # counts as given: the binding refuses what is not whole numbers (a cast here truncated 1.7 lines to 1)
+    return draw_order_locations(rng.bit_generator, np.asarray(counts), weights, int(n_items), int(offset))
