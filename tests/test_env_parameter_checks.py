@@ -27,6 +27,7 @@ from warehouse.envs.registry import make
     ("ptg-small-v0", {"n_orders": "3"}, "n_orders must be an integer"),
     ("ptg-small-v0", {"n_orders": True}, "n_orders must be an integer"),
     ("gtp-small-v0", {"step_seconds": 0}, "step_seconds must be a finite number > 0"),
+    ("gtp-small-v0", {"n_pickers": 0}, "n_pickers=0: .* no shelf would ever be delivered"),   # 0 lines/h
     ("gtp-small-v0", {"max_steps": 2.7}, "max_steps must be an integer"),   # int() made it 2
     ("gtp-small-v0", {"max_steps": "10"}, r"max_steps must be an integer, got '10' \(str\)"),
     ("gtp-small-v0", {"delivery_lag": "no"}, "delivery_lag must be true or false"),

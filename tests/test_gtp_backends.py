@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from warehouse.compile import load_layout
+from warehouse.compile.compiled import CellType
 from warehouse.envs.gtp import fast
 from warehouse.envs.gtp.env import GtpEnv
 from warehouse.heuristics import make_policy
@@ -59,3 +60,40 @@ def test_python_planner_fallback_matches_core():
                 got, off = _GRID_PATHS(passable, np.array([divmod(s, cols)], dtype=np.int32),
                                        np.array([divmod(g, cols)], dtype=np.int32), True, True)
                 assert _astar_py(passable, s, g, cols) == got[off[0]:off[1]].tolist()
+
+
+@pytest.mark.parametrize("backend", ["python", "cpp"])
+def test_a_picker_sent_to_a_delivery_cell_stays_idle(backend):
+    # TA-RWARE's find_path bars pickers from the whole last row: a picker given a delivery cell (masked, so only
+    # with enforce_mask off) finds no path and stays idle; ours walked beside it, waited and was counted stuck
+    env = GtpEnv(load_layout("gtp/small"), backend=backend, enforce_mask=False)
+    env.reset(seed=0)
+    picker0 = env.n_agents["agv"]
+    acts = {k: np.zeros(env.n_agents[k], np.int64) for k in ("agv", "picker")}
+    acts["picker"][0] = 1   # delivery location 0
+    env.step(acts)
+    assert not env.core.busy[picker0] and env.core.target[picker0] == -1
+
+
+def test_picker_plans_are_those_of_ta_rwares_grid_without_the_last_row():
+    # plain A* ("optimal") planned 4.9% of picker paths otherwise on our grid, whose last row was open to pickers
+    from warehouse import _core
+    from warehouse.envs.gtp.planner import Planner
+    from warehouse.envs.gtp.types import MODE_PICKER
+
+    L = load_layout("gtp/small")
+    rows, cols = L.grid_shape
+    planner = Planner(L, path_search="optimal")
+    ta_rware = (np.asarray(L.highway, bool) & (L.cell_type != CellType.DELIVERY)).astype(np.uint8)   # no goals
+    ta_rware[-1, :] = 0
+    assert np.array_equal(planner.passable[MODE_PICKER], ta_rware)
+    racks = np.flatnonzero(~np.asarray(L.highway, bool).ravel())
+    differ = 0
+    for start in np.flatnonzero(ta_rware.ravel())[::3].tolist():
+        for goal in racks[::17].tolist():
+            grid = ta_rware.copy()
+            grid.flat[goal] = 1
+            cells, off = _core.grid_paths(grid, np.array([divmod(start, cols)], np.int32),
+                                          np.array([divmod(goal, cols)], np.int32), False, False)
+            differ += list(planner.plan(MODE_PICKER, start, goal)) != cells[off[0]:off[1]].tolist()[1:]
+    assert differ == 0

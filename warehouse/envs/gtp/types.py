@@ -20,7 +20,7 @@ NOOP, LEFT, RIGHT, FORWARD, TOGGLE = 0, 1, 2, 3, 4
 # Planner modes: which cells an agent may route through.
 MODE_AGV_FREE = 0     # empty-handed AGV: every traversable cell (it drives under shelves)
 MODE_AGV_LOADED = 1   # AGV carrying a shelf: highways and delivery cells
-MODE_PICKER = 2       # picker robot: highways only (never delivery cells)
+MODE_PICKER = 2       # picker robot: highways only (never delivery cells, nor the last row: TA-RWARE)
 
 AGV, PICKER = 0, 1    # agent kind codes in the per-agent arrays
 
@@ -98,7 +98,12 @@ def gtp_params(layout: CompiledLayout, **overrides: Any) -> GtpParams:
     values = {k: as_declared(k, int if k in ints else bool if k == "delivery_lag" else float, v)
               for k, v in values.items()}
     p = GtpParams(**values)
-    # 0 pickers is allowed: the dynamics tests run AGVs alone
+    # 0 pickers is allowed in a layout built in code (the dynamics tests run AGVs alone), not as a setting: a
+    # layout file is refused it (no-pickers), and TA-RWARE's AGV-only mode (AGVs that load alone) is not ours,
+    # so n_pickers=0 played episodes of no delivery
+    if overrides.get("n_pickers") == 0:
+        raise ValueError("n_pickers=0: in a gtp warehouse an AGV loads and unloads a shelf only with a picker at the "
+                         "rack, so no shelf would ever be delivered (TA-RWARE's AGV-only mode is not modelled)")
     lowest = {"n_agvs": 1, "n_pickers": 0, "request_queue": 1, "max_steps": 1, "column_length": 1,
               "stuck_threshold": 1, "fixing_clash_steps": 0}
     for name, low in lowest.items():
