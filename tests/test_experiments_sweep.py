@@ -296,15 +296,16 @@ def test_finished_runs_are_reported_without_starting_a_backend(tmp_path, monkeyp
 
     monkeypatch.setattr(sweep, "_run_ray", counting_backend)
     monkeypatch.setattr(sweep, "_run_pool", counting_backend)
-    again = run_sweep(grid, tmp_path, backend="ray", echo=None)
+    said: list[str] = []
+    again = run_sweep(grid, tmp_path, backend="ray", echo=said.append)
     assert again.summary() == {"done": 0, "skipped": len(grid.specs()), "failed": 0, "interrupted": 0}
-    assert sent == []
+    assert sent == [] and said[0].endswith("already finished), nothing left to run")
     # one run left unfinished: only it goes to the backend, and every run is reported in the grid's order
     victim = tmp_path / grid.specs()[1].key
     (victim / "final.json").unlink()
     lines: list[str] = []
     mixed = run_sweep(grid, tmp_path, workers=2, echo=lines.append)
-    assert sent == [1]
+    assert sent == [1] and lines[0].endswith("(3 already finished), backend local, 1 worker(s)")
     assert mixed.summary() == {"done": 1, "skipped": len(grid.specs()) - 1, "failed": 0, "interrupted": 0}
     assert [o.key for o in mixed.outcomes] == [s.key for s in grid.specs()]
     assert sum(line.startswith("[") for line in lines) == len(grid.specs())

@@ -518,8 +518,9 @@ def run_sweep(grid: Grid, out_dir: str | os.PathLike, *, backend: str = "local",
         finished_folders = {folder for _, folder in finished}
         todo = [(spec, folder) for spec, folder in jobs if folder not in finished_folders]
         if echo:
-            echo(f"sweep {out}: {len(jobs)} runs ({len(finished)} already finished), backend {backend}"
-                 + (f", {workers} worker(s)" if backend == "local" else ""))
+            echo(f"sweep {out}: {len(jobs)} runs ({len(finished)} already finished), "
+                 + ("nothing left to run" if not todo else f"backend {backend}"
+                    + (f", {min(workers, len(todo))} worker(s)" if backend == "local" else "")))
         if not todo:
             stream: Iterable[dict] = iter(())
         elif backend == "ray":
