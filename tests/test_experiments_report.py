@@ -411,3 +411,51 @@ def test_a_plugin_heuristic_stays_a_heuristic_where_the_plugin_is_not_installed(
     learner = [record("hseac", s, 1000.0, False) for s in range(3)]
     assert {g.algo for g in table.relative_gains(records + learner, table.build_table(records + learner, reps=100))} \
         == {"hseac"}
+
+
+def test_a_run_whose_score_is_not_finite_is_named_as_left_out_not_dropped_unseen(tmp_path):
+    # final_summary writes NaN for a run of no episodes; the cell dropped the seed silently and read higher
+    root = tmp_path / "r"
+    for seed in (0, 1, 2):
+        shutil.copytree(TINY / f"ptg_small/iac/seed_{seed}", root / f"ptg_small/iac/seed_{seed}")
+    final = root / "ptg_small/iac/seed_0/final.json"
+    final.write_text(final.read_text().replace(str(json.loads(final.read_text())["pick_rate_final"]), "NaN", 1))
+    recs = report.load_results([root])
+    assert [r.seed for r in recs if r.score is None] == [0]
+    assert any("not finite" in line for line in report.left_out(recs))
+
+
+def test_learning_curves_leave_out_the_runs_the_table_leaves_out(tmp_path):
+    # a failed run's short curve pulled the mean down where it ended (n_seeds 3 against the table's 2)
+    recs = report.load_results([TINY])
+    curves_by = curves.learning_curves(recs, reps=50)
+    snac = [c for c in curves_by["gtp"]["gtp_small"] if c.algo == "snac"]
+    assert snac == [] and report.build_report([TINY], reps=50).table.cell("snac", "gtp_small") is None
+    with_partial = report.load_results([TINY], include_partial=True)
+    assert any(c.algo == "snac" for c in curves.learning_curves(with_partial, reps=50)["gtp"]["gtp_small"])
+
+
+def test_one_seed_reads_as_one_seed_in_latex_and_in_the_gains(tmp_path):
+    # LaTeX printed "$100.0 \\pm 0.0$" and a 1-vs-1 gain "+10.0% [+10.0, +10.0]", as if certain
+    run = tmp_path / "r" / "ptg_small"
+    shutil.copytree(TINY / "ptg_small/iac/seed_0", run / "iac" / "seed_0")
+    shutil.copytree(TINY / "ptg_small/fm/seed_0", run / "fm" / "seed_0")
+    rep = report.build_report([tmp_path / "r"], reps=100)
+    tex = table.to_latex(rep.table)
+    assert "(n=1)" in tex and "\\pm" not in tex
+    [gain] = [g for g in rep.gains if g.algo == "iac"]
+    assert report._fmt_gain(gain.percent).endswith("% (n=1)")
+
+
+def test_a_best_heuristic_at_zero_leaves_its_layout_out_of_the_aggregates_instead_of_failing(tmp_path):
+    root = tmp_path / "r"
+    for algo in ("fm", "iac"):
+        for seed in (0, 1):
+            shutil.copytree(TINY / f"ptg_small/{algo}/seed_{seed}", root / f"ptg_small/{algo}/seed_{seed}")
+    for seed in (0, 1):
+        final = root / f"ptg_small/fm/seed_{seed}/final.json"
+        data = json.loads(final.read_text())
+        final.write_text(json.dumps({**data, "pick_rate_final": 0.0}))
+    t = report.build_report([root], reps=50).table
+    assert t.baselines == {} and t.aggregates == {} and t.cell("iac", "ptg_small") is not None
+    assert [g for g in report.build_report([root], reps=50).gains if g.baseline == "fm"] == []   # no "+inf%"

@@ -75,3 +75,10 @@ def test_the_p_value_is_counted_not_sampled():
     fast = [list(rng.normal(1.0, 0.5, LENGTH)) for _ in range(4)]
     slow = [list(rng.normal(0.8, 0.5, LENGTH)) for _ in range(4)]
     assert sooner_test(fast, slow, 1.0, window=3) == sooner_test(fast, slow, 1.0, window=3)
+
+
+def test_a_lucky_first_episode_does_not_reach_a_level_before_the_first_full_window():
+    # the trailing mean over fewer episodes than the window made episode 1 "reach" a level it alone touched
+    rates = [10.0] + [0.0] * 8 + [10.0] * 11
+    assert first_episode_at(rates, 9.0, window=5) == 14     # means of full windows only: 10s from episode 10
+    assert first_episode_at(rates[:3], 9.0, window=5) == 1  # a run shorter than the window: its partial means

@@ -79,7 +79,9 @@ def learning_curves(records: Iterable[Record], *, points: int = DEFAULT_POINTS, 
     heuristic = heuristic_rows(records)
     for r in records:
         paradigms.setdefault(r.layout, getattr(r, "paradigm", None) or paradigm_of(r.layout) or "other")
-        if len(r.episodes):
+        # the runs the table scores (finished, or partial with --include-partial): a failed run's short curve
+        # pulled the mean down where it ended while the table left it out
+        if len(r.episodes) and getattr(r, "score", 0.0) is not None:
             groups.setdefault((r.layout, r.algo), []).append(r)
     out: dict[str, dict[str, list[Curve]]] = {}
     layouts = ordered_layouts({lay for lay, _ in groups})

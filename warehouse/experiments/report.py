@@ -19,6 +19,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
@@ -106,6 +107,10 @@ def load_run(folder: Path, *, last: int | None = None, include_partial: bool = F
         rec.score = float(final["pick_rate_final"])
     elif (done or include_partial) and rates.size:
         rec.score = float(np.mean(rates[-window:]))
+    if rec.score is not None and not math.isfinite(rec.score):
+        # a diverged or empty run (final_summary writes NaN for no episodes) dropped out of its cell unseen, and
+        # the cell's mean over the other seeds read higher
+        rec.error, rec.score = f"its score is {rec.score} (pick_rate_final or its progress is not finite)", None
     return rec
 
 
@@ -215,6 +220,8 @@ def gains_csv(gains: Iterable[table_mod.Gain]) -> str:
 
 
 def _fmt_gain(iv) -> str:
+    if iv.n < 2:
+        return f"{iv.point:+.1f}% (n=1)"
     return f"{iv.point:+.1f}% [{iv.lo:+.1f}, {iv.hi:+.1f}]"
 
 

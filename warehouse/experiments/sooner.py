@@ -8,8 +8,10 @@ first episodes are compared by a one-sided Mann-Whitney U test. The p-value is
 exact: every split of the pooled runs into the two groups is counted (runs that
 never reach the level tie at one past the longest run, and the permutation
 distribution handles those ties exactly, which the normal approximation does not).
-Past a million splits (12 + 12 runs) the splits are sampled instead, 200,000 of
-them from a fixed seed, so the p-value is still reproducible; the result says which.
+Past a million splits (from 11 + 12 runs; 11 + 11 is the largest exact case) the splits
+are sampled instead, 200,000 of them from a fixed seed, so the p-value is still
+reproducible; the result says which. Runs should be of equal length: a shorter run that
+has not reached the level by its end counts as never reaching it, which may wrong it.
 """
 
 from __future__ import annotations
@@ -48,8 +50,13 @@ class SoonerTest:
 
 
 def first_episode_at(pick_rates: Sequence[float], level: float, window: int) -> int | None:
-    """The first episode (1-based) whose trailing mean over ``window`` episodes is at least ``level``."""
-    return first_crossing(smooth(np.asarray(pick_rates, dtype=np.float64), window), level)
+    """The first episode (1-based) whose trailing mean over ``window`` episodes is at least ``level``, from the
+    first full window on: before it the mean is over fewer episodes, and one lucky first episode "reached" a level
+    at episode 1. (A run shorter than the window is read on its partial means.)"""
+    curve = smooth(np.asarray(pick_rates, dtype=np.float64), window)
+    if curve.size >= window:
+        curve[:window - 1] = -np.inf
+    return first_crossing(curve, level)
 
 
 def first_crossing(curve: Sequence[float], level: float) -> int | None:

@@ -101,7 +101,9 @@ def build_table(records: Iterable[Record], *, reps: int = DEFAULT_REPS, ci: floa
     baselines = {}
     for layout in layouts:
         present = [(cells[(h, layout)].point, h) for h in BASELINES if (h, layout) in cells]
-        if present:
+        # a best heuristic at 0 lines/h (a warehouse it cannot work) is no scale: that layout is left out of the
+        # aggregates, as one without a heuristic is, instead of failing the whole report on a division by 0
+        if present and max(present)[0] > 0:
             baselines[layout] = max(present)[1]
     table = Table(algos, layouts, cells, seeds, baselines, reps=reps, ci=ci, seed=seed, partial=partial)
     for algo in algos:
@@ -126,7 +128,7 @@ class Gain:
     algo: str
     baseline: str
     layout: str
-    percent: Interval     # 100 * (mean(algo) / mean(baseline) - 1), CI from independent resampling
+    percent: Interval     # 100 * (mean(algo) / mean(baseline) - 1), CI from independent resampling; n = fewer seeds
 
 
 def relative_gains(records: Iterable[Record], table: Table) -> list[Gain]:
@@ -143,11 +145,14 @@ def relative_gains(records: Iterable[Record], table: Table) -> list[Gain]:
             if algo in heuristic:
                 continue
             for layout in table.layouts:
-                if (algo, layout) in by_cell and (base, layout) in by_cell:
+                # a baseline at 0 lines/h gives no percentage (an infinite gain and NaN bounds)
+                if (algo, layout) in by_cell and (base, layout) in by_cell and np.mean(by_cell[(base, layout)]) > 0:
                     ratio = bootstrap_ratio(by_cell[(algo, layout)], by_cell[(base, layout)], reps=table.reps,
                                             ci=table.ci, seed=cell_seed(table.seed, algo, base, layout))
-                    pct = Interval(100 * (ratio.point - 1), 100 * (ratio.lo - 1), 100 * (ratio.hi - 1),
-                                   ratio.n, ratio.ci)
+                    # n = the fewer seeds of the two sides: one seed on either side leaves no interval to speak
+                    # of (a 1-vs-1 gain printed "+10.0% [+10.0, +10.0]")
+                    n = min(len(by_cell[(algo, layout)]), len(by_cell[(base, layout)]))
+                    pct = Interval(100 * (ratio.point - 1), 100 * (ratio.lo - 1), 100 * (ratio.hi - 1), n, ratio.ci)
                     gains.append(Gain(algo, base, layout, pct))
     return gains
 
@@ -257,7 +262,13 @@ def to_latex(table: Table, *, digits: int = 1) -> str:
         cells = []
         for lay in cols:
             iv = table.cell(algo, lay)
-            cells.append("--" if iv is None else f"${iv.point:.{digits}f} \\pm {iv.halfwidth:.{digits}f}$")
+            partial = "*" if (algo, lay) in table.partial else ""
+            if iv is None:
+                cells.append("--")
+            elif iv.n < 2:   # as fmt_cell: one seed has no interval ("$100.0 \pm 0.0$" looked certain)
+                cells.append(f"${iv.point:.{digits}f}$ (n=1){partial}")
+            else:
+                cells.append(f"${iv.point:.{digits}f} \\pm {iv.halfwidth:.{digits}f}${partial}")
         out.append(" & ".join([_latex(algo_label(algo))] + cells) + r" \\")
     out += [r"\hline", r"\end{tabular}"]
     return "\n".join(out) + "\n"
