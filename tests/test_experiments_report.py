@@ -445,6 +445,7 @@ def test_one_seed_reads_as_one_seed_in_latex_and_in_the_gains(tmp_path):
     assert "(n=1)" in tex and "\\pm" not in tex
     [gain] = [g for g in rep.gains if g.algo == "iac"]
     assert report._fmt_gain(gain.percent).endswith("% (n=1)")
+    assert report.gains_csv(rep.gains).splitlines()[0].endswith(",lo,hi,n") and report.gains_csv(rep.gains).splitlines()[1].endswith(",1")
 
 
 def test_a_best_heuristic_at_zero_leaves_its_layout_out_of_the_aggregates_instead_of_failing(tmp_path):

@@ -97,3 +97,29 @@ def test_picker_plans_are_those_of_ta_rwares_grid_without_the_last_row():
                                           np.array([divmod(goal, cols)], np.int32), False, False)
             differ += list(planner.plan(MODE_PICKER, start, goal)) != cells[off[0]:off[1]].tolist()[1:]
     assert differ == 0
+
+
+@pytest.mark.parametrize("backend", ["python", "cpp"])
+def test_on_a_grid_drawn_by_hand_a_picker_sent_to_a_goal_stays_idle_and_keeps_its_last_row(backend):
+    # a drawn grid does not count its goals as highway: the goal check missed them (the picker walked beside the
+    # goal and was counted stuck), and barring the last row left a rack reachable only through it unserved
+    from warehouse.envs.gtp.testing import layout_from_ascii, set_state
+
+    env = GtpEnv(layout_from_ascii(["......", ".xx...", "......", "gg...."], n_agvs=1, n_pickers=1,
+                                   request_queue=1, max_steps=100), backend=backend, enforce_mask=False)
+    env.reset(seed=0)
+    set_state(env, agvs=[(1, 5, 0)], pickers=[(0, 3, 3)], requests=[0])
+    env.step({"agv": np.zeros(1, np.int64), "picker": np.array([1])})   # delivery location 0
+    assert not env.core.busy[1] and env.core.target[1] == -1
+    env = GtpEnv(layout_from_ascii(["#####", "#x#..", "g...."], n_agvs=1, n_pickers=1, request_queue=1,
+                                   max_steps=60), backend=backend)
+    b = env.reset(seed=0)
+    set_state(env, agvs=[(2, 4, 3)], pickers=[(1, 4, 3)], requests=[0])
+    rack = env.n_delivery + 1
+    assert env.path_length(1, env.n_delivery) > 0   # the picker's way to the rack runs through the last row
+    for t in range(60):
+        picker = rack if b.mask["picker"][0][rack] else 0
+        b = env.step({"agv": np.array([rack if t == 0 else 0]), "picker": np.array([picker])})
+        if b.done:
+            break
+    assert env.episode_stats()["loads"] >= 1

@@ -194,9 +194,10 @@ std::vector<std::int32_t> GtpKernel::search(const std::vector<std::uint8_t>& pas
 std::vector<std::int32_t> GtpKernel::plan_on(std::int32_t m, std::int32_t start, std::int32_t goal,
                                              const std::vector<std::uint8_t>& passable) const {
     const std::int32_t C = cfg.cols;
-    // a highway goal a picker may not enter (a delivery cell, the last row) has no path, as in TA-RWARE, which
-    // frees only a rack goal for pickers (grid_paths itself always lets an agent into its goal)
-    if (m == MODE_PICKER && cfg.highway[goal] && !cfg.passable[m][goal]) return {};
+    // a goal a picker may not enter that is no rack (a delivery cell, a barred highway cell) has no path, as in
+    // TA-RWARE, which frees only a rack goal for pickers (grid_paths itself always lets an agent into its goal);
+    // delivery cells are tested as such, since a layout drawn by hand does not count them as highway
+    if (m == MODE_PICKER && !cfg.passable[m][goal] && (cfg.highway[goal] || delivery_order_[goal] >= 0)) return {};
     if (m == MODE_PICKER && !cfg.highway[start]) {
         const std::int32_t sr = start / C, sc = start % C, gr = goal / C, gc = goal % C;
         if (gr == sr && std::abs(gc - sc) == 1) {

@@ -213,9 +213,11 @@ def write_report(roots: Sequence[str | Path], out_dir: str | Path, *, reps: int 
 def gains_csv(gains: Iterable[table_mod.Gain]) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["algo", "baseline", "layout", "gain_percent", "lo", "hi"])
+    # n: the fewer seeds of the two sides; report.md prints "(n=1)" where the bounds say nothing
+    w.writerow(["algo", "baseline", "layout", "gain_percent", "lo", "hi", "n"])
     for g in gains:
-        w.writerow([g.algo, g.baseline, g.layout, repr(g.percent.point), repr(g.percent.lo), repr(g.percent.hi)])
+        w.writerow([g.algo, g.baseline, g.layout, repr(g.percent.point), repr(g.percent.lo), repr(g.percent.hi),
+                    g.percent.n])
     return buf.getvalue()
 
 

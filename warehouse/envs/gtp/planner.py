@@ -126,8 +126,12 @@ class Planner:
         free = traversable.astype(np.uint8)
         loaded = (highway | delivery).astype(np.uint8) if loaded_agv_on_highway else free
         picker = highway & ~delivery
-        # TA-RWARE's find_path bars pickers from the whole last row (the goals' row), its highway cells too
-        picker[-1, :] = False
+        if "rack_blocks" in (layout.meta or {}):
+            # TA-RWARE's find_path bars pickers from the whole last row of its generated ("classic") layout, the
+            # goals' row, highway cells too; a layout drawn by hand (testing.layout_from_ascii) keeps its last row
+            picker[-1, :] = False
+        # a goal a picker may not enter that is no rack (a delivery cell, a barred highway cell) has no path for it
+        self.picker_barred_goal = (~picker & (highway | delivery)).ravel()
         picker = picker.astype(np.uint8)
         self.passable = {MODE_AGV_FREE: free, MODE_AGV_LOADED: loaded, MODE_PICKER: picker}
         self._cache: dict[tuple[int, int, int], tuple[int, ...]] = {}
@@ -146,9 +150,9 @@ class Planner:
 
     def _plan(self, mode: int, start: int, goal: int, passable: np.ndarray) -> list[int]:
         cols = self.cols
-        if mode == MODE_PICKER and self.highway_flat[goal] and not self.passable[mode].flat[goal]:
-            # a goal the picker may not enter (a delivery cell, the last row): no path, as in TA-RWARE, which
-            # frees only a rack goal for pickers (the search itself always lets an agent into its goal)
+        if mode == MODE_PICKER and self.picker_barred_goal[goal]:
+            # as in TA-RWARE, which frees only a rack goal for pickers (the search itself always lets an agent
+            # into its goal)
             return []
         if mode == MODE_PICKER and not self.highway_flat[start]:
             # A picker on a rack cell may not hop sideways onto the neighbouring rack

@@ -20,7 +20,7 @@ NOOP, LEFT, RIGHT, FORWARD, TOGGLE = 0, 1, 2, 3, 4
 # Planner modes: which cells an agent may route through.
 MODE_AGV_FREE = 0     # empty-handed AGV: every traversable cell (it drives under shelves)
 MODE_AGV_LOADED = 1   # AGV carrying a shelf: highways and delivery cells
-MODE_PICKER = 2       # picker robot: highways only (never delivery cells, nor the last row: TA-RWARE)
+MODE_PICKER = 2       # picker robot: highways only (never delivery cells, nor a generated layout's last row)
 
 AGV, PICKER = 0, 1    # agent kind codes in the per-agent arrays
 
