@@ -123,3 +123,13 @@ def test_on_a_grid_drawn_by_hand_a_picker_sent_to_a_goal_stays_idle_and_keeps_it
         if b.done:
             break
     assert env.episode_stats()["loads"] >= 1
+
+
+def test_a_grid_built_in_code_with_a_rack_no_picker_can_reach_is_refused():
+    # the mask offered the rack, the picker's plan was empty and it stayed idle without a word (layout files are
+    # refused this when compiled: unreachable-location)
+    from warehouse.envs.gtp.testing import layout_from_ascii
+
+    with pytest.raises(ValueError, match=r"2 rack cell\(s\) touch no cell a picker may walk on \(first: row 1, col 0\)"):
+        GtpEnv(layout_from_ascii(["g....", "xx...", "xx..."], n_agvs=1, n_pickers=1, request_queue=1))
+    GtpEnv(layout_from_ascii(["g....", "xx...", "xx..."], n_agvs=1, n_pickers=0, request_queue=1))   # AGVs alone
