@@ -31,11 +31,11 @@ from warehouse.atomic import atomic_write_text
 from warehouse.experiments import curves as curves_mod
 from warehouse.experiments import table as table_mod
 from warehouse.experiments.bootstrap import DEFAULT_CI, DEFAULT_REPS
+from warehouse.experiments.paper_table import PAPER_TABLE
+from warehouse.experiments.row_names import ALGO_ORDER, LAYOUT_ORDER, algo_label, layout_label, ordered, variant_of
 from warehouse.experiments.run_folder import FINAL_WINDOW
 from warehouse.experiments.run_spec import PARADIGMS, layout_key, paradigm_of
 from warehouse.run_files import read_json, read_progress
-from warehouse.experiments.paper_table import PAPER_TABLE
-from warehouse.experiments.row_names import ALGO_ORDER, LAYOUT_ORDER, algo_label, layout_label, ordered, variant_of
 
 RUN_FILES = ("final.json", "progress.csv", "spec.json", "config.json")
 _SEED_DIR = re.compile(r"^seed_(\d+)$")

@@ -299,9 +299,9 @@ def _run_pool(jobs: list[Job], workers: int) -> Iterator[dict]:
     the crashing run fails by itself and the others finish."""
     ctx = multiprocessing.get_context("spawn")
     suspects: list[Job] = []
-    # Runs not finished when submitted: one of them found finished after the pool broke did finish in this sweep
-    # (only its result was lost with the pool), so it is reported done, not retried and reported skipped.
-    unfinished = {folder for spec, folder in jobs if not is_finished(folder, spec.episodes)}
+    # Every job is unfinished when submitted (run_sweep reports the finished ones itself): one found finished after
+    # the pool broke did finish in this sweep (only its result was lost with the pool), so it is reported done,
+    # not retried and reported skipped.
     with cf.ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx,
                                 initializer=_worker_init) as pool:
         futures = {pool.submit(execute_run, spec.to_dict(), str(folder)): (spec, folder) for spec, folder in jobs}
@@ -313,7 +313,7 @@ def _run_pool(jobs: list[Job], workers: int) -> Iterator[dict]:
                     yield fut.result()
                 except cf.process.BrokenProcessPool:
                     spec, folder = futures[fut]
-                    if folder in unfinished and is_finished(folder, spec.episodes):
+                    if is_finished(folder, spec.episodes):
                         final = read_json(folder / "final.json") or {}
                         yield asdict(Outcome(spec.key, "done", 0.0, final.get("pick_rate_final")))
                     else:

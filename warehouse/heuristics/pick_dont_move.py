@@ -54,7 +54,6 @@ class _AgvRouter:
             r.pop(0)
         return r[0]
 
-
     def _plan(self, locs: np.ndarray, start: int) -> tuple[list[int], int]:
         """The order's visiting order and the depot it ends at, the shortest over the depots: the route was
         planned to end at the depot nearest the order's start, and the AGV then went to the one nearest its

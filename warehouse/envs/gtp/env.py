@@ -54,6 +54,7 @@ from typing import Any
 
 import numpy as np
 
+from warehouse.compile import gtp as gtp_geometry
 from warehouse.compile.compiled import CellType, CompiledLayout
 from warehouse.envs.api import (
     KINDS,
@@ -136,8 +137,15 @@ class GtpEnv:
         if np.any(ct[loc_cell[self.n_delivery:]] != CellType.RACK):
             raise ValueError(f"layout {layout.name!r}: GTP item locations must be rack cells")
         self.planner = Planner(layout, loaded_agv_on_highway=loaded_agv_on_highway, path_search=path_search)
-        if p.n_pickers:
-            _refuse_racks_pickers_cannot_reach(layout, self.planner, loc_cell[self.n_delivery:])
+        if p.n_pickers:   # layout files are refused this when compiled; a grid built in code is checked here
+            # the mask would offer such a rack, the picker's plan be empty, and it stay idle without a word
+            walkable = self.planner.passable[MODE_PICKER].astype(bool)
+            cut = gtp_geometry.unserved_items(layout.cell_type, walkable, loc_rc[self.n_delivery:])
+            if cut.size:
+                r, c = loc_rc[self.n_delivery + cut[0]]
+                raise ValueError(f"layout {layout.name!r}: {cut.size} rack cell(s) touch no cell a picker may walk "
+                                 f"on (first: row {r}, col {c}); pickers keep to highways, off delivery cells and "
+                                 "off a generated layout's last row, so no AGV could be loaded there")
         traversable = ct != CellType.BLOCKED
         spawn = (np.asarray(layout.highway).ravel() | (ct == CellType.DELIVERY)) & traversable
         self._spawn_cells = np.flatnonzero(spawn)
@@ -459,18 +467,3 @@ class GtpEnv:
 
 __all__ = ["AGV", "MODE_AGV_FREE", "MODE_AGV_LOADED", "MODE_PICKER", "GtpEnv"]
 
-
-def _refuse_racks_pickers_cannot_reach(layout: CompiledLayout, planner: Planner, rack_cells: list[int]) -> None:
-    """A rack no picker-walkable cell touches can never be loaded: the mask offers it, the picker's plan is empty
-    and it stays idle without a word. Layout files are refused it when compiled (``unreachable-location``); a grid
-    built in code is checked here."""
-    R, C = layout.grid_shape
-    walk = np.zeros((R + 2, C + 2), bool)
-    walk[1:-1, 1:-1] = planner.passable[MODE_PICKER].astype(bool)
-    touched = walk[:-2, 1:-1] | walk[2:, 1:-1] | walk[1:-1, :-2] | walk[1:-1, 2:]
-    cut = [c for c in rack_cells if not touched.flat[c]]
-    if cut:
-        r, c = divmod(cut[0], C)
-        raise ValueError(f"layout {layout.name!r}: {len(cut)} rack cell(s) touch no cell a picker may walk on "
-                         f"(first: row {r}, col {c}); pickers keep to highways, off delivery cells and off a "
-                         "generated layout's last row, so no AGV could be loaded there")

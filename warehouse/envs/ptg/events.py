@@ -426,8 +426,8 @@ class PTGSim:
         queued = self.agv_state == A_QUEUED
         # a pick waiting out a replenishment booked the whole block when it started
         block_s = np.where(picking, np.maximum(self.pk_work_from_t - t, 0.0), 0.0)
-        return {"pick_s": pick_s, "block_s": block_s, "walk_s": walk_s, "picker_m": walk_s * self.p.picker_speed, "agv_m": agv_m,
-                "wait_s": np.where(queued, self.agv_wait_since - t, 0.0)}
+        return {"pick_s": pick_s, "block_s": block_s, "walk_s": walk_s, "picker_m": walk_s * self.p.picker_speed,
+                "agv_m": agv_m, "wait_s": np.where(queued, self.agv_wait_since - t, 0.0)}
 
     @property
     def all_done(self) -> bool:
