@@ -36,6 +36,13 @@ class StepBatch:
     info: dict[str, Any] = field(default_factory=dict)
 
 
+def episode_truncated(batch: StepBatch) -> bool:
+    """Whether ``batch`` ends its episode by a cap: a PTG episode that picks its last order terminates; one
+    stopped by its clock or step cap, and every (fixed-length) GTP episode, which reports no "truncated",
+    is truncated. A learner that bootstraps at time limits does it only there."""
+    return bool(batch.done) and bool(batch.info.get("episode", {}).get("truncated", True))
+
+
 class ArrayEnv(Protocol):
     kinds: tuple[str, ...]
     n_agents: dict[str, int]

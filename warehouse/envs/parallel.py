@@ -27,7 +27,7 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from warehouse.envs.api import RENDER_MODES, checked_render_mode
+from warehouse.envs.api import RENDER_MODES, checked_render_mode, episode_truncated
 
 
 class ArrayParallelEnv(ParallelEnv):
@@ -93,10 +93,7 @@ class ArrayParallelEnv(ParallelEnv):
         self._batch = batch
         obs, infos = self._obs(batch), self._infos(batch)
         rewards = {a: float(batch.reward[k][i]) for a, k, i in self._slots}
-        # A PTG episode that picks its last order terminates; one stopped by the clock or the step cap (and every
-        # fixed-length GTP episode, which has no "truncated" flag) is truncated: a learner that bootstraps at time
-        # limits does it only there (warehouse.learn's trainer does not: docs/learners.md, "Time limits").
-        cut = bool(batch.done) and bool(batch.info.get("episode", {}).get("truncated", True))
+        cut = episode_truncated(batch)   # warehouse.learn's trainer bootstraps there only when asked: docs/learners.md
         terminations = dict.fromkeys(self.possible_agents, bool(batch.done) and not cut)
         truncations = dict.fromkeys(self.possible_agents, cut)
         if batch.done:

@@ -84,6 +84,10 @@ class TrainConfig:
     entropy_schedule: str = _f("constant", "constant | linear: the worker and manager entropy bonuses fall linearly "
                                            "to 0 at the last episode (of --episodes: resuming with more stretches the rest)")
     lr_schedule: str = _f("constant", "constant | linear: the learning rate falls linearly to 0 at the last episode")
+    time_limit_bootstrap: bool = _f(False, "an episode stopped by its time or step cap (every GTP episode; a PTG one that "
+                                           "has not picked its last order) closes its open transitions on the critics' "
+                                           "values of the last observation, as the SEAC reference's use_proper_time_limits "
+                                           "does, instead of as terminal (beyond the paper's text, see docs/learners.md)")
     distance_features: bool = _f(False, "workers' actors also score each location by its travel distance from the "
                                         "agent (the env's action_distances(); beyond the paper, see docs/learners.md)")
     distance_prior: float = _f(0.0, "with distance features: the gates of the distance terms start at -this (logits per unit "
@@ -189,6 +193,12 @@ class TrainConfig:
         if self.zone_distance_features and self.hierarchical and not self.manager_head_obs:
             raise WarehouseError("zone_distance_features needs the worker-aware zone heads (manager_head_obs, "
                                  "the default with manager_credit=worker): the paper's plain heads have no worker row")
+        if self.time_limit_bootstrap and self.lookahead:
+            raise WarehouseError("time_limit_bootstrap has no planner's gains for the rows it reads at the cut: "
+                                 "leave --lookahead off with it")
+        if self.time_limit_bootstrap and self.hierarchical and self.manager_credit != "worker":
+            raise WarehouseError("time_limit_bootstrap bootstraps each goal on its own head's value: it needs "
+                                 "manager_credit=worker (the default), not joint")
         if self.distance_prior and not self.distance_features:
             raise WarehouseError("distance_prior sets the start of the distance features' gates: "
                                  "turn on distance_features (--distance-features) or leave it at 0")

@@ -21,6 +21,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from warehouse.envs.api import episode_truncated
 from warehouse.envs.gtp.batch import GtpEnvBatch
 from warehouse.envs.vector import close_inherited, close_workers
 from warehouse.errors import WarehouseError
@@ -38,7 +39,8 @@ class _Arrays:
                        (f"deciding/{k}", (n_envs, n), np.bool_),
                        (f"reward/{k}", (n_envs, n), np.float32)]
         layout += [("manager_obs", (n_envs, spec.manager_obs_dim), np.float32),
-                   ("done", (n_envs,), np.bool_), ("pick_rate", (n_envs,), np.float64)]
+                   ("done", (n_envs,), np.bool_), ("truncated", (n_envs,), np.bool_),
+                   ("pick_rate", (n_envs,), np.float64)]
         sizes = [int(np.prod(s)) * np.dtype(d).itemsize for _, s, d in layout]
         offsets = np.concatenate([[0], np.cumsum([(s + 63) // 64 * 64 for s in sizes])]).astype(int)
         total = max(int(offsets[-1]), 64)
@@ -56,6 +58,7 @@ class _Arrays:
             a[f"deciding/{k}"][e] = batch.deciding[k]
             a[f"reward/{k}"][e] = batch.reward[k]
         a["done"][e] = bool(batch.done)
+        a["truncated"][e] = episode_truncated(batch)
 
 
 class _Chunk:
@@ -72,7 +75,7 @@ class _Chunk:
         self.arrays.put(e, batch, self.kinds)
         if batch.done:
             self.arrays.a["pick_rate"][e] = float(env.pick_rate())
-        elif self.manager_obs:
+        if self.manager_obs:   # at an episode's end too: a time-limit bootstrap reads the manager's last view
             self.arrays.a["manager_obs"][e] = env.manager_obs()
 
     def reset(self, seeds: dict[int, int]) -> None:
@@ -85,6 +88,7 @@ class _Chunk:
             a = self.arrays.a
             self.batch.step({k: actions[k][self.rows] for k in self.kinds}, active[self.rows],
                             a["done"][self.rows], a["pick_rate"][self.rows])
+            a["truncated"][self.rows] = a["done"][self.rows]   # a GTP episode ends only at its step cap
             return
         for j, env in enumerate(self.envs):
             e = self.first + j
@@ -181,7 +185,7 @@ class EnvPool:
         self._wait()
 
     def step(self, actions: dict[str, np.ndarray], active: np.ndarray) -> None:
-        """Step the active envs; results land in ``self.a`` (obs/…, done, pick_rate, manager_obs)."""
+        """Step the active envs; results land in ``self.a`` (obs/…, done, truncated, pick_rate, manager_obs)."""
         if not self._conns:
             self._chunks[0].step(actions, active)
             return

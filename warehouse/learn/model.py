@@ -193,6 +193,23 @@ class Learner(nn.Module):
                 + (self.spec.n_actions[kind] if self.lookahead else 0)
                 + (1 if self.worker_distances else 0))
 
+    def cut_rows(self, kind: str, rows: np.ndarray, obs: np.ndarray) -> np.ndarray:
+        """The worker rows a time-limit bootstrap values at an episode's cut: the open transitions' stored rows
+        [N, row_dim] with the env's part replaced by the last observations ``obs`` [N, obs_dim] and what is read
+        from it (coordination channel, position id) read again; an h* row keeps its open goal's one-hot (a busy
+        worker is valued as going on with it). No lookahead: its gains need the planner's tries."""
+        if self.lookahead:
+            raise WarehouseError("time_limit_bootstrap reads no lookahead gains at the cut: leave --lookahead off")
+        d = self.spec.obs_dim[kind]
+        out = np.array(rows, np.float32)
+        out[:, :d] = obs
+        if self.worker_distances:   # the tail as act() builds it: [coordination channel], position id
+            if self.coordination is not None:
+                start = d + (self.n_choices if self.hierarchical else 0)
+                out[:, start:start + self.spec.n_actions[kind]] = self.coordination.channel(kind, obs)
+            out[:, -1] = self.distances.positions(kind, obs)
+        return out
+
     # ---- observation normalisation (raw observations are stored; networks see normalised ones) ----
     def normalise_worker(self, kind: str, x: np.ndarray) -> np.ndarray:
         """x [..., obs_dim (+ zone one-hot)]: normalise the env's part, keep the goal one-hot."""

@@ -367,12 +367,9 @@ class Trainer:
                 if e.size == 0:
                     continue
                 heads = self.head_offset[k] + i
-                x = np.stack([by_env[env][0] for env in e.tolist()])
                 zmask = np.stack([by_env[env][1][h] for env, h in zip(e.tolist(), heads.tolist())])
-                if self.cfg.manager_head_obs:
-                    x = np.concatenate([x, step.obs_rows[k][:, :self.spec.obs_dim[k]]], -1)
-                if self.model.zone_distances:
-                    x = np.concatenate([x, step.zone_dist[k]], -1)
+                x = self._goal_rows(np.stack([by_env[env][0] for env in e.tolist()]),
+                                    step.obs_rows[k][:, :self.spec.obs_dim[k]], step.zone_dist.get(k))
                 self.hbufs[k].close_rows(e, i, x)
                 self.hbufs[k].open_rows(e, i, x, zmask, step.zones[k][e, i])
             return {}
@@ -388,7 +385,20 @@ class Trainer:
                 offset += n
         return goal_of
 
+    def _goal_rows(self, manager_obs: np.ndarray, worker_obs: np.ndarray, zone_dist: np.ndarray | None) -> np.ndarray:
+        """A goal's observation (worker credit) per row: the manager's [N, m], the worker's own raw [N, d] with
+        worker-aware heads, its zone distance features [N, Z*] with those."""
+        parts = [manager_obs]
+        if self.cfg.manager_head_obs:
+            parts.append(worker_obs)
+        if self.model.zone_distances:
+            parts.append(zone_dist)
+        return np.concatenate(parts, -1) if len(parts) > 1 else manager_obs
+
     def _end_episode(self, e: int) -> None:
+        if self.cfg.time_limit_bootstrap and bool(self.pool.a["truncated"][e]):
+            self._close_at_cut(e)
+            return
         for k in self.spec.kinds:
             ids, rets = self.bufs[k].close_env(e)
             if self.mbuf is not None:
@@ -398,6 +408,28 @@ class Trainer:
         if self.hbufs is not None:
             for k in self.spec.kinds:
                 self.hbufs[k].close_env(e)
+
+    def _close_at_cut(self, e: int) -> None:
+        """Env ``e``'s episode was cut by its cap: close its open transitions (workers', and goals' with worker
+        credit; joint credit is refused by the config) on their next observation = the last one, not as terminal."""
+        a = self.pool.a
+        for k in self.spec.kinds:
+            i = np.flatnonzero(self.bufs[k].open[e])
+            env = np.full(i.size, e)
+            obs = a[f"obs/{k}"][e, i]
+            self.bufs[k].close_rows(env, i, self.model.cut_rows(k, self.bufs[k].obs[e, i], obs))
+            if self.hbufs is None:
+                continue
+            i = np.flatnonzero(self.hbufs[k].open[e])
+            env, obs = np.full(i.size, e), a[f"obs/{k}"][e, i]
+            zone_dist = None
+            if self.model.zone_distances:   # over the locations the last mask allows (all of them where none)
+                mask = a[f"mask/{k}"][e, i].copy()
+                mask[~mask[:, 1:].any(1), 1:] = True
+                coord = (self.model.coordination.channel(k, obs) if self.model.zone_coordination else None)
+                zone_dist = self.model.zone_distance_rows(k, obs, mask, coord)
+            mobs = np.repeat(a["manager_obs"][e][None], i.size, 0)
+            self.hbufs[k].close_rows(env, i, self._goal_rows(mobs, obs, zone_dist))
 
     # ---- learning -----------------------------------------------------------------------
     def schedule_factor(self, schedule: str) -> float:
