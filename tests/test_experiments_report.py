@@ -174,6 +174,8 @@ def test_runs_with_options_beyond_the_paper_get_their_own_rows(tmp_path):
     assert row_names.variant_of("hiac", {"goal_noop": True}) == row_names.variant_of("hiac", {}) == "hiac"
     assert row_names.variant_of("iac", {"goal_noop": False}) == "iac"   # flat learners have no goals
     assert row_names.variant_of("hseac", {"expert": "coordinated", "distance_features": True}) == "hseac+dist+fromCN"
+    assert row_names.variant_of("hseac", {"time_limit_bootstrap": True}) == "hseac+tlb"
+    assert row_names.variant_of("iac", {"time_limit_bootstrap": False}) == "iac"
     assert (row_names.variant_of("hseac", {"lookahead": "rollout:future_samples=16", "lookahead_prior": 40.0})
             == "hseac+lookahead(future_samples=16)+lprior40")   # planning as an input: never pooled with a learner
     assert (row_names.variant_of("hseac", {"lookahead": "rollout", "lookahead_prior": 2000.0})

@@ -54,6 +54,7 @@ VARIANT_FLAGS: tuple[tuple[str, Callable[[Any], bool], str | Callable[[Any], str
     ("zone_coordination_features", lambda v: v is True, "zonecoord", "h"),
     ("goal_noop", lambda v: v is False, "nowait", "h"),            # workers given a zone must move (the paper's goals)
     ("worker_noop", lambda v: v is False, "nowait", "flat"),       # deciding workers must move
+    ("time_limit_bootstrap", lambda v: v is True, "tlb", "all"),   # bootstrapped at episode caps, not terminal
     ("expert", lambda v: bool(v), _expert_suffix, "all"),            # imitated a heuristic first
     ("init_from", lambda v: bool(v), "warm", "all"),                  # started from another run's networks
     ("lookahead", lambda v: bool(v), lambda v: "lookahead" + _policy_label(v).removeprefix("Rollout"), "all"),
