@@ -82,6 +82,15 @@ class KindBuffer:
         self.seq[e, i] += 1
         self.mgr[e, i] = -1 if mgr is None else mgr
 
+    def close_at_cut(self, env: int, next_rows) -> tuple[np.ndarray, np.ndarray]:
+        """The episode of ``env`` was cut by its cap: close its open transitions on ``next_rows(agents)`` (the
+        rows their values are read from, [len(agents), d]), not as terminal, and end their chains there: the
+        next episode's first transitions are not linked to these (their discount no longer stops the GAE sum)."""
+        i = np.flatnonzero(self.open[env])
+        out = self.close_rows(np.full(i.size, env), i, next_rows(i))
+        self.seq[env, i] += 1
+        return out
+
     def close_env(self, env: int) -> tuple[np.ndarray, np.ndarray]:
         """The episode of ``env`` ended: close its open transitions as terminal."""
         i = np.flatnonzero(self.open[env])

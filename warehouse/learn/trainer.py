@@ -414,22 +414,22 @@ class Trainer:
         credit; joint credit is refused by the config) on their next observation = the last one, not as terminal."""
         a = self.pool.a
         for k in self.spec.kinds:
-            i = np.flatnonzero(self.bufs[k].open[e])
-            env = np.full(i.size, e)
-            obs = a[f"obs/{k}"][e, i]
-            self.bufs[k].close_rows(env, i, self.model.cut_rows(k, self.bufs[k].obs[e, i], obs))
-            if self.hbufs is None:
-                continue
-            i = np.flatnonzero(self.hbufs[k].open[e])
-            env, obs = np.full(i.size, e), a[f"obs/{k}"][e, i]
-            zone_dist = None
-            if self.model.zone_distances:   # over the locations the last mask allows (all of them where none)
-                mask = a[f"mask/{k}"][e, i].copy()
-                mask[~mask[:, 1:].any(1), 1:] = True
-                coord = (self.model.coordination.channel(k, obs) if self.model.zone_coordination else None)
-                zone_dist = self.model.zone_distance_rows(k, obs, mask, coord)
-            mobs = np.repeat(a["manager_obs"][e][None], i.size, 0)
-            self.hbufs[k].close_rows(env, i, self._goal_rows(mobs, obs, zone_dist))
+            self.bufs[k].close_at_cut(e, lambda i: self.model.cut_rows(k, self.bufs[k].obs[e, i], a[f"obs/{k}"][e, i]))
+            if self.hbufs is not None:
+                self.hbufs[k].close_at_cut(e, lambda i: self._goal_rows_at_cut(k, e, i))
+
+    def _goal_rows_at_cut(self, kind: str, e: int, i: np.ndarray) -> np.ndarray:
+        """The goal rows of env ``e``'s workers ``i`` of ``kind`` at its cut: the manager's last view, their last
+        observations, their zone distances over the last mask (over every location where it allows none)."""
+        a = self.pool.a
+        obs = a[f"obs/{kind}"][e, i]
+        zone_dist = None
+        if self.model.zone_distances:
+            mask = a[f"mask/{kind}"][e, i].copy()
+            mask[~mask[:, 1:].any(1), 1:] = True
+            coord = self.model.coordination.channel(kind, obs) if self.model.zone_coordination else None
+            zone_dist = self.model.zone_distance_rows(kind, obs, mask, coord)
+        return self._goal_rows(np.repeat(a["manager_obs"][e][None], i.size, 0), obs, zone_dist)
 
     # ---- learning -----------------------------------------------------------------------
     def schedule_factor(self, schedule: str) -> float:
