@@ -540,6 +540,22 @@ def test_cli_resume_names_the_changed_field_not_the_rule_it_breaks(tmp_path, cap
     assert code == 0 and json.loads(stdout)["episodes"] == 4, err
 
 
+def test_cli_resume_of_a_run_saved_before_a_field_existed_takes_that_fields_default(tmp_path, capsys):
+    # an option added after the run started read "(run: None, given: False)" and refused its own default
+    out = tmp_path / "run"
+    assert _cli(capsys, "train", str(GTP_TINY), "--algo", "iac", "--episodes", "2", "--envs", "2", "--out",
+                str(out), "--no-progress", "--no-tensorboard")[0] == 0
+    path = out / "checkpoints" / "latest.pt"
+    raw = torch.load(path, weights_only=True)
+    del raw["config"]["time_limit_bootstrap"]
+    torch.save(raw, path)
+    code, _, err = _cli(capsys, "train", "--out", str(out), "--resume", "--time-limit-bootstrap", "--episodes", "4")
+    assert code == 1 and "different time_limit_bootstrap (run: False, given: True)" in err
+    code, stdout, err = _cli(capsys, "train", "--out", str(out), "--resume", "--no-time-limit-bootstrap",
+                             "--episodes", "4", "--no-progress")
+    assert code == 0 and json.loads(stdout)["episodes"] == 4, err
+
+
 def test_the_cli_and_the_trainer_read_a_resume_by_one_rule():
     from warehouse.learn.trainer import check_resumable
 

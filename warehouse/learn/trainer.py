@@ -116,6 +116,8 @@ def check_resumable(saved: dict[str, Any], given: dict[str, Any]) -> None:
     def plain(value: Any) -> Any:   # a tuple flag (--worker-hidden 64 64) against the list a checkpoint stores
         return list(value) if isinstance(value, tuple) else value
 
+    # a field the run's config lacks came after it was saved: the run ran with its default (as from_dict reads it)
+    saved = {**{f.name: f.default for f in dataclasses.fields(TrainConfig)}, **saved}
     differ = [f"{k} (run: {saved.get(k)!r}, given: {v!r})" for k, v in given.items()
               if k not in RESUMABLE_CHANGES and plain(v) != plain(saved.get(k))]
     if differ:
