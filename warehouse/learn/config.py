@@ -86,8 +86,8 @@ class TrainConfig:
     lr_schedule: str = _f("constant", "constant | linear: the learning rate falls linearly to 0 at the last episode")
     time_limit_bootstrap: bool = _f(False, "an episode stopped by its time or step cap (every GTP episode; a PTG one that "
                                            "has not picked its last order) closes its open transitions on the critics' "
-                                           "values of the last observation, as the SEAC reference's use_proper_time_limits "
-                                           "does, instead of as terminal (beyond the paper's text, see docs/learners.md)")
+                                           "values of the last observation instead of as terminal, as the SEAC reference's "
+                                           "use_proper_time_limits bootstraps there (beyond the paper's text, see docs/learners.md)")
     distance_features: bool = _f(False, "workers' actors also score each location by its travel distance from the "
                                         "agent (the env's action_distances(); beyond the paper, see docs/learners.md)")
     distance_prior: float = _f(0.0, "with distance features: the gates of the distance terms start at -this (logits per unit "
