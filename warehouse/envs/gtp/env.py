@@ -466,4 +466,3 @@ class GtpEnv:
 
 
 __all__ = ["AGV", "MODE_AGV_FREE", "MODE_AGV_LOADED", "MODE_PICKER", "GtpEnv"]
-
