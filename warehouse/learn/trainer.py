@@ -48,6 +48,7 @@ from warehouse.atomic import atomic_write_json, atomic_write_text
 from warehouse.errors import WarehouseError
 from warehouse.episode_seeds import episode_seed
 from warehouse.layout_record import layout_changed, layout_hashes, made_on_another_layout
+from warehouse.provenance import code_record, extend_history
 from warehouse.run_files import read_json, read_progress, set_final_aside
 from warehouse.learn.buffers import KindBuffer
 from warehouse.learn.checkpoint import load_checkpoint, save_checkpoint
@@ -235,7 +236,7 @@ class Trainer:
             self.close()
             raise
         set_final_aside(self.out)   # a finished run extended (its resume checks passed in __init__)
-        atomic_write_json(self.out / "config.json", self._config_record(), default=str)
+        atomic_write_json(self.out / "config.json", self._config_record_with_code(), default=str)
         csv_file, writer = self._open_progress()
         bar = ProgressBar(cfg.episodes, enabled=cfg.progress)
         old_handlers = self._install_signal_handlers()
@@ -658,6 +659,20 @@ class Trainer:
                 "env_spec": {k: v for k, v in self.spec.to_dict().items() if k != "action_zone"},
                 "env_workers_resolved": self.pool.workers,
                 "torch": torch.__version__}
+
+    def _config_record_with_code(self) -> dict[str, Any]:
+        """The config record with the code that made each stretch of the run (``provenance``): a resume on
+        other code adds a segment, and says so, since only the pair of versions replays the run after it."""
+        before = read_json(self.out / "config.json") if self.episodes else None
+        history = (before or {}).get("code_history")
+        code = code_record()
+        extended = extend_history(history, code, self.episodes)
+        if self.episodes and extended[-1]["from_episode"] == self.episodes:
+            was = extended[-2].get("git_commit") or extended[-2].get("warehouse") or "unrecorded code"
+            print(f"note: {self.out} was trained by other code before episode {self.episodes} ({was}); this "
+                  f"code ({code['git_commit'] or code['warehouse']}) makes the rest, and its config.json's "
+                  "code_history keeps both", file=sys.stderr, flush=True)
+        return {**self._config_record(), "code_history": extended}
 
     def _open_progress(self):
         path = self.out / "progress.csv"

@@ -1,0 +1,103 @@
+"""A learner run records the code that made each stretch of it (warehouse.provenance)."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import warehouse
+from warehouse import provenance
+from warehouse.provenance import code_record, extend_history, git_state
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+A = {"warehouse": "0.1.0", "git_commit": "a" * 40, "git_dirty": False, "python": "3.12.0", "numpy": "2.0",
+     "torch": "2.13.0"}
+B = {**A, "git_commit": "b" * 40}
+
+
+def test_a_fresh_run_starts_one_segment_and_a_resume_on_the_same_code_keeps_it():
+    started = extend_history(None, A, 0)
+    assert started == [{"from_episode": 0, **A}]
+    assert extend_history(started, A, 96) == started
+
+
+def test_a_resume_on_other_code_adds_a_segment_from_the_episode_it_resumed_at():
+    history = extend_history(extend_history(None, A, 0), B, 96)
+    assert [h["from_episode"] for h in history] == [0, 96]
+    assert [h["git_commit"] for h in history] == [A["git_commit"], B["git_commit"]]
+    # and back again: a third segment, not a merge with the first
+    assert [h["git_commit"][0] for h in extend_history(history, A, 200)] == ["a", "b", "a"]
+
+
+@pytest.mark.parametrize("history", [None, "damaged", [], [1, "x"]])
+def test_a_run_from_before_the_record_resumed_starts_with_an_unknown_segment(history):
+    got = extend_history(history, A, 64)
+    assert got[0] == {"from_episode": 0, "warehouse": None, "git_commit": None}
+    assert got[1] == {"from_episode": 64, **A}
+
+
+def _git(root: Path, *args: str) -> str:
+    return subprocess.run(["git", "-C", str(root), *args], check=True, capture_output=True, text=True).stdout
+
+
+def _checkout(root: Path) -> Path:
+    package = root / "warehouse"
+    package.mkdir(parents=True)
+    (package / "__init__.py").write_text("x = 1\n")
+    (root / "notes.txt").write_text("not code\n")
+    _git(root, "init", "-q")
+    _git(root, "add", ".")
+    _git(root, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "-m", "one")
+    return package
+
+
+def test_git_state_reads_the_checkouts_commit_and_code_changes_only(tmp_path):
+    package = _checkout(tmp_path)
+    commit = _git(tmp_path, "rev-parse", "HEAD").strip()
+    assert git_state(package) == (commit, False)
+    (tmp_path / "notes.txt").write_text("edited\n")          # not code
+    (package / "run_folder.txt").write_text("untracked\n")   # untracked
+    assert git_state(package) == (commit, False)
+    (package / "__init__.py").write_text("x = 2\n")
+    assert git_state(package) == (commit, True)
+
+
+def test_an_installed_copy_inside_another_git_tree_records_no_commit(tmp_path):
+    # a venv's site-packages/warehouse inside some repository: that repository's commit is not this code's
+    _checkout(tmp_path)
+    nested = tmp_path / "venv" / "lib" / "site-packages" / "warehouse"
+    nested.mkdir(parents=True)
+    assert git_state(nested) == (None, None)
+    assert git_state(tmp_path / "elsewhere" / "warehouse") == (None, None)
+
+
+def test_a_missing_git_records_no_commit(monkeypatch):
+    monkeypatch.setattr(provenance.subprocess, "run", _raise_oserror)
+    assert git_state(Path(warehouse.__file__).parent) == (None, None)
+    assert code_record()["git_commit"] is None and code_record()["warehouse"] == warehouse.__version__
+
+
+def _raise_oserror(*args, **kwargs):
+    raise FileNotFoundError("git")
+
+
+def test_a_run_records_its_code_and_a_resume_on_other_code_says_so(tmp_path, monkeypatch, capsys):
+    pytest.importorskip("torch")
+    from test_learn_train import run_toy, toy_config
+
+    monkeypatch.setattr("warehouse.learn.trainer.code_record", lambda: dict(A))
+    run_toy(toy_config("iac", episodes=4), tmp_path)
+    assert json.loads((tmp_path / "config.json").read_text())["code_history"] == [{"from_episode": 0, **A}]
+    run_toy(toy_config("iac", episodes=6), tmp_path)   # resumed on the same code: nothing to say
+    assert "other code" not in capsys.readouterr().err
+    assert len(json.loads((tmp_path / "config.json").read_text())["code_history"]) == 1
+
+    monkeypatch.setattr("warehouse.learn.trainer.code_record", lambda: dict(B))
+    run_toy(toy_config("iac", episodes=8), tmp_path)
+    history = json.loads((tmp_path / "config.json").read_text())["code_history"]
+    assert [(h["from_episode"], h["git_commit"][0]) for h in history] == [(0, "a"), (6, "b")]
+    err = capsys.readouterr().err
+    assert "trained by other code before episode 6" in err and A["git_commit"] in err
