@@ -43,5 +43,11 @@ one() {  # layout:algo:seed:lr
 if [ "${1:-}" = "--one" ]; then one "$2"; exit 0; fi
 # shellcheck disable=SC2086
 printf '%s\n' $JOBS | xargs -P "$PARALLEL" -I JOB sh "$0" --one JOB
-sh benchmarks/results/train_summarise.sh
+# The summaries are of results/ run sets, beside the committed copies of the same name under table1_runs/: an OUT
+# elsewhere (a scratch folder) would be summarised together with the committed runs of its folder's name and its
+# table written among the records, so it is left to be summarised, or compared, by hand.
+case $OUT in
+    results/*) sh benchmarks/results/train_summarise.sh;;
+    *) echo "$(date -u +%T) $OUT is outside results/: no summary written (OUT=$OUT sh benchmarks/results/train_summarise.sh makes one)";;
+esac
 echo "$(date -u +%T) all jobs over"
