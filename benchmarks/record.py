@@ -6,7 +6,9 @@ load, library versions), because figures from a shared 2-core machine mean littl
 them. The text is printed, and with ``--out`` written atomically: a run killed halfway
 leaves the previous record whole. A script rewrites only its own records: an ``--out`` that
 opens with another script's command, or with none (a record written by hand), is refused
-unless appended to, so a reused file name never loses another record.
+unless appended to, so a reused file name never loses another record. Notes added by hand at
+the end of a record, from a line that opens ``# Notes (by hand``, are kept below the new figures
+when the script rewrites it.
 
 The scripts import it as ``record`` (their folder is first on ``sys.path`` when run as
 ``python benchmarks/NAME.py``).
@@ -76,9 +78,24 @@ def emit(text: str | Sequence[str], out: str | Path | None, *, echo: bool = True
         if not append and path.exists():
             refuse_other_record(path)
         whole = path.read_text() + "\n" + text if append and path.exists() else text
-        atomic_write_text(path, whole)
+        notes = "" if append or not path.exists() else hand_notes(path.read_text())
+        if notes:
+            print(f"{path}: its notes by hand are kept below the new figures; check that they still hold",
+                  file=sys.stderr)
+        atomic_write_text(path, whole + notes)
     return text
 
+
+def hand_notes(text: str) -> str:
+    """The block of notes written by hand at the end of a record, from its ``NOTES_MARK`` line on ("" if none):
+    a script that rewrites the record keeps it, so regenerating the figures does not lose what was said of them."""
+    lines = text.splitlines(keepends=True)
+    start = next((n for n, line in enumerate(lines) if line.startswith(NOTES_MARK)), None)
+    return "" if start is None else "".join(lines[start:])
+
+
+# Where a record's notes written by hand begin: everything from this line to the end survives a rewrite.
+NOTES_MARK = "# Notes (by hand"
 
 # A record's opening line. The records before this module wrote their command as "# benchmarks/NAME.py ..."
 # (or "$ python ..."); they are still their script's own, and their command must still rewrite them.

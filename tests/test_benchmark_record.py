@@ -114,3 +114,19 @@ def test_every_committed_record_is_its_scripts_to_rewrite_or_append_to(record, m
         else:
             with pytest.raises(SystemExit, match=f"holds {records} records"):
                 record.refuse_other_record(path)
+
+
+def test_a_rewrite_keeps_the_notes_written_by_hand_below_the_new_figures(record, tmp_path, capsys):
+    out = tmp_path / "r.txt"
+    own = record.command_line()
+    out.write_text(f"{own}\nfigures 1\n# Notes (by hand, today)\n# the runs were made on other code\n")
+    record.emit([own, "figures 2"], out, echo=False)
+    assert out.read_text() == f"{own}\nfigures 2\n# Notes (by hand, today)\n# the runs were made on other code\n"
+    assert "notes by hand are kept" in capsys.readouterr().err
+    # a record without such notes is rewritten whole, and an appended record does not repeat the notes
+    plain = tmp_path / "plain.txt"
+    plain.write_text(f"{own}\nfigures 1\n# a comment the script wrote\n")
+    record.emit([own, "figures 2"], plain, echo=False)
+    assert plain.read_text() == f"{own}\nfigures 2\n"
+    record.emit([own, "figures 3"], out, echo=False, append=True)
+    assert out.read_text().count("# Notes (by hand") == 1 and out.read_text().endswith("figures 3\n")
