@@ -23,7 +23,6 @@ from __future__ import annotations
 import argparse
 import csv
 import hashlib
-import json
 import os
 import subprocess
 import sys
@@ -32,13 +31,14 @@ import tempfile
 from pathlib import Path
 
 import record
+from warehouse.run_files import read_json
 
 REPO = Path(__file__).resolve().parents[1]
 CACHE = Path(os.environ.get("WAREHOUSE_REPLAY_CACHE", Path(tempfile.gettempdir()) / "warehouse-replay-builds"))
 COMPARED = ("env_steps", "pick_rate", "entropy", "manager_entropy")
 # fields that say how a run was watched or where it lives, not what it trains
 UNCOMPARED = {"episodes", "progress", "tensorboard", "checkpoint_every", "threads", "env_workers",
-              "layout", "layout_path", "final_window"}
+              "env_workers_resolved", "layout", "layout_path", "final_window", "torch", "code_history"}
 FROM_CONFIG = (("algo", "--algo"), ("seed", "--seed"), ("envs", "--envs"), ("lr", "--lr"))
 
 
@@ -47,20 +47,22 @@ def git(*args: str, cwd: Path = REPO) -> str:
 
 
 def build_core(tree: Path) -> Path:
-    """The tree's ``_core`` module, built once per ``cpp/`` + CMakeLists content."""
-    key = hashlib.sha256((git("rev-parse", "HEAD:cpp", cwd=tree) + git("rev-parse", "HEAD:CMakeLists.txt", cwd=tree)
-                          + (tree / "CMakeLists.txt").read_text()).encode()).hexdigest()[:16]
-    build = CACHE / key
-    built = sorted(build.glob("_core*.so"))
-    if not built:
-        import pybind11
+    """The tree's ``_core`` module, built once per content of its ``cpp/`` files and CMakeLists.txt as they lie
+    (a ``--patch`` included), this Python's extension suffix and this pybind11."""
+    import pybind11
+    suffix = sysconfig.get_config_var("EXT_SUFFIX")
+    digest = hashlib.sha256(f"{suffix} {pybind11.__version__}".encode())
+    for path in sorted([tree / "CMakeLists.txt", *(p for p in (tree / "cpp").rglob("*") if p.is_file())]):
+        digest.update(b"\0" + str(path.relative_to(tree)).encode() + b"\0" + path.read_bytes())
+    build = CACHE / digest.hexdigest()[:16]
+    module = build / f"_core{suffix}"
+    if not module.exists():
         site = sysconfig.get_paths()["purelib"]
         subprocess.run(["cmake", "-S", str(tree), "-B", str(build), "-DCMAKE_BUILD_TYPE=Release",
                         f"-DCMAKE_PREFIX_PATH={site}", f"-Dpybind11_DIR={pybind11.get_cmake_dir()}"],
                        check=True, capture_output=True)
         subprocess.run(["cmake", "--build", str(build), "-j", str(os.cpu_count() or 2)], check=True, capture_output=True)
-        built = sorted(build.glob("_core*.so"))
-    return built[0]
+    return module
 
 
 def train_flags(config: dict, extra: list[str]) -> list[str]:
@@ -76,15 +78,36 @@ def config_differences(committed: dict, replayed: dict) -> list[str]:
 
 
 def first_difference(committed: list[dict], replayed: list[dict]) -> tuple[int | None, str]:
-    """(the first episode whose compared columns differ, or None; a line that shows the two rows)."""
+    """(the first episode whose compared columns differ, or None; a line that shows the two rows). Rows pair by
+    episode number and values compare as numbers (36 and 36.0 agree); a replayed episode the committed run lacks,
+    or no column both files have, is an error, never a match."""
     columns = [c for c in COMPARED if committed and replayed and c in committed[0] and c in replayed[0]]
-    for a, b in zip(committed, replayed):
-        if [a[c] for c in columns] != [b[c] for c in columns]:
-            return int(a["episode"]), " ".join(f"{c} {a[c]} -> {b[c]}" for c in columns if a[c] != b[c])
+    if not columns:
+        raise ValueError(f"no column to compare: the committed rows have {sorted(committed[0]) if committed else 'none'}, "
+                         f"the replayed {sorted(replayed[0]) if replayed else 'none'}")
+    by_episode = {int(r["episode"]): r for r in committed}
+    for b in replayed:
+        episode = int(b["episode"])
+        if episode not in by_episode:
+            raise ValueError(f"the replay has episode {episode}, the committed run does not")
+        a = by_episode[episode]
+        differ = [c for c in columns if _number(a[c]) != _number(b[c])]
+        if differ:
+            return episode, " ".join(f"{c} {a[c]} -> {b[c]}" for c in differ)
     return None, f"columns {', '.join(columns)}"
 
 
+def _number(value: str) -> float | str:
+    try:
+        return float(value)
+    except ValueError:
+        return value   # an empty cell (a loss no update wrote) compares as text
+
+
 def read_rows(path: Path) -> list[dict]:
+    """A progress.csv's rows; none when it is missing (a run that never finished an episode)."""
+    if not path.exists():
+        return []
     with open(path, newline="") as fh:
         return list(csv.DictReader(fh))
 
@@ -99,7 +122,10 @@ def main() -> int:
     ap.add_argument("--append", action="store_true")
     args, extra = ap.parse_known_args()
     extra = [a for a in extra if a != "--"]
-    config = json.loads((args.run / "config.json").read_text())
+    config = read_json(args.run / "config.json")
+    missing = [k for k in ("layout", *(f for f, _ in FROM_CONFIG)) if not isinstance(config, dict) or k not in config]
+    if missing:
+        sys.exit(f"{args.run}: config.json is missing, damaged or lacks {', '.join(missing)}: nothing to replay")
     committed = read_rows(args.run / "progress.csv")
     if len(committed) < args.episodes:
         sys.exit(f"{args.run}: progress.csv has {len(committed)} episodes, fewer than --episodes {args.episodes}")
@@ -119,10 +145,15 @@ def main() -> int:
             if done.returncode != 0:
                 sys.exit(f"training at {commit} failed (rc {done.returncode}):\n{done.stderr[-2000:]}")
             replayed = read_rows(out / "progress.csv")
-            differ = config_differences(config, json.loads((out / "config.json").read_text()))
+            differ = config_differences(config, read_json(out / "config.json") or {})
         finally:
             git("worktree", "remove", "--force", str(tree))
-    episode, shown = first_difference(committed, replayed)
+    if len(replayed) < args.episodes:
+        sys.exit(f"the replay at {commit} wrote {len(replayed)} episodes of {args.episodes}: nothing to conclude")
+    try:
+        episode, shown = first_difference(committed, replayed)
+    except ValueError as e:
+        sys.exit(f"{args.run}: {e}")
     where = f"parts at episode {episode}: {shown}" if episode else f"same for {len(replayed)} episodes ({shown})"
     lines = [f"{args.run} at {commit}{' + ' + args.patch.name if args.patch else ''}: {where}"]
     if differ:

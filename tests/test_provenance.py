@@ -9,11 +9,11 @@ import pytest
 
 import warehouse
 from warehouse import provenance
-from warehouse.provenance import code_record, extend_history, git_state
+from warehouse.provenance import UNRECORDED, code_changes, code_record, extend_history, git_state
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-A = {"warehouse": "0.1.0", "git_commit": "a" * 40, "git_dirty": False, "python": "3.12.0", "numpy": "2.0",
+A = {"warehouse": "0.1.0", "git_commit": "a" * 40, "git_uncommitted": None, "python": "3.12.0", "numpy": "2.0",
      "torch": "2.13.0"}
 B = {**A, "git_commit": "b" * 40}
 
@@ -32,11 +32,23 @@ def test_a_resume_on_other_code_adds_a_segment_from_the_episode_it_resumed_at():
     assert [h["git_commit"][0] for h in extend_history(history, A, 200)] == ["a", "b", "a"]
 
 
-@pytest.mark.parametrize("history", [None, "damaged", [], [1, "x"]])
+def test_a_segment_from_the_resume_point_on_is_dropped():
+    # code B resumed at episode 4 and died before its next checkpoint; the run resumes at 4 again on A
+    history = extend_history(extend_history(None, A, 0), B, 4)
+    assert extend_history(history, A, 4) == [{"from_episode": 0, **A}]
+    assert [h["from_episode"] for h in extend_history(history, B, 4)] == [0, 4]
+
+
+@pytest.mark.parametrize("history", [None, "damaged", [], [1, "x"], [{"from_episode": "0"}]])
 def test_a_run_from_before_the_record_resumed_starts_with_an_unknown_segment(history):
     got = extend_history(history, A, 64)
-    assert got[0] == {"from_episode": 0, "warehouse": None, "git_commit": None}
+    assert got[0] == UNRECORDED
     assert got[1] == {"from_episode": 64, **A}
+
+
+def test_the_note_names_what_changed_and_only_that():
+    assert code_changes(A, {**A, "torch": "2.14.0"}) == "torch 2.13.0 -> 2.14.0"
+    assert code_changes(A, B) == f"git_commit {'a' * 12} -> {'b' * 12}"
 
 
 def _git(root: Path, *args: str) -> str:
@@ -54,15 +66,21 @@ def _checkout(root: Path) -> Path:
     return package
 
 
-def test_git_state_reads_the_checkouts_commit_and_code_changes_only(tmp_path):
+def test_git_state_reads_the_checkouts_commit_and_its_uncommitted_code(tmp_path):
     package = _checkout(tmp_path)
     commit = _git(tmp_path, "rev-parse", "HEAD").strip()
-    assert git_state(package) == (commit, False)
-    (tmp_path / "notes.txt").write_text("edited\n")          # not code
-    (package / "run_folder.txt").write_text("untracked\n")   # untracked
-    assert git_state(package) == (commit, False)
+    assert git_state(package) == (commit, None)
+    (tmp_path / "notes.txt").write_text("edited\n")             # not code
+    (tmp_path / ".gitignore").write_text("warehouse/*.so\n")
+    (package / "_core.so").write_bytes(b"built")                # ignored: a build output
+    assert git_state(package) == (commit, None)
     (package / "__init__.py").write_text("x = 2\n")
-    assert git_state(package) == (commit, True)
+    first = git_state(package)
+    (package / "__init__.py").write_text("x = 3\n")             # another edit of the same commit
+    second = git_state(package)
+    assert first[0] == second[0] == commit and None not in (first[1], second[1]) and first[1] != second[1]
+    (package / "new_module.py").write_text("y = 1\n")           # a module not yet added counts too
+    assert git_state(package)[1] not in (None, second[1])
 
 
 def test_an_installed_copy_inside_another_git_tree_records_no_commit(tmp_path):
@@ -74,9 +92,11 @@ def test_an_installed_copy_inside_another_git_tree_records_no_commit(tmp_path):
     assert git_state(tmp_path / "elsewhere" / "warehouse") == (None, None)
 
 
-def test_a_missing_git_records_no_commit(monkeypatch):
+def test_a_missing_git_records_no_commit(tmp_path, monkeypatch):
+    package = _checkout(tmp_path)
+    assert git_state(package)[0] is not None
     monkeypatch.setattr(provenance.subprocess, "run", _raise_oserror)
-    assert git_state(Path(warehouse.__file__).parent) == (None, None)
+    assert git_state(package) == (None, None)
     assert code_record()["git_commit"] is None and code_record()["warehouse"] == warehouse.__version__
 
 
@@ -100,4 +120,10 @@ def test_a_run_records_its_code_and_a_resume_on_other_code_says_so(tmp_path, mon
     history = json.loads((tmp_path / "config.json").read_text())["code_history"]
     assert [(h["from_episode"], h["git_commit"][0]) for h in history] == [(0, "a"), (6, "b")]
     err = capsys.readouterr().err
-    assert "trained by other code before episode 6" in err and A["git_commit"] in err
+    assert "resumes at episode 6 and it was trained before it by other code (git_commit aaaaaaaaaaaa -> bbbbbbbbbbbb)" in err
+
+    (tmp_path / "config.json").write_text("{damaged")   # the earlier record is lost: said so, not "other code"
+    run_toy(toy_config("iac", episodes=10), tmp_path)
+    history = json.loads((tmp_path / "config.json").read_text())["code_history"]
+    assert history == [UNRECORDED, {"from_episode": 8, **B}]
+    assert "the code of its episodes before it is not recorded" in capsys.readouterr().err

@@ -9,6 +9,7 @@ knows which commit to check out, and that a resumed-across-changes run is replay
 
 from __future__ import annotations
 
+import hashlib
 import platform
 import subprocess
 import sys
@@ -27,13 +28,19 @@ def _git(root: Path, *args: str) -> str | None:
     try:
         done = subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True,
                               timeout=_GIT_TIMEOUT_S, check=True)
-    except (OSError, subprocess.SubprocessError):
+    except (OSError, subprocess.SubprocessError, ValueError):   # ValueError: output that is not text
         return None
     return done.stdout
 
 
-def git_state(package_dir: Path | None = None) -> tuple[str | None, bool | None]:
-    """(commit, dirty) of the checkout the package runs from; (None, None) for an installed copy.
+# what counts as code: a change elsewhere (a run folder, a record, the docs) does not change a run's numbers
+CODE_PATHS = ("warehouse", "cpp", "CMakeLists.txt")
+
+
+def git_state(package_dir: Path | None = None) -> tuple[str | None, str | None]:
+    """(commit, uncommitted) of the checkout the package runs from: the commit, and None when the code paths
+    match it, else a short hash of their uncommitted changes (tracked edits and new files git does not ignore),
+    so that two different edits of one commit are told apart. (None, None) for an installed copy.
 
     Only a checkout whose own ``warehouse/`` is this package counts: a copy installed into a virtual
     environment that happens to lie inside some other git tree must not record that tree's commit.
@@ -46,33 +53,57 @@ def git_state(package_dir: Path | None = None) -> tuple[str | None, bool | None]
     if top is None or Path(top.strip()).resolve() != root:
         return None, None
     commit = _git(root, "rev-parse", "HEAD")
-    # tracked files only: run folders and build outputs under an ignored or untracked path are not code
-    status = _git(root, "status", "--porcelain", "--untracked-files=no", "--", "warehouse", "cpp", "CMakeLists.txt")
-    if commit is None or status is None:
+    diff = _git(root, "diff", "HEAD", "--binary", "--", *CODE_PATHS)
+    new_files = _git(root, "ls-files", "--others", "--exclude-standard", "-z", "--", *CODE_PATHS)
+    if commit is None or diff is None or new_files is None:
         return None, None
-    return commit.strip(), bool(status.strip())
+    if not diff and not new_files:
+        return commit.strip(), None
+    digest = hashlib.sha256(diff.encode())
+    for name in sorted(n for n in new_files.split("\0") if n):
+        digest.update(b"\0" + name.encode() + b"\0")
+        try:
+            digest.update((root / name).read_bytes())
+        except OSError:   # gone since git listed it
+            pass
+    return commit.strip(), digest.hexdigest()[:16]
 
 
 def code_record() -> dict[str, Any]:
-    """The package's version, its git commit and whether the checkout had uncommitted code changes (None
-    for an installed copy), and the versions of what the numbers depend on."""
-    commit, dirty = git_state()
+    """The package's version, its git commit and a hash of the checkout's uncommitted code changes (None for
+    a clean checkout; both None for an installed copy), and the versions of what the numbers depend on."""
+    commit, uncommitted = git_state()
     torch = sys.modules.get("torch")   # recorded when loaded, never imported here: env code runs without torch
-    return {"warehouse": warehouse.__version__, "git_commit": commit, "git_dirty": dirty,
+    return {"warehouse": warehouse.__version__, "git_commit": commit, "git_uncommitted": uncommitted,
             "python": platform.python_version(), "numpy": np.__version__,
             "torch": getattr(torch, "__version__", None)}
 
 
+# the segment of a run's episodes whose code nobody recorded (a run from before the record, or a damaged config.json)
+UNRECORDED = {"from_episode": 0, "warehouse": None, "git_commit": None}
+
+
+def code_changes(before: dict[str, Any], now: dict[str, Any]) -> str:
+    """What differs between two code records, for a note: "git_commit abc123 -> def456, torch 2.12 -> 2.13"."""
+    def short(v: Any) -> str:
+        return v[:12] if isinstance(v, str) and len(v) == 40 else str(v)
+    keys = [k for k in now if k != "from_episode" and before.get(k) != now[k]]
+    return ", ".join(f"{k} {short(before.get(k))} -> {short(now[k])}" for k in keys)
+
+
 def extend_history(history: Any, record: dict[str, Any], from_episode: int) -> list[dict[str, Any]]:
     """``history`` (a run's earlier ``code_history``; anything else reads as none) with ``record`` added as
-    the code from ``from_episode`` on, unless the last segment already ran on the same code.
+    the code from ``from_episode`` on, unless the last segment already ran on the same code. Segments that
+    start at or after ``from_episode`` are dropped: the run resumes from a checkpoint before them.
 
     A run resumed from a folder that predates the record starts its history with an unknown segment, so a
     reader is not told that the current code made episodes it did not make.
     """
     kept = [dict(h) for h in history if isinstance(h, dict)] if isinstance(history, list) else []
+    # a segment from the resume point on made no episode that survived (its run died before a checkpoint)
+    kept = [h for h in kept if isinstance(h.get("from_episode"), int) and h["from_episode"] < from_episode]
     if not kept and from_episode > 0:
-        kept = [{"from_episode": 0, "warehouse": None, "git_commit": None}]
+        kept = [dict(UNRECORDED)]
     if kept and {k: v for k, v in kept[-1].items() if k != "from_episode"} == record:
         return kept
     return [*kept, {"from_episode": int(from_episode), **record}]

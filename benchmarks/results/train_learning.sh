@@ -47,7 +47,9 @@ printf '%s\n' $JOBS | xargs -P "$PARALLEL" -I JOB sh "$0" --one JOB
 # elsewhere (a scratch folder) would be summarised together with the committed runs of its folder's name and its
 # table written among the records, so it is left to be summarised, or compared, by hand.
 case $OUT in
-    results/*) sh benchmarks/results/train_summarise.sh;;
-    *) echo "$(date -u +%T) $OUT is outside results/: no summary written (OUT=$OUT sh benchmarks/results/train_summarise.sh makes one)";;
+    results/*|./results/*|"$(pwd)"/results/*) sh benchmarks/results/train_summarise.sh;;
+    *) echo "$(date -u +%T) $OUT is outside results/: no summary written (benchmarks/plot_train_curves.py compares"\
+            "its runs; train_summarise.sh would pool them with table1_runs/$(basename "$OUT") unless COMPACT names a" \
+            "folder of their own)";;
 esac
 echo "$(date -u +%T) all jobs over"

@@ -48,7 +48,7 @@ from warehouse.atomic import atomic_write_json, atomic_write_text
 from warehouse.errors import WarehouseError
 from warehouse.episode_seeds import episode_seed
 from warehouse.layout_record import layout_changed, layout_hashes, made_on_another_layout
-from warehouse.provenance import code_record, extend_history
+from warehouse.provenance import UNRECORDED, code_changes, code_record, extend_history
 from warehouse.run_files import read_json, read_progress, set_final_aside
 from warehouse.learn.buffers import KindBuffer
 from warehouse.learn.checkpoint import load_checkpoint, save_checkpoint
@@ -668,10 +668,14 @@ class Trainer:
         code = code_record()
         extended = extend_history(history, code, self.episodes)
         if self.episodes and extended[-1]["from_episode"] == self.episodes:
-            was = extended[-2].get("git_commit") or extended[-2].get("warehouse") or "unrecorded code"
-            print(f"note: {self.out} was trained by other code before episode {self.episodes} ({was}); this "
-                  f"code ({code['git_commit'] or code['warehouse']}) makes the rest, and its config.json's "
-                  "code_history keeps both", file=sys.stderr, flush=True)
+            before_code = extended[-2]
+            if before_code == UNRECORDED:
+                said = ("the code of its episodes before it is not recorded (a run from before the record, or "
+                        "its config.json was missing or damaged)")
+            else:
+                said = f"it was trained before it by other code ({code_changes(before_code, code)})"
+            print(f"note: {self.out} resumes at episode {self.episodes} and {said}; config.json's code_history "
+                  "keeps each stretch's code", file=sys.stderr, flush=True)
         return {**self._config_record(), "code_history": extended}
 
     def _open_progress(self):
