@@ -49,6 +49,8 @@ def test_a_run_from_before_the_record_resumed_starts_with_an_unknown_segment(his
 def test_the_note_names_what_changed_and_only_that():
     assert code_changes(A, {**A, "torch": "2.14.0"}) == "torch 2.13.0 -> 2.14.0"
     assert code_changes(A, B) == f"git_commit {'a' * 12} -> {'b' * 12}"
+    # a record of an older form: the key it has and this one lacks is named too, never an empty list
+    assert code_changes({**A, "git_dirty": False}, A) == "git_dirty False -> None"
 
 
 def _git(root: Path, *args: str) -> str:

@@ -87,8 +87,8 @@ def code_changes(before: dict[str, Any], now: dict[str, Any]) -> str:
     """What differs between two code records, for a note: "git_commit abc123 -> def456, torch 2.12 -> 2.13"."""
     def short(v: Any) -> str:
         return v[:12] if isinstance(v, str) and len(v) == 40 else str(v)
-    keys = [k for k in now if k != "from_episode" and before.get(k) != now[k]]
-    return ", ".join(f"{k} {short(before.get(k))} -> {short(now[k])}" for k in keys)
+    keys = [k for k in {**before, **now} if k != "from_episode" and before.get(k) != now.get(k)]
+    return ", ".join(f"{k} {short(before.get(k))} -> {short(now.get(k))}" for k in keys)
 
 
 def extend_history(history: Any, record: dict[str, Any], from_episode: int) -> list[dict[str, Any]]:
