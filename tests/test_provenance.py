@@ -129,3 +129,40 @@ def test_a_run_records_its_code_and_a_resume_on_other_code_says_so(tmp_path, mon
     history = json.loads((tmp_path / "config.json").read_text())["code_history"]
     assert history == [UNRECORDED, {"from_episode": 8, **B}]
     assert "the code of its episodes before it is not recorded" in capsys.readouterr().err
+
+
+GTP_TINY = str(Path(__file__).parent / "data" / "layouts" / "valid" / "gtp_tiny.json")
+
+
+def test_a_sweep_says_when_the_finished_runs_it_reports_were_made_by_other_code(tmp_path, monkeypatch):
+    from warehouse.experiments.sweep import Grid, run_sweep
+
+    grid = Grid(algos=("cta",), layouts=(GTP_TINY,), seeds=(0, 1), episodes=2)
+    monkeypatch.setattr("warehouse.experiments.runners.code_record", lambda: dict(A))
+    assert run_sweep(grid, tmp_path, workers=1, echo=None).ok
+    finals = sorted(tmp_path.glob("*/cta/seed_*/final.json"))
+    assert len(finals) == 2 and all(json.loads(f.read_text())["code"] == A for f in finals)
+
+    def rerun_said(now):
+        monkeypatch.setattr(provenance, "code_record", lambda: dict(now))
+        said: list[str] = []
+        assert run_sweep(grid, tmp_path, workers=1, echo=said.append).summary()["skipped"] == 2
+        return [line for line in said if line.startswith("note:")]
+
+    assert rerun_said(A) == []   # the same code: nothing to say
+    assert rerun_said(B) == [f"note: of the 2 finished runs, 2 were made by other code (the first: git_commit "
+                             f"{'a' * 12} -> {'b' * 12}); their figures are reported as they were, not rerun: remove "
+                             "their folders to rerun them on this code"]
+    final = json.loads(finals[0].read_text())
+    del final["code"]
+    finals[0].write_text(json.dumps(final))   # a run from before the record
+    assert "1 was made by other code" in rerun_said(B)[0] and "1 records no code" in rerun_said(B)[0]
+
+
+def test_a_learner_runs_recorded_code_is_the_segment_that_finished_it(tmp_path):
+    (tmp_path / "final.json").write_text(json.dumps({"status": "done"}))
+    (tmp_path / "config.json").write_text(json.dumps({"code_history": [{"from_episode": 0, **A},
+                                                                       {"from_episode": 6, **B}]}))
+    assert provenance.recorded_code(tmp_path) == {"from_episode": 6, **B}
+    (tmp_path / "config.json").write_text("{damaged")
+    assert provenance.recorded_code(tmp_path) is None

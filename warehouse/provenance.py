@@ -1,4 +1,5 @@
-"""Which code made a learner run, as its config.json records it.
+"""Which code made a run: a learner's config.json records it for each stretch of the run, a heuristic run's
+final.json for the run; a sweep that reports finished runs says when they were made by other code.
 
 A training run replays bit for bit only on the code and library versions that made it: a change that
 rounds one float otherwise (fused Adam against foreach Adam did, session 30) flips a rare sampled action,
@@ -107,3 +108,46 @@ def extend_history(history: Any, record: dict[str, Any], from_episode: int) -> l
     if kept and {k: v for k, v in kept[-1].items() if k != "from_episode"} == record:
         return kept
     return [*kept, {"from_episode": int(from_episode), **record}]
+
+
+# what says two records are the same code; the library versions are kept for the reader, not compared here
+SAME_CODE_KEYS = ("warehouse", "git_commit", "git_uncommitted")
+
+
+def recorded_code(folder: Path) -> dict[str, Any] | None:
+    """The code record a finished run folder keeps: a heuristic run's final.json ``code``, or the last segment
+    of a learner run's ``code_history`` (the code that finished it); None for a run from before the record."""
+    from warehouse.run_files import read_json
+    final = read_json(folder / "final.json")
+    if isinstance(final, dict) and isinstance(final.get("code"), dict):
+        return final["code"]
+    config = read_json(folder / "config.json")
+    history = config.get("code_history") if isinstance(config, dict) else None
+    if isinstance(history, list) and history and isinstance(history[-1], dict):
+        return history[-1]
+    return None
+
+
+def other_code_note(folders: list[Path], now: dict[str, Any] | None = None) -> str | None:
+    """A line for a sweep that reports ``folders``, finished runs it does not rerun, when some were made by other
+    code than ``now`` (this code) or record none; None when every one was made by this code."""
+    if not folders:
+        return None
+    now = now or code_record()
+    records = [recorded_code(f) for f in folders]
+    other = [r for r in records if r is not None and any(r.get(k) != now.get(k) for k in SAME_CODE_KEYS)]
+    unrecorded = sum(r is None for r in records)
+    if not other and not unrecorded:
+        return None
+    def compared(record: dict[str, Any]) -> dict[str, Any]:
+        return {k: record.get(k) for k in SAME_CODE_KEYS}
+
+    parts = []
+    if other:
+        change = code_changes(compared(other[0]), compared(now))
+        parts.append(f"{len(other)} {'was' if len(other) == 1 else 'were'} made by other code "
+                     f"({'the first: ' if len(other) > 1 else ''}{change})")
+    if unrecorded:
+        parts.append(f"{unrecorded} {'records' if unrecorded == 1 else 'record'} no code (made before the record)")
+    return (f"note: of the {len(folders)} finished runs, {' and '.join(parts)}; their figures are reported as they "
+            "were, not rerun: remove their folders to rerun them on this code")

@@ -39,6 +39,7 @@ import numpy as np
 from warehouse.atomic import atomic_write_text
 from warehouse.episode_seeds import episode_seed
 from warehouse.experiments.run_folder import ProgressLog, final_summary, json_default, write_json_atomic
+from warehouse.provenance import code_record
 from warehouse.experiments.run_spec import LEARNERS, RunSpec, is_heuristic, known_algos
 from warehouse.experiments.synthetic_runner import SYNTHETIC_OPTIONS, synthetic_runner
 from warehouse.layout_record import layout_changed, layout_hashes, made_on_another_layout, recorded_layout_hash
@@ -112,8 +113,9 @@ def heuristic_runner(spec: RunSpec, run_dir: Path) -> dict:
                             "episode_steps": steps, "order_lines": stats.get("deliveries", stats.get("lines", "")),
                             "wall_s": round(float(stats.get("wall_seconds", 0.0)), 4)})
                 rates.append(rate)
+    # the code that finished the run, for a later sweep that reports it instead of rerunning it (provenance)
     final = final_summary(rates, algo=spec.algo, layout=spec.layout_key, seed=spec.seed, env_steps=env_steps,
-                          pick_rate_std=float(np.std(rates)))
+                          pick_rate_std=float(np.std(rates)), code=code_record())
     write_json_atomic(run_dir / "final.json", final)
     return final
 

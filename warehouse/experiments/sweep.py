@@ -55,6 +55,7 @@ from warehouse.experiments.runners import (
 )
 from warehouse.experiments.synthetic_runner import SYNTHETIC_TEST_KNOBS
 from warehouse.layout_record import layout_changed, made_on_another_layout, recorded_layout_hash
+from warehouse.provenance import other_code_note
 from warehouse.run_files import read_json, set_final_aside
 
 MANIFEST = "sweep.json"
@@ -521,6 +522,10 @@ def run_sweep(grid: Grid, out_dir: str | os.PathLike, *, backend: str = "local",
             echo(f"sweep {out}: {len(jobs)} runs ({len(finished)} already finished), "
                  + ("nothing left to run" if not todo else f"backend {backend}"
                     + (f", {min(workers, len(todo))} worker(s)" if backend == "local" else "")))
+            # the built-in runners record their code; a custom runner's runs are its own business
+            note = other_code_note([folder for spec, folder in finished if spec.runner is None])
+            if note:
+                echo(note)
         if not todo:
             stream: Iterable[dict] = iter(())
         elif backend == "ray":
