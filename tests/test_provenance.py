@@ -50,7 +50,7 @@ def test_the_note_names_what_changed_and_only_that():
     assert code_changes(A, {**A, "torch": "2.14.0"}) == "torch 2.13.0 -> 2.14.0"
     assert code_changes(A, B) == f"git_commit {'a' * 12} -> {'b' * 12}"
     # a record of an older form: the key it has and this one lacks is named too, never an empty list
-    assert code_changes({**A, "git_dirty": False}, A) == "git_dirty False -> None"
+    assert code_changes({**A, "older_key": False}, A) == "older_key False -> None"
 
 
 def _git(root: Path, *args: str) -> str:
@@ -150,19 +150,60 @@ def test_a_sweep_says_when_the_finished_runs_it_reports_were_made_by_other_code(
         return [line for line in said if line.startswith("note:")]
 
     assert rerun_said(A) == []   # the same code: nothing to say
-    assert rerun_said(B) == [f"note: of the 2 finished runs, 2 were made by other code (the first: git_commit "
-                             f"{'a' * 12} -> {'b' * 12}); their figures are reported as they were, not rerun: remove "
-                             "their folders to rerun them on this code"]
+    assert rerun_said(B) == [f"note: of the 2 finished runs, 2 were made, wholly or in part, by other code (the "
+                             f"first: git_commit {'a' * 12} -> {'b' * 12}); their figures are reported as they were, "
+                             "not rerun: remove their folders to rerun them on this code"]
+    # an installed copy (no commit) cannot tell a checkout's commits apart: it compares versions only
+    assert rerun_said({**B, "git_commit": None}) == []
     final = json.loads(finals[0].read_text())
     del final["code"]
     finals[0].write_text(json.dumps(final))   # a run from before the record
-    assert "1 was made by other code" in rerun_said(B)[0] and "1 records no code" in rerun_said(B)[0]
+    said = rerun_said(B)[0]
+    assert "1 was made, wholly or in part, by other code" in said and "1 has episodes whose code is not recorded" in said
 
 
-def test_a_learner_runs_recorded_code_is_the_segment_that_finished_it(tmp_path):
+def test_a_learner_run_partly_made_by_other_code_or_by_unrecorded_code_is_counted(tmp_path):
+    def run(name, history):
+        folder = tmp_path / name
+        folder.mkdir()
+        (folder / "config.json").write_text(json.dumps({"code_history": history}))
+        return folder
+
+    now = dict(B)
+    resumed_on_b = run("resumed", [{"from_episode": 0, **A}, {"from_episode": 96, **B}])
+    from_before = run("before", [UNRECORDED, {"from_episode": 8, **B}])
+    all_b = run("all_b", [{"from_episode": 0, **B}])
+    assert provenance.other_code_note([all_b], now) is None
+    note = provenance.other_code_note([resumed_on_b, from_before, all_b], now)
+    assert note.startswith("note: of the 3 finished runs, 1 was made, wholly or in part, by other code (git_commit")
+    assert "1 has episodes whose code is not recorded" in note
+
+
+def test_a_runs_recorded_code_is_every_segment_of_a_learner_and_the_finishing_code_of_a_heuristic(tmp_path):
     (tmp_path / "final.json").write_text(json.dumps({"status": "done"}))
-    (tmp_path / "config.json").write_text(json.dumps({"code_history": [{"from_episode": 0, **A},
-                                                                       {"from_episode": 6, **B}]}))
-    assert provenance.recorded_code(tmp_path) == {"from_episode": 6, **B}
+    history = [{"from_episode": 0, **A}, {"from_episode": 6, **B}]
+    (tmp_path / "config.json").write_text(json.dumps({"code_history": history}))
+    assert provenance.recorded_code(tmp_path) == history
     (tmp_path / "config.json").write_text("{damaged")
     assert provenance.recorded_code(tmp_path) is None
+    (tmp_path / "final.json").write_text(json.dumps({"status": "done", "code": A}))
+    assert provenance.recorded_code(tmp_path) == [A]
+
+
+def test_the_torch_version_does_not_depend_on_whether_this_process_imported_torch(monkeypatch):
+    version = code_record()["torch"]
+    monkeypatch.delitem(sys.modules, "torch", raising=False)
+    assert code_record()["torch"] == version
+
+
+def test_git_state_does_not_rewrite_the_index(tmp_path):
+    # git diff refreshes a stat-dirty index (racing a user's git add in parallel sweep workers); diff-index must not
+    package = _checkout(tmp_path)
+    index = tmp_path / ".git" / "index"
+    before = index.read_bytes()
+    import os
+    import time
+    later = time.time() + 5
+    os.utime(package / "__init__.py", (later, later))   # stat-dirty, same content
+    assert git_state(package)[1] is None
+    assert index.read_bytes() == before

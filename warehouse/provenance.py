@@ -11,6 +11,7 @@ knows which commit to check out, and that a resumed-across-changes run is replay
 from __future__ import annotations
 
 import hashlib
+import importlib.metadata
 import platform
 import subprocess
 import sys
@@ -54,7 +55,10 @@ def git_state(package_dir: Path | None = None) -> tuple[str | None, str | None]:
     if top is None or Path(top.strip()).resolve() != root:
         return None, None
     commit = _git(root, "rev-parse", "HEAD")
-    diff = _git(root, "diff", "HEAD", "--binary", "--", *CODE_PATHS)
+    # diff-index: no index refresh (git diff rewrites .git/index, racing a user's git add), no external diff,
+    # textconv or colour from the user's config, so the hash is the same on every machine
+    diff = _git(root, "diff-index", "-p", "--binary", "--no-ext-diff", "--no-textconv", "--no-color", "HEAD", "--",
+                *CODE_PATHS)
     new_files = _git(root, "ls-files", "--others", "--exclude-standard", "-z", "--", *CODE_PATHS)
     if commit is None or diff is None or new_files is None:
         return None, None
@@ -74,10 +78,20 @@ def code_record() -> dict[str, Any]:
     """The package's version, its git commit and a hash of the checkout's uncommitted code changes (None for
     a clean checkout; both None for an installed copy), and the versions of what the numbers depend on."""
     commit, uncommitted = git_state()
-    torch = sys.modules.get("torch")   # recorded when loaded, never imported here: env code runs without torch
     return {"warehouse": warehouse.__version__, "git_commit": commit, "git_uncommitted": uncommitted,
-            "python": platform.python_version(), "numpy": np.__version__,
-            "torch": getattr(torch, "__version__", None)}
+            "python": platform.python_version(), "numpy": np.__version__, "torch": _torch_version()}
+
+
+def _torch_version() -> str | None:
+    """torch's version, the same whether or not this process has imported it (never imported here: env code
+    runs without torch)."""
+    torch = sys.modules.get("torch")
+    if torch is not None:
+        return torch.__version__
+    try:
+        return importlib.metadata.version("torch")
+    except importlib.metadata.PackageNotFoundError:
+        return None
 
 
 # the segment of a run's episodes whose code nobody recorded (a run from before the record, or a damaged config.json)
@@ -110,44 +124,63 @@ def extend_history(history: Any, record: dict[str, Any], from_episode: int) -> l
     return [*kept, {"from_episode": int(from_episode), **record}]
 
 
-# what says two records are the same code; the library versions are kept for the reader, not compared here
+# what the sweep's note compares and names; the library versions are kept for the reader, not compared there
 SAME_CODE_KEYS = ("warehouse", "git_commit", "git_uncommitted")
 
 
-def recorded_code(folder: Path) -> dict[str, Any] | None:
-    """The code record a finished run folder keeps: a heuristic run's final.json ``code``, or the last segment
-    of a learner run's ``code_history`` (the code that finished it); None for a run from before the record."""
+def recorded_code(folder: Path) -> list[dict[str, Any]] | None:
+    """The code records a finished run folder keeps, one per stretch: a learner run's ``code_history`` (an
+    ``UNRECORDED`` segment for episodes whose code nobody recorded), a heuristic run's final.json ``code`` (the
+    code that finished it; the episodes of a run resumed from partial rows are not told apart). None for a run
+    from before the record."""
     from warehouse.run_files import read_json
-    final = read_json(folder / "final.json")
-    if isinstance(final, dict) and isinstance(final.get("code"), dict):
-        return final["code"]
     config = read_json(folder / "config.json")
     history = config.get("code_history") if isinstance(config, dict) else None
-    if isinstance(history, list) and history and isinstance(history[-1], dict):
-        return history[-1]
+    if isinstance(history, list) and history and all(isinstance(h, dict) for h in history):
+        return history
+    final = read_json(folder / "final.json")
+    if isinstance(final, dict) and isinstance(final.get("code"), dict):
+        return [final["code"]]
     return None
 
 
+def _differs(record: dict[str, Any], now: dict[str, Any]) -> bool:
+    """Whether ``record`` is other code than ``now``: another version, or, when both ran from a checkout, another
+    commit or other uncommitted changes (a checkout's record and an installed copy's cannot be told apart here)."""
+    if record.get("warehouse") != now.get("warehouse"):
+        return True
+    if record.get("git_commit") is None or now.get("git_commit") is None:
+        return False
+    return any(record.get(k) != now.get(k) for k in ("git_commit", "git_uncommitted"))
+
+
 def other_code_note(folders: list[Path], now: dict[str, Any] | None = None) -> str | None:
-    """A line for a sweep that reports ``folders``, finished runs it does not rerun, when some were made by other
-    code than ``now`` (this code) or record none; None when every one was made by this code."""
+    """A line for a sweep that reports ``folders``, finished runs it does not rerun, when some were made, wholly
+    or in part, by other code than ``now`` (this code) or record none; None when every one was made by this code."""
     if not folders:
         return None
     now = now or code_record()
-    records = [recorded_code(f) for f in folders]
-    other = [r for r in records if r is not None and any(r.get(k) != now.get(k) for k in SAME_CODE_KEYS)]
-    unrecorded = sum(r is None for r in records)
+    other, unrecorded = [], 0
+    for folder in folders:
+        records = recorded_code(folder)
+        if records is None or any(r == UNRECORDED for r in records):
+            unrecorded += 1
+        differing = [r for r in records or () if r != UNRECORDED and _differs(r, now)]
+        if differing:
+            other.append(differing[0])
     if not other and not unrecorded:
         return None
+
     def compared(record: dict[str, Any]) -> dict[str, Any]:
         return {k: record.get(k) for k in SAME_CODE_KEYS}
 
     parts = []
     if other:
         change = code_changes(compared(other[0]), compared(now))
-        parts.append(f"{len(other)} {'was' if len(other) == 1 else 'were'} made by other code "
+        parts.append(f"{len(other)} {'was' if len(other) == 1 else 'were'} made, wholly or in part, by other code "
                      f"({'the first: ' if len(other) > 1 else ''}{change})")
     if unrecorded:
-        parts.append(f"{unrecorded} {'records' if unrecorded == 1 else 'record'} no code (made before the record)")
+        parts.append(f"{unrecorded} {'has' if unrecorded == 1 else 'have'} episodes whose code is not recorded "
+                     "(made before the record)")
     return (f"note: of the {len(folders)} finished runs, {' and '.join(parts)}; their figures are reported as they "
             "were, not rerun: remove their folders to rerun them on this code")

@@ -523,7 +523,8 @@ def run_sweep(grid: Grid, out_dir: str | os.PathLike, *, backend: str = "local",
                  + ("nothing left to run" if not todo else f"backend {backend}"
                     + (f", {min(workers, len(todo))} worker(s)" if backend == "local" else "")))
             # the built-in runners record their code; a custom runner's runs are its own business
-            note = other_code_note([folder for spec, folder in finished if spec.runner is None])
+            note = other_code_note([folder for spec, folder in finished
+                                    if spec.runner in (None, "heuristic", "learner")])
             if note:
                 echo(note)
         if not todo:
