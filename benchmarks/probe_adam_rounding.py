@@ -3,7 +3,7 @@
     python benchmarks/probe_adam_rounding.py [--out benchmarks/results/replay_committed_runs_adam.txt]
 
 The trainer moved from foreach to fused Adam (af4e7a3, for speed); the committed plain HIAC runs of GTP
-Small made before it replay to the bit on the old code and part from the new within 33-129 episodes
+Small made before it replay to the bit on the old code, and seed 1 parts from the new at episode 33
 (replay_committed_runs.txt). This measures the parting's seed: the same parameters and the same gradient
 stream through both optimisers, at the trainer's lr and eps.
 """

@@ -75,10 +75,11 @@ def emit(text: str | Sequence[str], out: str | Path | None, *, echo: bool = True
         sys.stdout.flush()
     if out:
         path = Path(out)
-        if not append and path.exists():
+        old = path.read_text() if path.exists() else None
+        if not append and old is not None:
             refuse_other_record(path)
-        whole = path.read_text() + "\n" + text if append and path.exists() else text
-        notes = "" if append or not path.exists() else hand_notes(path.read_text())
+        whole = old + "\n" + text if append and old is not None else text
+        notes = "" if append or old is None else hand_notes(old)
         if notes:
             print(f"{path}: its notes by hand are kept below the new figures; check that they still hold",
                   file=sys.stderr)

@@ -5,7 +5,7 @@
 
 RUN_DIR is a run folder (its config.json and progress.csv; a compacted copy under
 ``benchmarks/results/table1_runs`` will do). The script checks COMMIT out in a temporary git worktree,
-applies ``--patch`` (a ``git diff``) if given, builds that tree's C++ core (cached by the hash of its
+applies ``--patch`` (a ``git diff``) if given, builds that tree's C++ core (cached by the content of its
 ``cpp/`` tree), trains RUN_DIR's layout, algorithm, seed, envs and lr there for ``--episodes`` episodes,
 and compares the two progress.csv files row by row on the columns both have (pick rate, entropies,
 steps). The first episode that differs says where the replay parts; none, that the committed run's
@@ -21,7 +21,6 @@ Needs git, cmake and a compiler, and the dev venv's pybind11 and cmeel-eigen.
 from __future__ import annotations
 
 import argparse
-import csv
 import hashlib
 import os
 import subprocess
@@ -31,7 +30,7 @@ import tempfile
 from pathlib import Path
 
 import record
-from warehouse.run_files import read_json
+from warehouse.run_files import read_json, read_progress
 
 REPO = Path(__file__).resolve().parents[1]
 CACHE = Path(os.environ.get("WAREHOUSE_REPLAY_CACHE", Path(tempfile.gettempdir()) / "warehouse-replay-builds"))
@@ -104,14 +103,6 @@ def _number(value: str) -> float | str:
         return value   # an empty cell (a loss no update wrote) compares as text
 
 
-def read_rows(path: Path) -> list[dict]:
-    """A progress.csv's rows; none when it is missing (a run that never finished an episode)."""
-    if not path.exists():
-        return []
-    with open(path, newline="") as fh:
-        return list(csv.DictReader(fh))
-
-
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("commit")
@@ -126,7 +117,7 @@ def main() -> int:
     missing = [k for k in ("layout", *(f for f, _ in FROM_CONFIG)) if not isinstance(config, dict) or k not in config]
     if missing:
         sys.exit(f"{args.run}: config.json is missing, damaged or lacks {', '.join(missing)}: nothing to replay")
-    committed = read_rows(args.run / "progress.csv")
+    committed = read_progress(args.run / "progress.csv")
     if len(committed) < args.episodes:
         sys.exit(f"{args.run}: progress.csv has {len(committed)} episodes, fewer than --episodes {args.episodes}")
     commit = git("rev-parse", "--short", args.commit)
@@ -144,7 +135,7 @@ def main() -> int:
             done = subprocess.run(cmd, cwd=tree, capture_output=True, text=True)
             if done.returncode != 0:
                 sys.exit(f"training at {commit} failed (rc {done.returncode}):\n{done.stderr[-2000:]}")
-            replayed = read_rows(out / "progress.csv")
+            replayed = read_progress(out / "progress.csv")
             differ = config_differences(config, read_json(out / "config.json") or {})
         finally:
             git("worktree", "remove", "--force", str(tree))

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 import warehouse
+from warehouse.run_files import read_json
 
 # git answers in milliseconds; a hung or missing git must not hold a run's start
 _GIT_TIMEOUT_S = 5.0
@@ -133,7 +134,6 @@ def recorded_code(folder: Path) -> list[dict[str, Any]] | None:
     ``UNRECORDED`` segment for episodes whose code nobody recorded), a heuristic run's final.json ``code`` (the
     code that finished it; the episodes of a run resumed from partial rows are not told apart). None for a run
     from before the record."""
-    from warehouse.run_files import read_json
     config = read_json(folder / "config.json")
     history = config.get("code_history") if isinstance(config, dict) else None
     if isinstance(history, list) and history and all(isinstance(h, dict) for h in history):
