@@ -82,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
 
 # Flags that only some learners read: given to another one they would be recorded in config.json and do nothing.
 MANAGER_ONLY = ("manager_credit", "manager_head_obs", "manager_entropy_coef", "manager_hidden", "goal_noop",
-                "zone_distance_features", "zone_coordination_features")
+                "zone_distance_features", "zone_coordination_features", "zone_slot_actor")
 SEAC_ONLY = ("seac_lambda",)
 EXPERT_ONLY = ("expert_episodes", "expert_passes")
 

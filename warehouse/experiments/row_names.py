@@ -52,6 +52,7 @@ VARIANT_FLAGS: tuple[tuple[str, Callable[[Any], bool], str | Callable[[Any], str
     ("coordination_prior", lambda v: bool(v), "cprior", "all"),     # the coordination gates start at -prior
     ("zone_distance_features", lambda v: v is True, "zone", "h"),
     ("zone_coordination_features", lambda v: v is True, "zonecoord", "h"),
+    ("zone_slot_actor", lambda v: v is True, "slots", "h"),        # workers' outputs are places within a zone
     ("goal_noop", lambda v: v is False, "nowait", "h"),            # workers given a zone must move (the paper's goals)
     ("worker_noop", lambda v: v is False, "nowait", "flat"),       # deciding workers must move
     ("time_limit_bootstrap", lambda v: v is True, "tlb", "all"),   # bootstrapped at episode caps, not terminal

@@ -80,6 +80,11 @@ class TrainConfig:
         "flag": bool, "shown": "on with manager_credit=worker, off with joint",
         "help": "h*: each worker's zone head also reads that worker's own observation (needs manager_credit=worker: "
                 "its values are per worker; the paper's heads read the manager's only: --no-manager-head-obs)"})
+    zone_slot_actor: bool = _f(False, "h*: each worker's actor has one output per place within a zone (the k-th location "
+                                      "of the assigned zone, the same unit for every zone, plus the no-op) instead of one "
+                                      "per location, as the paper bounds the worker's action space by max_y |y|; the "
+                                      "goal one-hot tells it which zone (an option: the default keeps the per-location "
+                                      "outputs Table I was trained with)")
     manager_entropy_coef: float = _f(0.01, "h*: entropy bonus of the manager's zone heads")
     entropy_schedule: str = _f("constant", "constant | linear: the worker and manager entropy bonuses fall linearly "
                                            "to 0 at the last episode (of --episodes: resuming with more stretches the rest)")

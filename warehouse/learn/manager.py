@@ -77,6 +77,27 @@ def zone_best(gain: np.ndarray, mask: np.ndarray, zones: ZoneIndex) -> np.ndarra
     return -zones.min(-np.asarray(gain, np.float32), mask, 0.0)
 
 
+def zone_slots(action_zone: np.ndarray) -> tuple[np.ndarray, int]:
+    """The worker's output unit of each action when its outputs are places within a zone (``zone_slot_actor``).
+
+    Location a of zone z is slot ``u + rank of a among zone z's locations`` (in action order, so the k-th
+    rack of every block of one shape is one slot); each action outside the zones (the no-op) has a slot of
+    its own before them, ``u`` of them. Returns (slot of each action [A] int64, slot count ``u + max_z |z|``).
+    Inside its assigned zone a worker's mask keeps one action per slot, so the softmax over the zone's
+    actions is a softmax over slots: the paper's worker policy over at most ``max_y |y|`` locations.
+    """
+    action_zone = np.asarray(action_zone, np.int64)
+    slots = np.empty(action_zone.shape, np.int64)
+    unzoned = np.flatnonzero(action_zone < 0)
+    slots[unzoned] = np.arange(unzoned.size)
+    widest = 0
+    for z in np.unique(action_zone[action_zone >= 0]):
+        members = np.flatnonzero(action_zone == z)
+        slots[members] = unzoned.size + np.arange(members.size)
+        widest = max(widest, members.size)
+    return slots, int(unzoned.size + widest)
+
+
 def restrict_to_zone(mask: np.ndarray, action_zone: np.ndarray, zone: np.ndarray,
                      keep_noop: bool = False) -> np.ndarray:
     """Worker mask inside its goal: env mask AND (action in zone); the no-op (zone -1) only if kept."""

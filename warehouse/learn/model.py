@@ -20,7 +20,8 @@ from warehouse.envs.distances import ActionDistances
 from warehouse.envs.ptg.coordination import Coordination
 from warehouse.errors import WarehouseError
 from warehouse.learn.config import TrainConfig
-from warehouse.learn.manager import ZoneIndex, one_hot, restrict_to_zone, zone_best, zone_distances, zone_mask
+from warehouse.learn.manager import (ZoneIndex, one_hot, restrict_to_zone, zone_best, zone_distances, zone_mask,
+                                     zone_slots)
 from warehouse.learn.networks import ManagerNet, RowGroups, RunningNorm, WorkerNets, sample_masked
 
 
@@ -125,10 +126,13 @@ class Learner(nn.Module):
         self.lookahead = bool(cfg.lookahead)
         self.zone_lookahead = self.zone_distances and self.lookahead
         channels = int(cfg.coordination_features) + int(self.lookahead)   # per-action blocks in a worker row
+        # Zone slots (h*): the actors' outputs are places within a zone, derived from the spec's action zones.
+        slots = ({k: zone_slots(np.asarray(spec.action_zone[k]))[0] for k in spec.kinds}
+                 if self.hierarchical and cfg.zone_slot_actor else dict.fromkeys(spec.kinds))
         self.workers = nn.ModuleDict({
             k: WorkerNets(1 if cfg.sharing == "shared" else spec.n_agents[k], spec.obs_dim[k] + extra,
                           spec.n_actions[k], cfg.worker_hidden, distance_table_shape=table_shape,
-                          channels=channels)
+                          channels=channels, slot_of_action=slots[k])
             for k in spec.kinds})
         if self.worker_distances:
             for k in spec.kinds:
@@ -162,7 +166,7 @@ class Learner(nn.Module):
         and, with ``zone_heads``, of gate set ``zone_channel`` (the same order) in every zone head."""
         for k in self.spec.kinds:
             actor = self.workers[k].actor
-            actor.head.biases[-1][..., self.spec.n_actions[k] + channel * actor.BASIS] = value
+            actor.head.biases[-1][..., actor.n_logits + channel * actor.BASIS] = value
             if zone_heads:
                 self.manager.kind_heads[k].biases[-1][..., self.n_choices + zone_channel * self.manager.BASIS] = value
 

@@ -132,14 +132,18 @@ class DistanceActor(nn.Module):
     BASIS = 3
 
     def __init__(self, members: int, obs_dim: int, n_actions: int, hidden: tuple[int, ...], table_shape,
-                 coordination: bool = False, channels: int | None = None):
+                 coordination: bool = False, channels: int | None = None, slot_of_action: np.ndarray | None = None):
         super().__init__()
         self.members, self.n_actions = members, n_actions
         self.channels = int(coordination) if channels is None else int(channels)
         self.tail = 1 + self.channels * n_actions   # columns after the observation
         self.trunk = StackedMLP(members, [obs_dim, *hidden], out_gain=math.sqrt(2.0))
         n_gates = self.BASIS * (1 + self.channels)
-        self.head = StackedMLP(members, [hidden[-1], n_actions + n_gates], out_gain=0.01)
+        # With zone slots the head's plain logits are per slot (SlotActor), spread to the actions before the
+        # per-action distance terms; the gates follow the plain logits either way.
+        self.slots = None if slot_of_action is None else torch.as_tensor(np.asarray(slot_of_action, np.int64))
+        self.n_logits = n_actions if self.slots is None else int(self.slots.max()) + 1
+        self.head = StackedMLP(members, [hidden[-1], self.n_logits + n_gates], out_gain=0.01)
         self.register_buffer("basis", torch.zeros(*table_shape, self.BASIS))   # filled by set_table / a state dict
 
     def set_table(self, table: np.ndarray) -> None:
@@ -150,12 +154,29 @@ class DistanceActor(nn.Module):
         position = x[..., -1].long()
         out = self.head(torch.relu(self.trunk(x[..., :-self.tail])))
         A, K = self.n_actions, self.BASIS
-        logits, gates = out[..., :A], out[..., A:]
+        logits, gates = out[..., :self.n_logits], out[..., self.n_logits:]
+        if self.slots is not None:
+            logits = logits[..., self.slots]
         logits = logits + (self.basis[position] * gates[..., :K].unsqueeze(-2)).sum(-1)
         for c in range(self.channels):   # channel c: the c-th block of A columns after the observation
             start = x.shape[-1] - self.tail + c * A
             logits = add_gated_terms(logits, gates[..., K * (1 + c):K * (2 + c)], x[..., start:start + A])
         return logits
+
+
+class SlotActor(nn.Module):
+    """A plain actor whose outputs are places within a zone (``manager.zone_slots``): action a's logit is
+    output ``slot_of_action[a]``, so the k-th location of every zone shares one output unit and the worker,
+    told its zone by the goal one-hot, learns "which place in my zone" once for all zones."""
+
+    def __init__(self, members: int, sizes: list[int], slot_of_action: np.ndarray):
+        super().__init__()
+        self.slots = torch.as_tensor(np.asarray(slot_of_action, np.int64))
+        self.net = StackedMLP(members, [*sizes, int(self.slots.max()) + 1], out_gain=0.01)
+        self.members = members
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.net(x)[..., self.slots]
 
 
 class DropPosition(nn.Module):
@@ -174,17 +195,22 @@ class WorkerNets(nn.Module):
 
     ``distance_table_shape``: the actor is a ``DistanceActor`` and rows end with a position id
     (after ``channels`` blocks of per-action quantities: coordination, lookahead gains).
+    ``slot_of_action`` (zone slots, h*): the actor's plain logits are one per place within a zone
+    (``SlotActor``), not one per location.
     """
 
     def __init__(self, members: int, obs_dim: int, n_actions: int, hidden: tuple[int, ...],
-                 distance_table_shape: tuple[int, int] | None = None, channels: int = 0):
+                 distance_table_shape: tuple[int, int] | None = None, channels: int = 0,
+                 slot_of_action: np.ndarray | None = None):
         super().__init__()
         self.members = members
         if distance_table_shape is None:   # actor first, then critic: the order of the random init
-            self.actor = StackedMLP(members, [obs_dim, *hidden, n_actions], out_gain=0.01)
+            self.actor = (StackedMLP(members, [obs_dim, *hidden, n_actions], out_gain=0.01) if slot_of_action is None
+                          else SlotActor(members, [obs_dim, *hidden], slot_of_action))
             self.critic = StackedMLP(members, [obs_dim, *hidden, 1], out_gain=1.0)
         else:
-            self.actor = DistanceActor(members, obs_dim, n_actions, hidden, distance_table_shape, channels=channels)
+            self.actor = DistanceActor(members, obs_dim, n_actions, hidden, distance_table_shape, channels=channels,
+                                       slot_of_action=slot_of_action)
             self.critic = DropPosition(StackedMLP(members, [obs_dim, *hidden, 1], out_gain=1.0), self.actor.tail)
 
     def value(self, x: torch.Tensor) -> torch.Tensor:
