@@ -518,6 +518,7 @@ def test_cli_joint_credit_implies_plain_heads(tmp_path, capsys):
     ("iac", ["--no-goal-noop", "--manager-hidden", "8"], "--manager-hidden, --goal-noop are the zone manager's"),
     ("hiac", ["--seac-lambda", "5"], "--seac-lambda is shared experience's"),
     ("iac", ["--expert-passes", "3"], "--expert-passes is the expert's"),
+    ("seac", ["--zone-slot-actor"], "--zone-slot-actor is the zone manager's"),
 ])
 def test_cli_refuses_flags_the_learner_would_ignore(tmp_path, capsys, algo, flags, named):
     code, _, err = _cli(capsys, "train", str(GTP_TINY), "--algo", algo, "--episodes", "2", *flags,
