@@ -76,6 +76,7 @@ def test_a_warm_run_is_deterministic_and_resumes_as_itself(tmp_path, source):
     (dict(algo="hiac"), "algo (there: 'hseac', here: 'hiac')"),
     (dict(worker_hidden=(32, 32)), "worker_hidden"),
     (dict(coordination_features=True), "coordination_features"),
+    (dict(zone_slot_actor=True), "zone_slot_actor (there: False, here: True)"),
 ])
 def test_networks_that_do_not_fit_are_refused_by_the_option(tmp_path, source, change, named):
     with pytest.raises(WarehouseError) as err:

@@ -12,6 +12,7 @@ from resume_check import assert_resume_is_exact  # noqa: E402
 from warehouse.compile import load_layout  # noqa: E402
 from warehouse.envs.gtp.env import GtpEnv  # noqa: E402
 from warehouse.experiments.row_names import variant_of  # noqa: E402
+from warehouse.learn.checkpoint import load_checkpoint  # noqa: E402
 from warehouse.learn.config import TrainConfig  # noqa: E402
 from warehouse.learn.manager import restrict_to_zone, zone_slots  # noqa: E402
 from warehouse.learn.model import EnvSpec, Learner  # noqa: E402
@@ -34,7 +35,7 @@ def test_inside_a_zone_every_action_has_a_slot_of_its_own_on_the_shipped_gtp_lay
         for k in env.kinds:
             zone = np.asarray(env.action_zone[k])
             slots, n = zone_slots(zone)
-            assert n == 1 + np.bincount(zone[zone >= 0]).max()
+            assert n == (zone < 0).sum() + np.bincount(zone[zone >= 0]).max()
             for z in range(env.n_zones + 1):
                 inside = restrict_to_zone(np.ones((1, zone.size), bool), zone, np.array([z]), keep_noop=True)[0]
                 assert len(set(slots[inside].tolist())) == inside.sum()   # one action per slot, no-op included
@@ -98,16 +99,26 @@ def test_a_slot_learner_acts_inside_its_zones_and_its_prior_gate_is_the_one_afte
         assert torch.all(actor.head.biases[-1][..., actor.n_logits] == -50.0)
     plain = Learner(TrainConfig(algo="hseac", zone_slot_actor=True), spec)
     assert all(isinstance(plain.workers[k].actor, SlotActor) for k in env.kinds)
+    slot = {k: zone_slots(np.asarray(spec.action_zone[k]))[0] for k in env.kinds}
     rng, b, acted = np.random.default_rng(0), env.reset(seed=2), 0
     for _ in range(80):
         obs = {k: b.obs[k][None] for k in env.kinds}
         mask = {k: (b.mask[k] != 0)[None] for k in env.kinds}
         step = plain.act(obs, mask, {k: b.deciding[k][None] for k in env.kinds}, lambda e: env.manager_obs(), rng)
         for k in env.kinds:
-            for i in step.rows[k][1].tolist():
+            for row, i in enumerate(step.rows[k][1].tolist()):
                 a, z = step.actions[k][0, i], step.zones[k][0, i]
                 assert mask[k][0, i, a] and (a == 0 or env.action_zone[k][a] == z)
                 acted += 1
+            if step.rows[k][1].size:   # the rows it acted on: one logit per slot, whatever the zone
+                x = torch.from_numpy(plain.normalise_worker(k, step.obs_rows[k]))   # [N, d]
+                agents = torch.from_numpy(step.rows[k][1])
+                with torch.no_grad():   # every agent's network on every row, then each row's own agent's
+                    every = plain.workers[k].actor(x.unsqueeze(0).expand(env.n_agents[k], -1, -1))
+                    logits = every[agents, torch.arange(len(agents))].numpy()
+                for s in range(1, slot[k].max() + 1):
+                    same = logits[:, slot[k] == s]
+                    np.testing.assert_array_equal(same, np.repeat(same[:, :1], same.shape[1], 1))
         b = env.step({k: step.actions[k][0] for k in env.kinds})
     assert acted > 40
 
@@ -125,7 +136,26 @@ def test_training_with_zone_slots_resumes_exactly_and_the_checkpoint_plays(tmp_p
     base = dict(layout=str(GTP_TINY), algo="hsnac", seed=0, envs=2, lr=1e-3, progress=False, tensorboard=False,
                 threads=1, final_window=2, checkpoint_every=1, zone_slot_actor=True)
     assert_resume_is_exact(tmp_path, base)
-    policy = load_policy(tmp_path / "full" / "checkpoints" / "latest.pt")   # rebuilt from the checkpoint alone
+    ckpt = tmp_path / "full" / "checkpoints" / "latest.pt"
+    policy = load_policy(ckpt)   # rebuilt from the checkpoint alone
     env = GtpEnv(load_layout(str(GTP_TINY)))
-    policy.reset(env, seed=0)
     assert isinstance(policy.model.workers["agv"].actor, SlotActor)
+    trained = load_checkpoint(ckpt)["model"]
+    assert all(torch.equal(policy.model.state_dict()[k], trained[k]) for k in trained)
+
+    def episode():   # a whole evaluation episode through the policy interface the heuristics use
+        policy.reset(env, seed=3)
+        b, moves, actions = env.reset(seed=3), 0, []
+        while not b.done:
+            act = policy.act(b.obs, b.mask)
+            for k in env.kinds:
+                assert all(b.mask[k][i, a] for i, a in enumerate(act[k]))
+                moves += int((act[k][b.deciding[k]] > 0).sum())
+            actions.append({k: act[k].copy() for k in env.kinds})
+            b = env.step(act)
+        return moves, actions
+
+    moves, first = episode()
+    assert moves > 0
+    _, again = episode()
+    assert all(np.array_equal(x[k], y[k]) for x, y in zip(first, again) for k in env.kinds)   # same seed, same play
