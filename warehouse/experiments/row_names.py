@@ -56,6 +56,7 @@ VARIANT_FLAGS: tuple[tuple[str, Callable[[Any], bool], str | Callable[[Any], str
     ("goal_noop", lambda v: v is False, "nowait", "h"),            # workers given a zone must move (the paper's goals)
     ("worker_noop", lambda v: v is False, "nowait", "flat"),       # deciding workers must move
     ("time_limit_bootstrap", lambda v: v is True, "tlb", "all"),   # bootstrapped at episode caps, not terminal
+    ("gae_successors", lambda v: bool(v), lambda v: f"gae{v}", "all"),   # GAE sums carried across updates
     ("expert", lambda v: bool(v), _expert_suffix, "all"),            # imitated a heuristic first
     ("init_from", lambda v: bool(v), "warm", "all"),                  # started from another run's networks
     ("lookahead", lambda v: bool(v), lambda v: "lookahead" + _policy_label(v).removeprefix("Rollout"), "all"),

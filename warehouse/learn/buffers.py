@@ -7,7 +7,9 @@ step they arrive in: ``R = sum_j gamma^j r_{t+j}`` and the transition's
 discount is ``gamma^k`` for a k-step macro action (0 when the episode ended).
 Busy steps and forced no-ops (only the no-op valid) are never trained on; their
 rewards belong to the open macro action. Closed transitions wait in the
-buffer for the next update; open ones carry over to the next rollout.
+buffer for the next update; open ones carry over to the next rollout. A
+transition closed at its episode's end (terminal, or cut by the cap) is marked
+``ends``: its agent's chain of decisions in that episode stops there.
 """
 
 from __future__ import annotations
@@ -43,8 +45,10 @@ class KindBuffer:
         e, i = np.nonzero(select)
         return self.close_rows(e, i, None if next_obs is None else next_obs[e, i])
 
-    def close_rows(self, e: np.ndarray, i: np.ndarray, next_obs: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
-        """Close the open transitions of agents (e[j], i[j]); next_obs[j] their observation now."""
+    def close_rows(self, e: np.ndarray, i: np.ndarray, next_obs: np.ndarray | None,
+                   ends_chain: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """Close the open transitions of agents (e[j], i[j]); next_obs[j] their observation now (None = the
+        episode ended: terminal). ``ends_chain``: no later decision of these agents links to these."""
         is_open = self.open[e, i]
         e, i = e[is_open], i[is_open]
         if e.size == 0:
@@ -60,6 +64,7 @@ class KindBuffer:
             "agent": i.astype(np.int64),
             "stream": (e * self.n_agents + i).astype(np.int64),
             "seq": self.seq[e, i],
+            "ends": np.full(e.size, terminal or ends_chain),
         }
         self._closed.append(chunk)
         self.open[e, i] = False
@@ -87,7 +92,7 @@ class KindBuffer:
         rows their values are read from, [len(agents), d]), not as terminal, and end their chains there: the
         next episode's first transitions are not linked to these (their discount no longer stops the GAE sum)."""
         i = np.flatnonzero(self.open[env])
-        out = self.close_rows(np.full(i.size, env), i, next_rows(i))
+        out = self.close_rows(np.full(i.size, env), i, next_rows(i), ends_chain=True)
         self.seq[env, i] += 1
         return out
 

@@ -93,6 +93,10 @@ class TrainConfig:
                                            "has not picked its last order) closes its open transitions on the critics' "
                                            "values of the last observation instead of as terminal, as the SEAC reference's "
                                            "use_proper_time_limits bootstraps there (beyond the paper's text, see docs/learners.md)")
+    gae_successors: int = _f(0, "each trained decision's GAE sum reaches at least this many of its agent's later "
+                                "decisions (or its episode's end): a decision closed near an update waits for them in "
+                                "the next updates instead of bootstrapping at once (0 = cut the sum at every update, "
+                                "as Table I was trained; beyond the paper's text, see docs/learners.md)")
     distance_features: bool = _f(False, "workers' actors also score each location by its travel distance from the "
                                         "agent (the env's action_distances(); beyond the paper, see docs/learners.md)")
     distance_prior: float = _f(0.0, "with distance features: the gates of the distance terms start at -this (logits per unit "
@@ -198,6 +202,11 @@ class TrainConfig:
         if self.zone_distance_features and self.hierarchical and not self.manager_head_obs:
             raise WarehouseError("zone_distance_features needs the worker-aware zone heads (manager_head_obs, "
                                  "the default with manager_credit=worker): the paper's plain heads have no worker row")
+        if self.gae_successors < 0:
+            raise WarehouseError(f"gae_successors must be >= 0 (0 = off), got {self.gae_successors}")
+        if self.gae_successors and self.hierarchical and self.manager_credit != "worker":
+            raise WarehouseError("gae_successors holds decisions back along each worker's chain of goals: it needs "
+                                 "manager_credit=worker (the default), not joint")
         if self.time_limit_bootstrap and self.lookahead:
             raise WarehouseError("time_limit_bootstrap has no planner's gains for the rows it reads at the cut: "
                                  "leave --lookahead off with it")

@@ -30,6 +30,21 @@ def link_chains(stream: np.ndarray, seq: np.ndarray) -> np.ndarray:
     return nxt
 
 
+def ready_rows(next_index: np.ndarray, ends: np.ndarray, min_successors: int) -> np.ndarray:
+    """Which transitions of a batch can be trained on when each must see at least ``min_successors`` later
+    decisions of its chain in its GAE sum: those with that many linked successors, and those whose chain
+    reaches its episode's end (a transition marked ``ends``) within the batch. The rest wait for more."""
+    nxt = np.where(ends, -1, next_index)
+    depth = _chain_depth(nxt)
+    last = np.arange(len(nxt))
+    cur, active = nxt.copy(), nxt >= 0
+    while active.any():   # follow every chain to its last transition in the batch
+        last[active] = cur[active]
+        cur[active] = nxt[cur[active]]
+        active = cur >= 0
+    return (depth >= min_successors) | ends[last]
+
+
 def gae(
     rewards: np.ndarray,
     discounts: np.ndarray,

@@ -54,7 +54,7 @@ from warehouse.learn.buffers import KindBuffer
 from warehouse.learn.checkpoint import load_checkpoint, save_checkpoint
 from warehouse.learn.config import RESUMABLE_CHANGES, TrainConfig
 from warehouse.learn.envpool import EnvPool
-from warehouse.learn.gae import gae, link_chains
+from warehouse.learn.gae import gae, link_chains, ready_rows
 from warehouse.learn.losses import manager_head_loss, manager_loss, worker_loss
 from warehouse.learn.manager import ManagerBuffer
 from warehouse.learn.model import EnvSpec, Learner, choosing_agents
@@ -65,7 +65,7 @@ from warehouse.learn.networks import RowGroups, clip_per_member
 WARM_START_FREE = RESUMABLE_CHANGES + (
     "layout", "seed", "envs", "update_every", "gamma", "gae_lambda", "lr", "adam_eps", "entropy_coef",
     "manager_entropy_coef", "value_coef", "max_grad_norm", "seac_lambda", "entropy_schedule", "lr_schedule", "expert",
-    "expert_episodes", "expert_passes", "init_from", "distance_prior", "coordination_prior", "lookahead_prior",
+    "expert_episodes", "expert_passes", "init_from", "gae_successors", "distance_prior", "coordination_prior", "lookahead_prior",
     "lookahead_base_z")
 
 CSV_FIELDS = ("episode", "env_steps", "pick_rate", "episode_steps", "updates", "sps", "wall_s",
@@ -216,6 +216,9 @@ class Trainer:
             raise WarehouseError(f"--lookahead plays the PTG rollout planner; {cfg.layout} is a {paradigm} layout")
         self.lookahead = LookaheadFeatures(cfg.lookahead, cfg.envs, cfg.lookahead_base_z) if cfg.lookahead else None
         self.rollout_steps = 0
+        # gae_successors: closed transitions held back from the last update until their GAE sums reach far
+        # enough, per buffer (a kind's workers, or "goal/KIND" for its goals). Empty at every episode boundary.
+        self.held: dict[str, dict[str, np.ndarray]] = {}
         self.stop_signal: int | None = None
         self._stats: dict[str, list[float]] = {}
 
@@ -341,7 +344,7 @@ class Trainer:
             self.rollout_steps += 1
             if self.rollout_steps >= self.rollout_len and active.any():
                 self._update()
-        self._update()
+        self._update(block_end=True)
         return rates[:n_run], lengths[:n_run]
 
     def _make_experts(self, paradigm: str | None) -> list:
@@ -442,7 +445,9 @@ class Trainer:
             return 1.0
         return max(0.0, 1.0 - self.episodes / self.cfg.episodes)
 
-    def _update(self) -> None:
+    def _update(self, block_end: bool = False) -> None:
+        """One gradient step on the closed transitions (at ``block_end`` every episode of the lockstep block has
+        ended, so every chain has too: nothing is held back past it)."""
         self.rollout_steps = 0
         cfg = self.cfg
         ent_scale = self.schedule_factor(cfg.entropy_schedule)
@@ -453,6 +458,9 @@ class Trainer:
         batch = {k: self.bufs[k].take() for k in self.spec.kinds}
         batch["__manager__"] = self.mbuf.take() if self.mbuf is not None else None
         heads = {k: self.hbufs[k].take() for k in self.spec.kinds} if self.hbufs is not None else {}
+        if cfg.gae_successors:
+            batch.update({k: self._with_held(k, batch[k], block_end) for k in self.spec.kinds})
+            heads = {k: self._with_held(f"goal/{k}", data, block_end) for k, data in heads.items()}
         # An expert's moves can cost far more than the update (the rollout planner): its blocks may take
         # several gradient steps on each batch.
         for _ in range(cfg.expert_passes if self.imitating else 1):
@@ -473,6 +481,22 @@ class Trainer:
         for key, val in stats.items():
             self._stats.setdefault(key, []).append(val)
 
+    def _with_held(self, key: str, data: dict[str, np.ndarray] | None, block_end: bool):
+        """gae_successors: the transitions held back last time followed by the new ones, with ``train`` marking
+        those ready now (all at a block's end); the others are held for the next update."""
+        held = self.held.pop(key, None)
+        if held is not None:
+            data = held if data is None else {f: np.concatenate([held[f], data[f]]) for f in data}
+        if data is None:
+            return None
+        if block_end:
+            train = np.ones(len(data["act"]), bool)
+        else:
+            train = ready_rows(link_chains(data["stream"], data["seq"]), data["ends"], self.cfg.gae_successors)
+            if not train.all():
+                self.held[key] = {f: v[~train] for f, v in data.items()}
+        return {**data, "train": train}
+
     def _losses(self, batch: dict, heads: dict, entropy_coef: float, manager_entropy_coef: float):
         """The loss terms of one update batch (workers per kind, the manager), their stats, the observations seen."""
         cfg = self.cfg
@@ -483,9 +507,8 @@ class Trainer:
         seen_obs = {}
         for k in self.spec.kinds:
             data = batch[k]
-            if data is None:
+            if data is None or ("train" in data and not data["train"].any()):
                 continue
-            seen_obs[k] = data["obs"]
             n = len(data["act"])
             both = torch.from_numpy(self.model.normalise_worker(k, np.concatenate([data["obs"], data["next_obs"]])))
             obs = both[:n]
@@ -494,8 +517,14 @@ class Trainer:
                 values = self.model.own_values(k, both, torch.cat([agent, agent])).double().numpy()
             v, nv = values[:n], values[n:]
             adv, ret = self._advantages(data, v, nv)
-            loss, st = worker_loss(self.model.workers[k], obs, torch.from_numpy(data["act"]),
-                                   torch.from_numpy(data["mask"]), torch.from_numpy(adv).float(),
+            act, mask, raw_obs = data["act"], data["mask"], data["obs"]
+            if "train" in data:   # gae_successors: the sums reached into held-back rows; train on the ready ones
+                sel = data["train"]
+                obs, agent = obs[torch.from_numpy(sel)], agent[torch.from_numpy(sel)]
+                adv, ret, act, mask, raw_obs = adv[sel], ret[sel], act[sel], mask[sel], raw_obs[sel]
+            seen_obs[k] = raw_obs
+            loss, st = worker_loss(self.model.workers[k], obs, torch.from_numpy(act),
+                                   torch.from_numpy(mask), torch.from_numpy(adv).float(),
                                    torch.from_numpy(ret).float(), agent, cfg.sharing, seac_lambda,
                                    entropy_coef, cfg.value_coef)
             losses.append(loss)
@@ -516,12 +545,12 @@ class Trainer:
             seen_obs["__manager__"] = data["obs"]
         seen, head_stats = [], []
         for k, data in heads.items():
-            if data is None:
+            if data is None or ("train" in data and not data["train"].any()):
                 continue
             loss, st = self._manager_head_loss(k, data, manager_entropy_coef)
             losses.append(loss)
             head_stats.append(st)
-            seen.append(data["obs"][:, :self.spec.manager_obs_dim])
+            seen.append(data["obs"][data["train"] if "train" in data else slice(None), :self.spec.manager_obs_dim])
         if seen:
             stats.update({key: float(np.mean([st[key] for st in head_stats])) for key in head_stats[0]})
             seen_obs["__manager__"] = np.concatenate(seen)
@@ -564,7 +593,12 @@ class Trainer:
         with torch.no_grad():   # a separate pass: no backward through the successors' heads
             _, next_value = self._manager_heads(kind, data["next_obs"], agent, logits=False)
         adv, ret = self._advantages(data, value.detach().double().numpy(), next_value.double().numpy())
-        return manager_head_loss(logits, value, torch.from_numpy(data["act"]), torch.from_numpy(data["mask"]),
+        act, mask = data["act"], data["mask"]
+        if "train" in data:   # gae_successors: train on the ready rows
+            sel = data["train"]
+            logits, value = logits[torch.from_numpy(sel)], value[torch.from_numpy(sel)]
+            adv, ret, act, mask = adv[sel], ret[sel], act[sel], mask[sel]
+        return manager_head_loss(logits, value, torch.from_numpy(act), torch.from_numpy(mask),
                                  torch.from_numpy(adv).float(), torch.from_numpy(ret).float(),
                                  entropy_coef, cfg.value_coef)
 
