@@ -65,8 +65,8 @@ from warehouse.learn.networks import RowGroups, clip_per_member
 WARM_START_FREE = RESUMABLE_CHANGES + (
     "layout", "seed", "envs", "update_every", "gamma", "gae_lambda", "lr", "adam_eps", "entropy_coef",
     "manager_entropy_coef", "value_coef", "max_grad_norm", "seac_lambda", "entropy_schedule", "lr_schedule", "expert",
-    "expert_episodes", "expert_passes", "init_from", "gae_successors", "distance_prior", "coordination_prior", "lookahead_prior",
-    "lookahead_base_z")
+    "expert_episodes", "expert_passes", "init_from", "gae_successors", "distance_prior", "coordination_prior",
+    "lookahead_prior", "lookahead_base_z")
 
 CSV_FIELDS = ("episode", "env_steps", "pick_rate", "episode_steps", "updates", "sps", "wall_s",
               "loss_policy", "loss_value", "entropy", "loss_seac_policy", "loss_seac_value",
