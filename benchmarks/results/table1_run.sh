@@ -1,6 +1,7 @@
 #!/bin/sh
 # Table I of Krnjaic et al. (IROS 2024) at a budget a 2-core machine affords.
-# Run from the repository root (venv active):   sh benchmarks/results/table1_run.sh
+# Run from the repository root (venv active, checkout installed in place by scripts/dev_install.sh, so that
+# `python -m warehouse` finds the C++ core):   sh benchmarks/results/table1_run.sh
 # Background:  nohup sh benchmarks/results/table1_run.sh > results/table1.log 2>&1 &
 #
 # Phase 1: the heuristics on all six layouts (FM, PDM, NL and CN on PTG; CTA on GTP) and the rollout planner on PTG

@@ -30,6 +30,10 @@ COMMANDS = (
     "validate", "compile", "render", "run", "train", "eval", "sweep", "report", "bench",
 )
 
+# Commands that route or simulate. Without the C++ core they fall back to pure Python, which gives the same
+# numbers several times slower (GTP episodes about 5x), so a user timing or training must hear of it.
+NATIVE_CORE_COMMANDS = frozenset({"compile", "run", "train", "eval", "sweep", "bench"})
+
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
@@ -49,6 +53,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
+        if args.command in NATIVE_CORE_COMMANDS:   # inside the try: stderr may be a pipe its reader closed
+            _warn_without_native_core(args.command)
         return int(args.handler(args) or 0)
     except WarehouseError as err:
         problems = err.problems if getattr(args, "verbose", False) else err.problems[:1]
@@ -86,6 +92,22 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+
+
+def _warn_without_native_core(command: str) -> None:
+    """One stderr line when ``warehouse._core`` cannot be imported: the usual cause is ``python -m warehouse``
+    run inside a source checkout, which imports the checkout's ``warehouse/`` (no build there) instead of the
+    installed package."""
+    try:
+        importlib.import_module("warehouse._core")
+    except ImportError as err:
+        import warehouse
+        package_dir = os.path.dirname(os.path.abspath(warehouse.__file__))
+        print(f"warning: warehouse {command}: the C++ core warehouse._core is not importable from {package_dir} "
+              f"({err}), so routing and the simulators run in pure Python: the same numbers, several times "
+              "slower. From a source checkout, `python -m warehouse` imports the checkout's warehouse/, which "
+              "holds no build: run the installed `warehouse` command from another folder, or build in place "
+              "with scripts/dev_install.sh", file=sys.stderr)
 
 
 def _closed_pipe(stream) -> bool:
