@@ -32,6 +32,11 @@ WORKERS=${WORKERS:-2}
 HEUR_LIMIT=${HEUR_LIMIT:-40m}
 PHASES=${PHASES:-"heuristics learners report"}   # e.g. PHASES=report rebuilds the report from what exists
 has() { case " $PHASES " in *" $1 "*) return 0;; esac; return 1; }
+# before phase 1, not hours in at the first learner; the report alone needs no core
+if has heuristics || has learners; then
+    . benchmarks/results/check_native_core.sh
+    check_native_core "$WAREHOUSE" table1_run.sh
+fi
 
 echo "table1: start $(date -u +%FT%TZ) out=$OUT learn=$LEARN"
 # 1. heuristics (evaluation episodes per seed; seeds of the episodes derive from the run seed)

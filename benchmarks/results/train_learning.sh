@@ -42,15 +42,8 @@ one() {  # layout:algo:seed:lr
 }
 
 if [ "${1:-}" = "--one" ]; then one "$2"; exit 0; fi
-# `python -m warehouse` here imports this checkout's warehouse/, which after a plain `pip install .` holds no C++ build:
-# the runs would train in pure Python (GTP about 1.8x slower) and record those steps/s. Refuse unless asked for it.
-py=${W%% -m warehouse}
-if [ "$py -m warehouse" = "$W" ] && [ "${ALLOW_PURE_PYTHON:-0}" != 1 ] && ! $py -c "import warehouse._core" 2>/dev/null
-then
-    echo "train_learning.sh: warehouse._core (the C++ core) is not importable from $(pwd)/warehouse: install the" \
-         "checkout in place (scripts/dev_install.sh), or set ALLOW_PURE_PYTHON=1 to train in pure Python" >&2
-    exit 1
-fi
+. benchmarks/results/check_native_core.sh
+check_native_core "$W" train_learning.sh
 # shellcheck disable=SC2086
 printf '%s\n' $JOBS | xargs -P "$PARALLEL" -I JOB sh "$0" --one JOB
 # The summaries are of results/ run sets, beside the committed copies of the same name under table1_runs/: an OUT

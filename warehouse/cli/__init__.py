@@ -14,6 +14,7 @@ import importlib
 import os
 import sys
 
+from warehouse import native_core
 from warehouse.errors import WarehouseError
 
 # Packages some commands need that `pip install .` does not bring, and how to get each.
@@ -30,9 +31,9 @@ COMMANDS = (
     "validate", "compile", "render", "run", "train", "eval", "sweep", "report", "bench",
 )
 
-# Commands that route or simulate. Without the C++ core they fall back to pure Python, which gives the same
-# numbers several times slower (GTP episodes about 5x), so a user timing or training must hear of it.
-NATIVE_CORE_COMMANDS = frozenset({"compile", "run", "train", "eval", "sweep", "bench"})
+# Commands that compile a layout, route or simulate: without the whole C++ core they run in pure Python (the same
+# numbers, more slowly; warehouse/native_core.py), so a user timing, sizing or training must hear of it.
+NATIVE_CORE_COMMANDS = frozenset({"validate", "compile", "render", "run", "train", "eval", "sweep", "bench"})
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -95,19 +96,9 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _warn_without_native_core(command: str) -> None:
-    """One stderr line when ``warehouse._core`` cannot be imported: the usual cause is ``python -m warehouse``
-    run inside a source checkout, which imports the checkout's ``warehouse/`` (no build there) instead of the
-    installed package."""
-    try:
-        importlib.import_module("warehouse._core")
-    except ImportError as err:
-        import warehouse
-        package_dir = os.path.dirname(os.path.abspath(warehouse.__file__))
-        print(f"warning: warehouse {command}: the C++ core warehouse._core is not importable from {package_dir} "
-              f"({err}), so routing and the simulators run in pure Python: the same numbers, several times "
-              "slower. From a source checkout, `python -m warehouse` imports the checkout's warehouse/, which "
-              "holds no build: run the installed `warehouse` command from another folder, or build in place "
-              "with scripts/dev_install.sh", file=sys.stderr)
+    problem = native_core.problem()
+    if problem:
+        print(f"warning: warehouse {command}: {problem}", file=sys.stderr)
 
 
 def _closed_pipe(stream) -> bool:
