@@ -176,6 +176,9 @@ def test_runs_with_options_beyond_the_paper_get_their_own_rows(tmp_path):
     assert row_names.variant_of("hseac", {"expert": "coordinated", "distance_features": True}) == "hseac+dist+fromCN"
     assert row_names.variant_of("hseac", {"time_limit_bootstrap": True}) == "hseac+tlb"
     assert row_names.variant_of("iac", {"time_limit_bootstrap": False}) == "iac"
+    assert row_names.variant_of("hiac", {"manager_entropy_coef": 0.001}) == "hiac+ment0.001"
+    assert row_names.variant_of("hiac", {"manager_entropy_coef": 0.01}) == "hiac"   # the default: the plain row
+    assert row_names.variant_of("iac", {"manager_entropy_coef": 0.001}) == "iac"   # flat learners have no manager
     assert (row_names.variant_of("hseac", {"lookahead": "rollout:future_samples=16", "lookahead_prior": 40.0})
             == "hseac+lookahead(future_samples=16)+lprior40")   # planning as an input: never pooled with a learner
     assert (row_names.variant_of("hseac", {"lookahead": "rollout", "lookahead_prior": 2000.0})

@@ -9,6 +9,7 @@ from collections.abc import Callable, Iterable
 from typing import Any, Protocol
 
 from warehouse.experiments.run_spec import LEARNERS, algo_name, is_heuristic
+from warehouse.learn.config import TrainConfig
 
 ALGO_ORDER: tuple[str, ...] = ("fm", "pdm", "cta", "nearest", "coordinated", "rollout", "random") + LEARNERS
 LAYOUT_ORDER: tuple[str, ...] = ("ptg_small", "ptg_medium", "ptg_large", "ptg_disjoint", "gtp_small", "gtp_large")
@@ -57,6 +58,8 @@ VARIANT_FLAGS: tuple[tuple[str, Callable[[Any], bool], str | Callable[[Any], str
     ("worker_noop", lambda v: v is False, "nowait", "flat"),       # deciding workers must move
     ("time_limit_bootstrap", lambda v: v is True, "tlb", "all"),   # bootstrapped at episode caps, not terminal
     ("gae_successors", lambda v: bool(v), lambda v: f"gae{v}", "all"),   # GAE sums carried across updates
+    # the manager's entropy bonus: its value names the row (0.001 and 0.01 learn differently, session 34)
+    ("manager_entropy_coef", lambda v: v != TrainConfig.manager_entropy_coef, lambda v: f"ment{v:g}", "h"),
     ("expert", lambda v: bool(v), _expert_suffix, "all"),            # imitated a heuristic first
     ("init_from", lambda v: bool(v), "warm", "all"),                  # started from another run's networks
     ("lookahead", lambda v: bool(v), lambda v: "lookahead" + _policy_label(v).removeprefix("Rollout"), "all"),
