@@ -16,7 +16,7 @@ WAREHOUSE=${WAREHOUSE:-"python -m warehouse"}   # or the installed `warehouse` s
 OUT=${OUT:-results/table1}                                  # heuristic run folders (git-ignored)
 LEARN=${LEARN:-results/learn}                               # learner run folders (git-ignored)
 # runs with options beyond the paper (distance features, zone distance features): rows of their own ("HSEAC +dist +zone")
-VARIANTS=${VARIANTS:-"learn_distance learn_zone learn_zone_nonoop learn_distance_nonoop learn_prior learn_coord learn_zonecoord learn_expert learn_expert_rollout learn_warm_rollout learn_lookahead learn_lookahead_seq learn_lookahead_sure learn_lookahead_p2000 learn_cnbar learn_tlb learn_slots learn_gae1 learn_gae4 learn_mentropy"}   # folders under results/, as train_learning.sh's OUT
+VARIANTS=${VARIANTS:-"learn_distance learn_zone learn_zone_nonoop learn_distance_nonoop learn_prior learn_coord learn_zonecoord learn_expert learn_expert_rollout learn_warm_rollout learn_lookahead learn_lookahead_seq learn_lookahead_sure learn_lookahead_p2000 learn_cnbar learn_tlb learn_slots learn_gae1 learn_gae4 learn_mentropy learn_mentropy0 learn_mentropy3"}   # folders under results/, as train_learning.sh's OUT
 # (learn_lookahead, learn_lookahead_seq, learn_lookahead_sure, learn_lookahead_p2000: HSEAC with lookahead features,
 #  planning as an input;
 #  commands in train_ptg_lookahead.txt;
@@ -24,7 +24,8 @@ VARIANTS=${VARIANTS:-"learn_distance learn_zone learn_zone_nonoop learn_distance
 #  learn_tlb: --time-limit-bootstrap, GTP Small; commands in train_gtp_small_tlb_vs_plain_lr1e-3.txt;
 #  learn_slots: --zone-slot-actor, GTP Small; commands in train_gtp_small_slots_lr1e-3.txt;
 #  learn_gae1, learn_gae4: --gae-successors 1 / 4, GTP Small; commands in train_gtp_small_gae_successors_vs_plain_lr1e-3.txt;
-#  learn_mentropy: --manager-entropy-coef 0.001, GTP Small; commands in train_gtp_small_manager_entropy_blocks.txt)
+#  learn_mentropy: --manager-entropy-coef 0.001, GTP Small; commands in train_gtp_small_manager_entropy_blocks.txt;
+#  learn_mentropy0, learn_mentropy3: 0 and 0.003; commands in train_gtp_small_manager_entropy_dose_blocks.txt)
 REPORT=${REPORT:-benchmarks/results/table1_report}         # committed report
 COMPACT=${COMPACT:-benchmarks/results/table1_runs}         # committed small files of every run
 HEUR_EPISODES=${HEUR_EPISODES:-50}
