@@ -38,7 +38,10 @@ for name in $(ls -d "$OUT"/*_lr* "$COMPACT"/*_lr* 2>/dev/null | xargs -n1 basena
     [ -n "$tag" ] && title="$title ($(echo "$tag" | cut -c2- | tr _ ' '))"
     file="train_${name%_lr*}${tag}_lr${name##*_lr}"
     notes=$(mktemp)
-    [ -f "benchmarks/results/$file.txt" ] && sed '1,/^# (\* = run not finished/d' "benchmarks/results/$file.txt" > "$notes"
+    # plot_train_curves.py (record.py) keeps a "# Notes (by hand" block itself: only the lines above such a block are
+    # carried here, or the block would be appended twice
+    [ -f "benchmarks/results/$file.txt" ] && sed -e '1,/^# (\* = run not finished/d' -e '/^# Notes (by hand/,$d' \
+        "benchmarks/results/$file.txt" > "$notes"
     first=$(echo $runs | cut -d' ' -f1)   # the envs of the set's first run (sets differ: 32 on GTP, 8 with lookahead)
     envs=$(python -c 'import json, sys; c = json.load(open(sys.argv[1])); print(c.get("config", c)["envs"])' "$first/config.json")
     # shellcheck disable=SC2086
