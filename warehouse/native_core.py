@@ -2,9 +2,10 @@
 
 Every user of the core falls back to pure Python when an import of it fails, which gives the same numbers more slowly
 (benchmarks/results/native_fallback.txt: GTP episodes about 6x, GTP training about 2.5x, PTG heuristics alike; the
-rollout planner's tries 15-60x, README's speed table). The fallback is silent by design, so that layouts and the envs work anywhere, and that makes a missing
-core easy to miss: ``python -m warehouse`` inside a source checkout after a plain ``pip install .`` imports the
-checkout's ``warehouse/``, which holds no build. ``problem()`` names what is wrong and what fixes it.
+rollout planner's tries 15-60x, README's speed table). The fallback is silent by design, so that layouts and the envs
+work anywhere, and that makes a missing core easy to miss: ``python -m warehouse`` inside a source checkout after a
+plain ``pip install .`` imports the checkout's ``warehouse/``, which holds no build. ``problem()`` names what is wrong
+and what fixes it.
 """
 
 from __future__ import annotations
